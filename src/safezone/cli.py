@@ -1,0 +1,178 @@
+"""The ``safezone`` command line: ``run``, ``scenarios``, ``planners``.
+
+Any error caused by input (a scenario file, a name, a parameter) is printed as one line
+naming the field and the value, and the command exits with status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from safezone.errors import SafezoneError
+
+EXIT_INPUT = 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="safezone",
+        description="Safe-zone robot navigation among static and moving polygons: "
+        "simulator, planners and benchmark.",
+    )
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    r = sub.add_parser(
+        "run",
+        help="run one episode and write summary.json, episode.json, plot.png, animation.gif",
+        description="Run one episode of a scenario with a planner.",
+    )
+    r.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        help="a YAML file or a built-in name (see 'safezone scenarios'); default: 'default'",
+    )
+    r.add_argument(
+        "--planner", default="shortest-path", help="planner name (see 'safezone planners')"
+    )
+    r.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    r.add_argument("--out", type=Path, default=Path("safezone-out"), help="output folder")
+    r.add_argument(
+        "--scen-line",
+        type=int,
+        default=None,
+        metavar="N",
+        help="for movingai/<map>: the 0-based problem index in the map's .scen file",
+    )
+    r.add_argument("--no-animation", action="store_true", help="skip animation.gif")
+    r.add_argument("--quiet", action="store_true", help="print only the summary line")
+
+    sub.add_parser(
+        "scenarios", help="list the built-in scenarios", description="List built-in scenarios."
+    )
+    sub.add_parser("planners", help="list the registered planners", description="List planners.")
+    return p
+
+
+def _progress(console: Console) -> Progress:
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    )
+
+
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
+    """``safezone run``."""
+    from safezone.control import make_planner
+    from safezone.io import write_json_atomic
+    from safezone.metrics import summarize
+    from safezone.scenario import load_scenario
+    from safezone.sim import Simulator
+
+    if args.seed < 0:
+        raise SafezoneError(f"--seed: must be >= 0, got {args.seed}")
+    scenario = load_scenario(args.scenario, scen_line=args.scen_line)
+    planner = make_planner(args.planner)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    with _progress(console) as prog:
+        task = prog.add_task(f"simulating {scenario.name}", total=scenario.max_steps)
+        sim = Simulator(scenario, planner, seed=args.seed)
+        ep = sim.run(progress=lambda k, n: prog.update(task, completed=k))
+        summary = summarize(ep)
+        write_json_atomic(out / "summary.json", summary)
+        write_json_atomic(out / "episode.json", ep.to_dict(), indent=None)
+        from safezone.viz import animate_episode, plot_episode
+
+        prog.update(task, description="plotting", completed=scenario.max_steps)
+        plot_episode(ep, out / "plot.png")
+        if not args.no_animation:
+            anim = prog.add_task("animation.gif", total=1)
+            animate_episode(
+                ep,
+                out / "animation.gif",
+                progress=lambda j, n: prog.update(anim, completed=j, total=n),
+            )
+    wall = time.perf_counter() - t0
+    outcome = (
+        "success" if summary["success"] else ("collision" if summary["collision"] else "timeout")
+    )
+    hit = f" with {summary['collided_with']}" if summary["collided_with"] else ""
+    j = summary["cost_J"]
+    line = (
+        f"{summary['scenario']} · {summary['planner']} · seed {summary['seed']}: {outcome}{hit} "
+        f"at {summary['time_s']:.2f} s, path {summary['path_length_m']:.2f} m "
+        f"(shortest {summary['shortest_path_m'] or float('nan'):.2f} m), "
+        f"J {'n/a' if j is None else f'{j:.3f}'}, clearance {summary['min_clearance_m']:.3f} m, "
+        f"plan {summary['plan_ms_median']:.2f} ms median / {summary['plan_ms_p99']:.2f} ms p99"
+    )
+    console.print(line, highlight=False, soft_wrap=True)
+    if not args.quiet:
+        files = ["summary.json", "episode.json", "plot.png"] + (
+            [] if args.no_animation else ["animation.gif"]
+        )
+        console.print(
+            f"wrote {', '.join(str(out / f) for f in files)} in {wall:.1f} s", highlight=False
+        )
+    return 0
+
+
+def cmd_scenarios(console: Console) -> int:
+    """``safezone scenarios``."""
+    from safezone.scenario import builtin_descriptions
+
+    table = Table("name", "description", box=None)
+    for name, desc in builtin_descriptions().items():
+        table.add_row(name, desc)
+    console.print(table)
+    return 0
+
+
+def cmd_planners(console: Console) -> int:
+    """``safezone planners``."""
+    from safezone.control import planner_descriptions
+
+    table = Table("name", "description", box=None)
+    for name, desc in planner_descriptions().items():
+        table.add_row(name, desc)
+    console.print(table)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``safezone`` console script."""
+    args = _parser().parse_args(argv)
+    console = Console(stderr=False)
+    err = Console(stderr=True)
+    try:
+        if args.command == "run":
+            return cmd_run(args, console)
+        if args.command == "scenarios":
+            return cmd_scenarios(console)
+        if args.command == "planners":
+            return cmd_planners(console)
+    except SafezoneError as exc:
+        err.print(f"safezone: error: {exc}", highlight=False, markup=False, soft_wrap=True)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        err.print("safezone: interrupted")
+        return 130
+    return 0  # pragma: no cover
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,175 @@
+"""The planner interface and the one registry that builds planners by name.
+
+A planner is configured by the keyword arguments of its constructor (so the CLI, the
+benchmark and a user's script build the same object from the same configuration), reset
+once per episode, then asked for one :class:`~safezone.types.Decision` per step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from safezone.errors import UnknownNameError
+from safezone.types import Decision, Observation, RobotSpec, StaticMap
+
+FloatArray = NDArray[np.float64]
+
+
+@runtime_checkable
+class Planner(Protocol):
+    """One per-step decision; the planner never sees the simulator."""
+
+    name: str
+
+    def reset(
+        self,
+        goal: ArrayLike,
+        static_map: StaticMap,
+        robot: RobotSpec,
+        dt: float,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        """Start an episode.
+
+        Parameters
+        ----------
+        goal
+            Goal position ``B``, m.
+        static_map
+            What is known of the walls at the start.
+        robot
+            The robot's shape and limits.
+        dt
+            Step length, s.
+        rng
+            The planner's own random generator (for planners that sample).
+        """
+        ...
+
+    def plan(self, obs: Observation) -> Decision:
+        """The velocity command for the next step, with diagnostics."""
+        ...
+
+    def config(self) -> dict[str, Any]:
+        """The constructor's keyword arguments (JSON-able): the planner's configuration."""
+        ...
+
+
+_REGISTRY: dict[str, tuple[Callable[..., Planner], str]] = {}
+
+
+def register(
+    name: str, description: str
+) -> Callable[[Callable[..., Planner]], Callable[..., Planner]]:
+    """Class decorator: register a planner factory under ``name``."""
+
+    def deco(factory: Callable[..., Planner]) -> Callable[..., Planner]:
+        _REGISTRY[name] = (factory, description)
+        return factory
+
+    return deco
+
+
+def planner_names() -> list[str]:
+    """Registered planner names."""
+    _load_builtin()
+    return sorted(_REGISTRY)
+
+
+def planner_descriptions() -> dict[str, str]:
+    """Registered planner name → one-line description."""
+    _load_builtin()
+    return {k: v[1] for k, v in sorted(_REGISTRY.items())}
+
+
+def make_planner(name: str, **kwargs: Any) -> Planner:
+    """Build a registered planner by name with keyword configuration.
+
+    Raises
+    ------
+    UnknownNameError
+        If ``name`` is not registered (the message lists the valid names).
+    safezone.errors.SafezoneError
+        If a keyword is unknown or a value is invalid.
+    """
+    _load_builtin()
+    if name not in _REGISTRY:
+        raise UnknownNameError("planner", name, list(_REGISTRY))
+    factory = _REGISTRY[name][0]
+    try:
+        return factory(**kwargs)
+    except TypeError as exc:
+        from safezone.errors import SafezoneError
+
+        raise SafezoneError(f"planner {name!r}: {exc}") from None
+
+
+def _load_builtin() -> None:
+    # Importing the modules registers their planners.
+    from safezone.control import shortest_path  # noqa: F401
+
+
+def limit_velocity(
+    desired: FloatArray, current: FloatArray, v_max: float, a_max: float, dt: float
+) -> FloatArray:
+    """A velocity near ``desired`` within ``|v| <= v_max`` and ``|v - current| <= a_max·dt``.
+
+    Parameters
+    ----------
+    desired, current
+        Velocities, m/s.
+    v_max
+        Speed limit, m/s.
+    a_max
+        Acceleration limit, m/s² (inf: none).
+    dt
+        Step, s.
+    """
+    v = np.asarray(desired, dtype=float)
+    speed = float(np.hypot(v[0], v[1]))
+    if speed > v_max:
+        v = v * (v_max / speed)
+    if np.isfinite(a_max):
+        dv = v - current
+        n = float(np.hypot(dv[0], dv[1]))
+        lim = a_max * dt
+        if n > lim:
+            v = current + dv * (lim / n)
+        speed = float(np.hypot(v[0], v[1]))
+        if speed > v_max:  # both limits: a point of the speed disc near the reachable disc
+            v = v * (v_max / speed)
+    return v
+
+
+def along_direction(
+    direction: FloatArray, speed: float, current: FloatArray, a_max: float, dt: float
+) -> FloatArray:
+    """Largest velocity ``s·u`` with ``s <= speed`` reachable from ``current`` in one step.
+
+    Used to keep the robot on a straight segment under an acceleration limit. When no
+    velocity along ``u`` is reachable, returns the reachable velocity closest to ``speed·u``.
+    """
+    u = np.asarray(direction, dtype=float)
+    n = float(np.hypot(u[0], u[1]))
+    if n == 0 or speed <= 0:
+        return limit_velocity(np.zeros(2), current, np.inf, a_max, dt)
+    u = u / n
+    if not np.isfinite(a_max):
+        return u * speed
+    r = a_max * dt
+    # |s u - c|^2 <= r^2  <=>  s^2 - 2 s (u.c) + |c|^2 - r^2 <= 0
+    uc = float(u @ current)
+    disc = uc * uc - float(current @ current) + r * r
+    if disc < 0:
+        return limit_velocity(u * speed, current, np.inf, a_max, dt)
+    hi = uc + np.sqrt(disc)
+    lo = uc - np.sqrt(disc)
+    if hi < 0:
+        return limit_velocity(u * speed, current, np.inf, a_max, dt)
+    s = min(speed, hi)
+    s = max(s, lo, 0.0)
+    return u * s

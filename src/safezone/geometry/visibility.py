@@ -1,0 +1,364 @@
+"""Exact Euclidean shortest paths among polygons: a reduced visibility graph.
+
+Written here because no maintained library does it with numpy >= 2 (pyvisgraph is pure
+Python and unmaintained since 2018; extremitypathfinder pins numpy < 2).
+
+Method (standard, e.g. de Berg et al., *Computational Geometry*, ch. 15):
+
+* The free region ``F`` (closed) is the map's box minus the configuration-space obstacles.
+  Nodes are the reflex vertices of ``F`` (convex corners of the obstacles): every shortest
+  path bends only there.
+* An edge joins two nodes when the segment between them lies in ``F`` and is tangent to the
+  boundary at both ends (a *bitangent*); other visible pairs can never be on a shortest path.
+* Visibility is decided exactly by GEOS (``covers`` on the prepared free region). Before it,
+  an exact and cheap rejection test samples points along each candidate segment on a raster
+  of cells that lie wholly inside an obstacle: a sample in such a cell proves the segment
+  blocked. Only segments it cannot reject reach GEOS.
+* Distances from a goal ``B`` to every node come from one Dijkstra (scipy.sparse.csgraph).
+  The length of the shortest path from any point ``x`` is then
+  ``min over nodes v visible from x and tangent there of |x - v| + D(v)`` (or ``|x - B|``
+  when ``B`` is visible). Candidates are tested in increasing order of that sum, so the first
+  visible one is the exact answer and usually only a few segments are tested.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Above this many candidate pairs the raster rejection test is used before GEOS.
+_PREFILTER_MIN_PAIRS = 20_000
+#: Largest number of raster samples processed at once (memory bound).
+_SAMPLES_PER_CHUNK = 4_000_000
+
+
+def _side(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
+    """Cross product (b - a) x (p - a): > 0 when p is left of the line a -> b."""
+    return (b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
+        p[..., 0] - a[..., 0]
+    )
+
+
+@dataclass
+class _Raster:
+    """Cells that lie wholly inside the obstacles (or outside the box), for fast rejection."""
+
+    origin: FloatArray
+    cell: float
+    solid: BoolArray  # (ny, nx)
+
+    def blocked(self, p: FloatArray, q: FloatArray) -> BoolArray:
+        """Whether each segment p[i] -> q[i] provably meets the obstacle interior.
+
+        Coarse to fine: a few samples per segment first, then denser samples only for the
+        segments not yet rejected, down to one sample per cell. In clutter most blocked
+        segments are rejected at the first levels, so the cost is dominated by the few
+        segments that are actually free.
+        """
+        n = len(p)
+        out = np.zeros(n, dtype=bool)
+        if n == 0:
+            return out
+        length = np.linalg.norm(q - p, axis=1)
+        finest = np.ceil(length / self.cell).astype(np.int64) + 1
+        alive = np.arange(n)
+        k = 5
+        while len(alive):
+            kk = np.minimum(finest[alive], k)
+            out[alive] = self._hits(p[alive], q[alive], kk)
+            alive = alive[(~out[alive]) & (finest[alive] > k)]
+            k *= 6
+        return out
+
+    def _hits(self, p: FloatArray, q: FloatArray, k: NDArray[np.int64]) -> BoolArray:
+        """Whether any of k[i] evenly spaced samples of segment i lies in a solid cell."""
+        n = len(p)
+        out = np.zeros(n, dtype=bool)
+        ny, nx = self.solid.shape
+        start = 0
+        while start < n:
+            cum = np.cumsum(k[start : start + _SAMPLES_PER_CHUNK])
+            stop = start + max(1, int(np.searchsorted(cum, _SAMPLES_PER_CHUNK)))
+            kk = k[start:stop]
+            seg = np.repeat(np.arange(start, stop), kk)
+            first = np.repeat(np.cumsum(kk) - kk, kk)
+            frac = (np.arange(len(seg)) - first) / np.maximum(np.repeat(kk, kk) - 1, 1)
+            pts = p[seg] + (q[seg] - p[seg]) * frac[:, None]
+            ix = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
+            iy = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
+            inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+            hit = np.zeros(len(seg), dtype=bool)
+            hit[inside] = self.solid[iy[inside], ix[inside]]
+            out[start:stop] = np.bincount(seg[hit] - start, minlength=stop - start) > 0
+            start = stop
+        return out
+
+
+@dataclass
+class VisibilityGraph:
+    """Reduced visibility graph of a free region, goal-independent.
+
+    Build it with :meth:`from_obstacles`; ask for a goal with :meth:`to_goal`.
+
+    Attributes
+    ----------
+    free
+        The closed free region (prepared shapely geometry), m.
+    nodes
+        ``(N, 2)`` reflex vertices of the free region, m.
+    prev, next
+        ``(N, 2)`` neighbours of each node along its boundary ring, m.
+    edges
+        ``(E, 2)`` node index pairs of the bitangent visible segments.
+    """
+
+    free: shapely.Geometry
+    nodes: FloatArray
+    prev: FloatArray
+    next: FloatArray
+    edges: NDArray[np.int64]
+    raster: _Raster | None = field(default=None, repr=False)
+
+    @classmethod
+    def from_obstacles(
+        cls, obstacles: shapely.Geometry, bounds: tuple[float, float, float, float]
+    ) -> VisibilityGraph:
+        """Build the graph of ``box(bounds) \\ obstacles``.
+
+        Parameters
+        ----------
+        obstacles
+            Configuration-space obstacles (their interior is forbidden), m.
+        bounds
+            ``(xmin, ymin, xmax, ymax)`` of the region the reference point may use, m.
+        """
+        free = shapely.box(*bounds)
+        if not obstacles.is_empty:
+            free = shapely.difference(free, obstacles)
+        free = shapely.orient_polygons(shapely.make_valid(free))
+        free = shapely.simplify(free, 0.0)  # drop collinear vertices, keep the set
+        free = shapely.orient_polygons(free)
+        nodes, prev, nxt = _reflex_vertices(free)
+        shapely.prepare(free)
+        g = cls(free=free, nodes=nodes, prev=prev, next=nxt, edges=np.empty((0, 2), np.int64))
+        n = len(nodes)
+        if n * (n - 1) // 2 >= _PREFILTER_MIN_PAIRS:
+            g.raster = _build_raster(free, bounds)
+        g.edges = g._bitangent_edges()
+        return g
+
+    # ----------------------------------------------------------------------------- queries
+    def contains(self, points: ArrayLike) -> BoolArray:
+        """Whether each point lies in the closed free region."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        return shapely.intersects_xy(self.free, p[:, 0], p[:, 1])
+
+    def visible(self, p: ArrayLike, q: ArrayLike) -> BoolArray:
+        """Exact test: whether each segment ``p[i] -> q[i]`` lies in the closed free region.
+
+        ``p`` or ``q`` may be a single point, broadcast against the other.
+        """
+        pa = np.atleast_2d(np.asarray(p, dtype=float))
+        qa = np.atleast_2d(np.asarray(q, dtype=float))
+        pa, qa = np.broadcast_arrays(pa, qa)
+        out = np.zeros(len(pa), dtype=bool)
+        todo = np.ones(len(pa), dtype=bool)
+        if self.raster is not None and len(pa) > 64:
+            todo &= ~self.raster.blocked(pa, qa)
+        idx = np.flatnonzero(todo)
+        if len(idx):
+            same = np.all(pa[idx] == qa[idx], axis=1)
+            lines = shapely.linestrings(np.stack([pa[idx], qa[idx]], axis=1))
+            ok = np.empty(len(idx), dtype=bool)
+            ok[~same] = shapely.covers(self.free, lines[~same])
+            ok[same] = self.contains(pa[idx][same])
+            out[idx] = ok
+        return out
+
+    def tangent_at_nodes(self, idx: NDArray[np.int64], other: FloatArray) -> BoolArray:
+        """Whether the line node[idx] -- other is tangent to the boundary at node[idx]."""
+        u = self.nodes[idx]
+        s1 = _side(u, other, self.prev[idx])
+        s2 = _side(u, other, self.next[idx])
+        scale = np.maximum(np.abs(u).max(axis=-1, initial=1.0), 1.0) ** 2
+        return s1 * s2 >= -1e-18 * scale
+
+    def to_goal(self, goal: ArrayLike) -> GoalDistances:
+        """Exact shortest-path distances from every node to ``goal`` (m)."""
+        b = np.asarray(goal, dtype=float).reshape(2)
+        n = len(self.nodes)
+        if not self.contains(b)[0]:
+            return GoalDistances(self, b, np.full(n, np.inf), np.full(n, -1, np.int64))
+        cand = np.arange(n)
+        if n:
+            cand = cand[self.tangent_at_nodes(cand, b[None])]
+            cand = cand[self.visible(self.nodes[cand], b)]
+        i = np.concatenate([self.edges[:, 0], self.edges[:, 1], cand, np.full(len(cand), n)])
+        j = np.concatenate([self.edges[:, 1], self.edges[:, 0], np.full(len(cand), n), cand])
+        pts = np.vstack([self.nodes, b[None]])
+        w = np.linalg.norm(pts[i] - pts[j], axis=1)
+        w = np.maximum(w, 1e-300)  # csgraph treats 0 as "no edge"
+        graph = coo_matrix((w, (i, j)), shape=(n + 1, n + 1)).tocsr()
+        dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
+        return GoalDistances(self, b, dist[:n], pred[:n].astype(np.int64))
+
+    # ------------------------------------------------------------------------------- build
+    def _bitangent_edges(self) -> NDArray[np.int64]:
+        n = len(self.nodes)
+        if n < 2:
+            return np.empty((0, 2), np.int64)
+        rows: list[NDArray[np.int64]] = []
+        cols: list[NDArray[np.int64]] = []
+        block = max(1, 2_000_000 // n)
+        for lo in range(0, n - 1, block):
+            i = np.arange(lo, min(lo + block, n - 1))
+            ii, jj = np.nonzero(np.arange(n)[None, :] > i[:, None])
+            ii = i[ii]
+            keep = self.tangent_at_nodes(ii, self.nodes[jj]) & self.tangent_at_nodes(
+                jj, self.nodes[ii]
+            )
+            rows.append(ii[keep])
+            cols.append(jj[keep])
+        ii = np.concatenate(rows)
+        jj = np.concatenate(cols)
+        ok = self.visible(self.nodes[ii], self.nodes[jj])
+        return np.column_stack([ii[ok], jj[ok]])
+
+
+def _reflex_vertices(free: shapely.Geometry) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Reflex vertices of an oriented free region and their ring neighbours."""
+    nodes, prevs, nexts = [], [], []
+    for poly in shapely.get_parts(free):
+        if not isinstance(poly, shapely.Polygon) or poly.is_empty:
+            continue
+        for ring in [poly.exterior, *poly.interiors]:
+            xy = np.asarray(ring.coords)[:-1]
+            if len(xy) < 3:
+                continue
+            prv = np.roll(xy, 1, axis=0)
+            nxt = np.roll(xy, -1, axis=0)
+            # Oriented polygons keep the free region on the left of every ring, so a right
+            # turn (negative cross product) is a reflex vertex of the free region.
+            cross = _side(prv, xy, nxt)
+            m = cross < 0
+            nodes.append(xy[m])
+            prevs.append(prv[m])
+            nexts.append(nxt[m])
+    if not nodes:
+        z = np.empty((0, 2))
+        return z, z, z
+    return np.concatenate(nodes), np.concatenate(prevs), np.concatenate(nexts)
+
+
+def _build_raster(free: shapely.Geometry, bounds: tuple[float, float, float, float]) -> _Raster:
+    """Raster of cells wholly outside the free region (an exact rejection structure)."""
+    xmin, ymin, xmax, ymax = bounds
+    extent = max(xmax - xmin, ymax - ymin)
+    cell = max(extent / 512.0, 1e-6)
+    nx = int(np.ceil((xmax - xmin) / cell))
+    ny = int(np.ceil((ymax - ymin) / cell))
+    cx = xmin + (np.arange(nx) + 0.5) * cell
+    cy = ymin + (np.arange(ny) + 0.5) * cell
+    gx, gy = np.meshgrid(cx, cy)
+    outside = ~shapely.intersects_xy(free, gx.ravel(), gy.ravel())
+    # Distance from cell centres to the boundary, from densified boundary points: the
+    # KD-tree distance overestimates the true one by at most half the sample spacing.
+    step = cell / 4
+    boundary = shapely.segmentize(shapely.boundary(free), step)
+    bpts = shapely.get_coordinates(boundary)
+    solid = np.zeros(gx.size, dtype=bool)
+    idx = np.flatnonzero(outside)
+    if len(idx) and len(bpts):
+        d, _ = cKDTree(bpts).query(np.column_stack([gx.ravel()[idx], gy.ravel()[idx]]))
+        solid[idx[d > cell * np.sqrt(0.5) + step]] = True
+    return _Raster(origin=np.array([xmin, ymin]), cell=cell, solid=solid.reshape(ny, nx))
+
+
+@dataclass
+class GoalDistances:
+    """Exact shortest-path lengths to one goal from anywhere in the free region.
+
+    Attributes
+    ----------
+    graph
+        The visibility graph the distances were computed on.
+    goal
+        The goal point ``B``, m.
+    node_dist
+        Shortest-path length from each node to the goal, m (inf when unreachable).
+    node_pred
+        Next node on the way to the goal (-1: the goal itself or unreachable).
+    """
+
+    graph: VisibilityGraph
+    goal: FloatArray
+    node_dist: FloatArray
+    node_pred: NDArray[np.int64]
+
+    def _first_vertex(self, x: FloatArray) -> tuple[float, int]:
+        """Length of the shortest path from x and its first node (-1: straight to goal)."""
+        g = self.graph
+        if not g.contains(x)[0]:
+            return np.inf, -2
+        if g.visible(x, self.goal)[0]:
+            return float(np.linalg.norm(x - self.goal)), -1
+        finite = np.flatnonzero(np.isfinite(self.node_dist))
+        if len(finite) == 0:
+            return np.inf, -2
+        total = np.linalg.norm(g.nodes[finite] - x, axis=1) + self.node_dist[finite]
+        order = finite[np.argsort(total, kind="stable")]
+        order = order[g.tangent_at_nodes(order, x[None])]
+        start, batch = 0, 8
+        while start < len(order):
+            chunk = order[start : start + batch]
+            vis = g.visible(x, g.nodes[chunk])
+            if vis.any():
+                v = int(chunk[np.argmax(vis)])
+                return float(np.linalg.norm(g.nodes[v] - x) + self.node_dist[v]), v
+            start += batch
+            batch = min(batch * 4, 4096)
+        return np.inf, -2
+
+    def distance(self, points: ArrayLike) -> FloatArray:
+        """Shortest-path length from each point to the goal, m (inf if none or not free).
+
+        Parameters
+        ----------
+        points
+            ``(n, 2)`` or ``(2,)`` query points, m.
+        """
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        out = np.full(len(p), np.inf)
+        free = self.graph.contains(p)
+        idx = np.flatnonzero(free)
+        if len(idx) == 0:
+            return out
+        direct = self.graph.visible(p[idx], self.goal)
+        out[idx[direct]] = np.linalg.norm(p[idx[direct]] - self.goal, axis=1)
+        for i in idx[~direct]:
+            out[i] = self._first_vertex(p[i])[0]
+        return out
+
+    def path(self, start: ArrayLike) -> FloatArray | None:
+        """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None."""
+        x = np.asarray(start, dtype=float).reshape(2)
+        length, v = self._first_vertex(x)
+        if not np.isfinite(length):
+            return None
+        pts = [x]
+        while v >= 0:
+            pts.append(self.graph.nodes[v])
+            v = int(self.node_pred[v])
+            if v == len(self.graph.nodes):
+                break
+        pts.append(self.goal)
+        return np.array(pts)

@@ -1,0 +1,121 @@
+"""Exact Euclidean shortest paths of a translating robot among the static obstacles.
+
+The configuration-space obstacles are the walls (and the map's edge) ⊕ (−R); the visibility
+graph of their complement gives exact geodesics (see :mod:`safezone.geometry.visibility`).
+Graphs are cached per (static map, robot shape, margin), so every episode and every planner
+on the same map shares one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from safezone.geometry.minkowski import configuration_space, convex_pieces
+from safezone.geometry.shapes import disc_vertices
+from safezone.geometry.visibility import GoalDistances, VisibilityGraph
+from safezone.types import StaticMap
+from safezone.world.world import bound_walls
+
+FloatArray = NDArray[np.float64]
+
+_CACHE: OrderedDict[str, GeodesicMap] = OrderedDict()
+_CACHE_SIZE = 8
+
+
+@dataclass
+class GeodesicMap:
+    """Configuration space and visibility graph of one static map for one robot shape.
+
+    Attributes
+    ----------
+    cspace
+        The configuration-space obstacles (walls and edge ⊕ (−R), grown by ``margin``), m.
+    graph
+        The visibility graph of the free region.
+    """
+
+    cspace: shapely.Geometry
+    graph: VisibilityGraph
+    _goals: OrderedDict[tuple[float, float], GoalDistances]
+
+    def to_goal(self, goal: ArrayLike) -> GoalDistances:
+        """Distances to ``goal`` (cached per goal), m."""
+        g = np.asarray(goal, dtype=float).reshape(2)
+        key = (float(g[0]), float(g[1]))
+        hit = self._goals.get(key)
+        if hit is None:
+            hit = self.graph.to_goal(g)
+            self._goals[key] = hit
+            while len(self._goals) > 16:
+                self._goals.popitem(last=False)
+        return hit
+
+    def length(self, start: ArrayLike, goal: ArrayLike) -> float:
+        """Shortest-path length from ``start`` to ``goal``, m (inf when there is none)."""
+        return float(self.to_goal(goal).distance(start)[0])
+
+    def path(self, start: ArrayLike, goal: ArrayLike) -> FloatArray | None:
+        """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None."""
+        return self.to_goal(goal).path(start)
+
+
+def _key(static_map: StaticMap, robot_shape: FloatArray, margin: float) -> str:
+    h = hashlib.sha1()
+    h.update(shapely.to_wkb(static_map.obstacles))
+    h.update(np.asarray(static_map.bounds, dtype=float).tobytes())
+    h.update(np.ascontiguousarray(robot_shape, dtype=float).tobytes())
+    h.update(np.float64(margin).tobytes())
+    return h.hexdigest()
+
+
+def geodesic_map(
+    static_map: StaticMap, robot_shape: FloatArray, margin: float = 0.0
+) -> GeodesicMap:
+    """The (cached) geodesic map of a static map for a robot shape.
+
+    Parameters
+    ----------
+    static_map
+        Known static obstacles and bounds.
+    robot_shape
+        ``(n, 2)`` body-frame robot polygon, m.
+    margin
+        Extra clearance kept from every wall, m (0: the exact configuration space). The
+        robot shape is grown by a disc of this radius before the Minkowski sum.
+    """
+    key = _key(static_map, robot_shape, margin)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    shape = np.asarray(robot_shape, dtype=float)
+    pieces = convex_pieces(shapely.union(static_map.obstacles, bound_walls(static_map.bounds)))
+    if margin > 0:
+        robot_pieces = [shape] if len(convex_pieces(shape)) == 1 else convex_pieces(shape)
+        grown = [
+            np.asarray(
+                shapely.get_coordinates(
+                    shapely.convex_hull(
+                        shapely.multipoints(
+                            (p[:, None, :] + disc_vertices(margin, 8)[None]).reshape(-1, 2)
+                        )
+                    )
+                )[:-1]
+            )
+            for p in robot_pieces
+        ]
+        cspace = shapely.union_all([configuration_space(pieces, g) for g in grown])
+    else:
+        cspace = configuration_space(pieces, shape)
+    graph = VisibilityGraph.from_obstacles(cspace, static_map.bounds)
+    gm = GeodesicMap(cspace=cspace, graph=graph, _goals=OrderedDict())
+    _CACHE[key] = gm
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return gm

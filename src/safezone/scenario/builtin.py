@@ -1,0 +1,162 @@
+"""Built-in scenarios with stable names: YAML files shipped as package data and
+``movingai/<map>`` problems generated from the shipped Moving AI maps."""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib import resources
+
+import numpy as np
+import shapely
+import yaml
+from shapely.ops import nearest_points
+
+from safezone.errors import ScenarioError, UnknownNameError
+from safezone.geometry.minkowski import configuration_space
+from safezone.geometry.shapes import disc_vertices
+from safezone.scenario.loader import spec_from_mapping
+from safezone.scenario.movingai import GridMap, ScenLine, builtin_map_names, load_builtin
+from safezone.scenario.scenario import Scenario, build_scenario
+
+#: Defaults of ``movingai/<map>`` scenarios (issue: cell 0.5 m, disc robot of radius 0.3 m).
+MOVINGAI_CELL = 0.5
+MOVINGAI_ROBOT_RADIUS = 0.3
+#: Start and goal are moved at most this far (m) to clear the walls for the robot's shape.
+MOVINGAI_MAX_SNAP = 0.5 * MOVINGAI_CELL
+_SNAP_MARGIN = 0.05
+
+
+def _yaml_root():  # type: ignore[no-untyped-def]
+    return resources.files("safezone") / "data" / "scenarios"
+
+
+def yaml_builtin_names() -> list[str]:
+    """Names of the YAML scenarios shipped as package data."""
+    return sorted(
+        p.name.removesuffix(".yaml") for p in _yaml_root().iterdir() if p.name.endswith(".yaml")
+    )
+
+
+def builtin_names() -> list[str]:
+    """Every built-in scenario name."""
+    return yaml_builtin_names() + [f"movingai/{m}" for m in builtin_map_names()]
+
+
+def builtin_descriptions() -> dict[str, str]:
+    """Built-in name → one-line description."""
+    out = {}
+    for n in yaml_builtin_names():
+        data = yaml.safe_load((_yaml_root() / f"{n}.yaml").read_text())
+        out[n] = (
+            str(data.get("description", "")).strip().splitlines()[0]
+            if data.get("description")
+            else ""
+        )
+    for m in builtin_map_names():
+        out[f"movingai/{m}"] = (
+            f"Moving AI map {m} (cell {MOVINGAI_CELL} m), problems from its .scen"
+        )
+    return out
+
+
+@cache
+def _movingai_free(name: str) -> tuple[GridMap, list[ScenLine], shapely.Geometry]:
+    grid, lines = load_builtin(name)
+    r = grid.rectangles(MOVINGAI_CELL)
+    pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in r]
+    cspace = configuration_space(pieces, disc_vertices(MOVINGAI_ROBOT_RADIUS, 16))
+    free = shapely.box(*grid.bounds(MOVINGAI_CELL)).buffer(
+        -MOVINGAI_ROBOT_RADIUS * 1.05, join_style="mitre"
+    )
+    free = shapely.difference(free, cspace)
+    shapely.prepare(free)
+    return grid, lines, free
+
+
+def _snap(free: shapely.Geometry, p: np.ndarray) -> np.ndarray | None:
+    """The nearest point at least a small margin inside the free region, within reach."""
+    pt = shapely.Point(p)
+    local = shapely.intersection(free, shapely.box(*(p - 1.0), *(p + 1.0)))
+    inner = local.buffer(-_SNAP_MARGIN)
+    if inner.is_empty:
+        return None
+    if inner.contains(pt):
+        return p
+    q = nearest_points(inner, pt)[0]
+    q = np.array([q.x, q.y])
+    return q if np.linalg.norm(q - p) <= MOVINGAI_MAX_SNAP else None
+
+
+def _movingai_problem(name: str, index: int | None) -> tuple[int, np.ndarray, np.ndarray]:
+    grid, lines, free = _movingai_free(name)
+    if not lines:
+        raise ScenarioError("this map has no scenario file", source=f"movingai/{name}")
+
+    def attempt(i: int) -> tuple[np.ndarray, np.ndarray] | None:
+        ln = lines[i]
+        s = _snap(free, np.array(grid.cell_centre(*ln.start, MOVINGAI_CELL)))
+        g = _snap(free, np.array(grid.cell_centre(*ln.goal, MOVINGAI_CELL)))
+        if s is None or g is None:
+            return None
+        for part in shapely.get_parts(free):
+            if part.covers(shapely.Point(s)):
+                return (s, g) if part.covers(shapely.Point(g)) else None
+        return None
+
+    if index is not None:
+        if not 0 <= index < len(lines):
+            raise ScenarioError(
+                f"scenario line {index} out of range 0..{len(lines) - 1}", source=f"movingai/{name}"
+            )
+        got = attempt(index)
+        if got is None:
+            raise ScenarioError(
+                f"problem {index} cannot be solved by a disc robot of radius "
+                f"{MOVINGAI_ROBOT_RADIUS} m (start or goal too close to a wall, or no passage "
+                "wide enough); try another --scen-line",
+                source=f"movingai/{name}",
+            )
+        return index, *got
+    # Default: the first solvable problem from three quarters of the file (a long one).
+    order = list(range(3 * len(lines) // 4, -1, -1)) + list(
+        range(3 * len(lines) // 4 + 1, len(lines))
+    )
+    for i in order:
+        got = attempt(i)
+        if got is not None:
+            return i, *got
+    raise ScenarioError(
+        "no problem of this map is solvable by the robot", source=f"movingai/{name}"
+    )
+
+
+def load_builtin_scenario(name: str, scen_line: int | None = None) -> Scenario:
+    """Build a built-in scenario by name."""
+    if name.startswith("movingai/"):
+        map_name = name.split("/", 1)[1]
+        if map_name not in builtin_map_names():
+            raise UnknownNameError("scenario", name, builtin_names())
+        index, start, goal = _movingai_problem(map_name, scen_line)
+        data = {
+            "name": f"{name}#{index}",
+            "description": f"Moving AI {map_name}, problem {index}",
+            "dt": 0.25,
+            "time_limit": 600.0,
+            "map": {"movingai": map_name, "cell_size": MOVINGAI_CELL},
+            "robot": {
+                "shape": {"type": "disc", "radius": MOVINGAI_ROBOT_RADIUS},
+                "start": start.tolist(),
+                "goal": goal.tolist(),
+                "v_max": 1.0,
+                "goal_tolerance": 0.1,
+            },
+        }
+        spec = spec_from_mapping(data, name)
+        return build_scenario(spec, source=name)
+    if scen_line is not None:
+        raise ScenarioError("--scen-line applies only to movingai/<map> scenarios", source=name)
+    if name not in yaml_builtin_names():
+        raise UnknownNameError("scenario", name, builtin_names())
+    text = (_yaml_root() / f"{name}.yaml").read_text()
+    spec = spec_from_mapping(yaml.safe_load(text), name)
+    return build_scenario(spec, source=name)

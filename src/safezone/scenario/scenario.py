@@ -1,0 +1,202 @@
+"""A scenario ready to simulate, built from a validated :class:`ScenarioSpec`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from safezone.errors import ScenarioError
+from safezone.geometry.shapes import centroid
+from safezone.scenario.movingai import GridMap, load_builtin, read_map
+from safezone.scenario.schema import (
+    ConstantVelocityMotion,
+    DoorMotion,
+    PolygonShape,
+    RandomMotion,
+    ScenarioSpec,
+    StaticMotion,
+    WaypointsMotion,
+    shape_vertices,
+)
+from safezone.types import RobotSpec
+from safezone.world.motion import ConstantVelocity, Door, MotionModel, RandomMover, Waypoints
+from safezone.world.world import World, WorldObject
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Scenario:
+    """Everything needed to run an episode.
+
+    Attributes
+    ----------
+    name
+        Scenario name.
+    source
+        Where it came from (file path or built-in name).
+    dt
+        Step length, s.
+    time_limit
+        Episode time limit, s.
+    robot
+        Robot shape and limits.
+    start, goal
+        Robot start and goal positions, m.
+    goal_tolerance
+        Success radius around the goal, m.
+    world
+        Static map and moving objects.
+    initial_positions
+        ``(N, 2)`` positions of the moving objects at time 0, m.
+    grid
+        The Moving AI grid behind the static map, if any, and its cell size (m).
+    """
+
+    name: str
+    source: str
+    dt: float
+    time_limit: float
+    robot: RobotSpec
+    start: FloatArray
+    goal: FloatArray
+    goal_tolerance: float
+    world: World
+    initial_positions: FloatArray
+    description: str = ""
+    grid: GridMap | None = None
+    cell_size: float = 0.5
+    spec: ScenarioSpec | None = field(default=None, repr=False)
+
+    @property
+    def max_steps(self) -> int:
+        """Number of steps before a timeout."""
+        return int(np.ceil(self.time_limit / self.dt - 1e-9))
+
+
+def _motion(m: object) -> MotionModel:
+    if isinstance(m, ConstantVelocityMotion):
+        return ConstantVelocity(velocity=m.velocity)
+    if isinstance(m, WaypointsMotion):
+        return Waypoints(points=tuple(m.points), speed=m.speed, back_and_forth=m.back_and_forth)
+    if isinstance(m, DoorMotion):
+        return Door(
+            open_offset=m.open_offset,
+            closed_time=m.closed_time,
+            open_time=m.open_time,
+            speed=m.speed,
+            phase=m.phase,
+        )
+    if isinstance(m, RandomMotion):
+        return RandomMover(
+            speed=m.speed,
+            heading=m.heading,
+            sigma_v=m.sigma_v,
+            sigma_d=m.sigma_d,
+            p_stop=m.p_stop,
+            stop_steps=m.stop_steps,
+        )
+    raise TypeError(f"unknown motion {m!r}")  # pragma: no cover - schema forbids it
+
+
+def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None) -> Scenario:
+    """Turn a validated spec into a :class:`Scenario`, checking what the schema cannot.
+
+    Raises
+    ------
+    ScenarioError
+        If a map file cannot be read, the start or goal lies outside the map, or the robot
+        overlaps a wall or an object at its start. The message names the field.
+    """
+    grid: GridMap | None = None
+    static_parts: list[shapely.Geometry] = []
+    cell = 0.5
+    if spec.map is not None:
+        cell = spec.map.cell_size
+        if spec.map.movingai is not None:
+            try:
+                grid, _ = load_builtin(spec.map.movingai)
+            except KeyError as exc:
+                raise ScenarioError(str(exc), source=source, field="map.movingai") from None
+        else:
+            path = Path(spec.map.file or "")
+            if not path.is_absolute() and base_dir is not None:
+                path = base_dir / path
+            grid = read_map(path)
+        static_parts.append(grid.polygons(cell))
+    bounds = spec.bounds if spec.bounds is not None else grid.bounds(cell)  # type: ignore[union-attr]
+
+    objects: list[WorldObject] = []
+    positions: list[FloatArray] = []
+    for i, ob in enumerate(spec.objects):
+        verts = shape_vertices(ob.shape)
+        if isinstance(ob.shape, PolygonShape):
+            c = centroid(verts)
+            body = verts - c
+            pos = c if ob.position is None else np.asarray(ob.position, dtype=float)
+        else:
+            body = verts
+            pos = np.asarray(ob.position if ob.position is not None else (0.0, 0.0), dtype=float)
+        if isinstance(ob.motion, StaticMotion):
+            static_parts.append(shapely.Polygon(body + pos))
+            continue
+        model = _motion(ob.motion)
+        wo = WorldObject(id=len(objects), name=ob.name or f"object{i}", shape=body, model=model)
+        objects.append(wo)
+        positions.append(model.initial(pos).position)
+    static = shapely.union_all(static_parts) if static_parts else shapely.Polygon()
+    world = World(bounds=tuple(float(b) for b in bounds), static=static, objects=objects)  # type: ignore[arg-type]
+
+    r = spec.robot
+    robot = RobotSpec(
+        shape=shape_vertices(r.shape)
+        - (centroid(shape_vertices(r.shape)) if isinstance(r.shape, PolygonShape) else 0.0),
+        v_max=r.v_max,
+        a_max=float("inf") if r.a_max is None else r.a_max,
+    )
+    start = np.asarray(r.start, dtype=float)
+    goal = np.asarray(r.goal, dtype=float)
+    xmin, ymin, xmax, ymax = world.bounds
+    for name, p in (("robot.start", start), ("robot.goal", goal)):
+        if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
+            raise ScenarioError(
+                f"{tuple(p.tolist())} lies outside the map bounds {world.bounds}",
+                source=source,
+                field=name,
+            )
+    robot_at = {n: shapely.Polygon(robot.shape + p) for n, p in (("start", start), ("goal", goal))}
+    for n, poly in robot_at.items():
+        if shapely.relate_pattern(world.walls, poly, "T********"):
+            raise ScenarioError(
+                f"the robot at {tuple(np.round(start if n == 'start' else goal, 6).tolist())} "
+                "overlaps a wall or the map's edge",
+                source=source,
+                field=f"robot.{n}",
+            )
+    for o, p in zip(objects, positions, strict=True):
+        if shapely.relate_pattern(world.shape_at(o, p), robot_at["start"], "T********"):
+            raise ScenarioError(
+                f"the robot at its start overlaps object {o.name!r} at time 0",
+                source=source,
+                field="robot.start",
+            )
+    return Scenario(
+        name=spec.name,
+        source=source,
+        dt=spec.dt,
+        time_limit=spec.time_limit,
+        robot=robot,
+        start=start,
+        goal=goal,
+        goal_tolerance=r.goal_tolerance,
+        world=world,
+        initial_positions=np.array(positions).reshape(-1, 2),
+        description=spec.description,
+        grid=grid,
+        cell_size=cell,
+        spec=spec,
+    )

@@ -1,0 +1,204 @@
+"""The scenario file schema (pydantic 2). Documented for users in ``docs/scenarios.md``.
+
+Units: metres, seconds, radians. Every model forbids unknown keys, so that a typo in a
+field name is reported instead of silently ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from safezone.errors import GeometryError
+from safezone.geometry.shapes import MAX_COORDINATE, validate_vertices
+
+Finite = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False, le=MAX_COORDINATE)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False, le=MAX_COORDINATE)]
+Point = tuple[Finite, Finite]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class DiscShape(_Model):
+    """A disc of ``radius`` m, as a regular polygon of ``resolution`` vertices around it."""
+
+    type: Literal["disc"]
+    radius: Positive
+    resolution: Annotated[int, Field(ge=3, le=1024)] = 16
+
+
+class RectangleShape(_Model):
+    """An axis-aligned ``width`` × ``height`` m rectangle centred on the position."""
+
+    type: Literal["rectangle"]
+    width: Positive
+    height: Positive
+
+
+class PolygonShape(_Model):
+    """A simple polygon (non-convex allowed): ``vertices`` as ``[x, y]`` pairs, m."""
+
+    type: Literal["polygon"]
+    vertices: list[Point]
+
+    @field_validator("vertices")
+    @classmethod
+    def _simple(cls, v: list[Point]) -> list[Point]:
+        try:
+            validate_vertices(v)
+        except GeometryError as exc:
+            raise ValueError(str(exc)) from None
+        return v
+
+
+Shape = Annotated[DiscShape | RectangleShape | PolygonShape, Field(discriminator="type")]
+
+
+class StaticMotion(_Model):
+    """Never moves (a wall, furniture): part of the static map."""
+
+    type: Literal["static"]
+
+
+class ConstantVelocityMotion(_Model):
+    """Constant ``velocity`` [vx, vy], m/s."""
+
+    type: Literal["constant_velocity"]
+    velocity: Point
+
+
+class WaypointsMotion(_Model):
+    """Along ``points`` at ``speed`` m/s: a loop, or back and forth."""
+
+    type: Literal["waypoints"]
+    points: Annotated[list[Point], Field(min_length=2)]
+    speed: Positive
+    back_and_forth: bool = False
+
+
+class DoorMotion(_Model):
+    """A sliding door: closed, slides by ``open_offset`` m, open, slides back; periodic."""
+
+    type: Literal["door"]
+    open_offset: Point
+    closed_time: NonNegative = 5.0
+    open_time: NonNegative = 5.0
+    speed: Positive = 0.5
+    phase: NonNegative = 0.0
+
+    @field_validator("open_offset")
+    @classmethod
+    def _nonzero(cls, v: Point) -> Point:
+        if math.hypot(*v) == 0:
+            raise ValueError("open_offset must not be zero")
+        return v
+
+
+class RandomMotion(_Model):
+    """The paper's random mover: truncated-normal speed and heading errors."""
+
+    type: Literal["random"]
+    speed: NonNegative = 1.0
+    heading: Finite = 0.0
+    sigma_v: NonNegative = 0.1
+    sigma_d: NonNegative = 0.3
+    p_stop: Annotated[float, Field(ge=0, le=1)] = 0.0
+    stop_steps: Annotated[int, Field(ge=1, le=10_000)] = 4
+
+
+Motion = Annotated[
+    StaticMotion | ConstantVelocityMotion | WaypointsMotion | DoorMotion | RandomMotion,
+    Field(discriminator="type"),
+]
+
+
+class ObjectSpec(_Model):
+    """One object: a shape, where it is, and how it moves.
+
+    Without ``position``, a polygon's vertices are world coordinates. With it, the shape is
+    centred (area centroid) on ``position``.
+    """
+
+    name: str | None = None
+    shape: Shape
+    position: Point | None = None
+    motion: Motion = StaticMotion(type="static")
+
+    @model_validator(mode="after")
+    def _placed(self) -> ObjectSpec:
+        if self.position is None and not isinstance(self.shape, PolygonShape):
+            if not isinstance(self.motion, WaypointsMotion):
+                raise ValueError(f"a {self.shape.type} needs a position")
+        return self
+
+
+class RobotSpecModel(_Model):
+    """The robot: shape, start, goal and limits."""
+
+    shape: Shape = DiscShape(type="disc", radius=0.3)
+    start: Point
+    goal: Point
+    v_max: Positive = 1.0
+    a_max: Positive | None = None
+    goal_tolerance: NonNegative = 0.1
+
+
+class MapSpec(_Model):
+    """A Moving AI ``.map`` grid as the static map: a shipped ``movingai`` name or a ``file``."""
+
+    movingai: str | None = None
+    file: str | None = None
+    cell_size: Positive = 0.5
+
+    @model_validator(mode="after")
+    def _one(self) -> MapSpec:
+        if (self.movingai is None) == (self.file is None):
+            raise ValueError("give exactly one of 'movingai' (a shipped map) or 'file'")
+        return self
+
+
+class ScenarioSpec(_Model):
+    """A whole scenario file."""
+
+    name: str = "scenario"
+    description: str = ""
+    dt: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 0.25
+    time_limit: Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)] = 60.0
+    bounds: tuple[Finite, Finite, Finite, Finite] | None = None
+    map: MapSpec | None = None
+    robot: RobotSpecModel
+    objects: list[ObjectSpec] = []
+
+    @field_validator("bounds")
+    @classmethod
+    def _ordered(
+        cls, v: tuple[float, float, float, float] | None
+    ) -> tuple[float, float, float, float] | None:
+        if v is not None and not (v[0] < v[2] and v[1] < v[3]):
+            raise ValueError(
+                "bounds must be [xmin, ymin, xmax, ymax] with xmin < xmax, ymin < ymax"
+            )
+        return v
+
+    @model_validator(mode="after")
+    def _has_bounds(self) -> ScenarioSpec:
+        if self.bounds is None and self.map is None:
+            raise ValueError("give 'bounds' or a 'map'")
+        return self
+
+
+def shape_vertices(shape: DiscShape | RectangleShape | PolygonShape) -> np.ndarray:
+    """Vertices (m) of a shape spec; polygons as given (world or body frame)."""
+    from safezone.geometry.shapes import disc_vertices, rectangle_vertices
+
+    if isinstance(shape, DiscShape):
+        return disc_vertices(shape.radius, shape.resolution)
+    if isinstance(shape, RectangleShape):
+        return rectangle_vertices(shape.width, shape.height)
+    return validate_vertices(shape.vertices)

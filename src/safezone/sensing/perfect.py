@@ -1,0 +1,55 @@
+"""Perfect perception: the true shapes and observed states of every object, never their
+future. Benchmarks record when it is used (``perception = "perfect"``)."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+from numpy.typing import NDArray
+
+from safezone.types import Observation, RobotState, StaticMap, TrackedObject
+from safezone.world.motion import MotionState
+from safezone.world.world import World
+
+FloatArray = NDArray[np.float64]
+
+
+class PerfectPerception:
+    """Hands the planner the true shapes, positions, last-step velocities and kinds.
+
+    Parameters
+    ----------
+    world
+        The simulated world (read-only here).
+    history
+        Number of past positions kept per object (the paper's ``H``).
+    """
+
+    name = "perfect"
+
+    def __init__(self, world: World, history: int = 8):
+        self.world = world
+        self.history = history
+        self._hist: list[deque[FloatArray]] = [deque(maxlen=history) for _ in world.objects]
+        self._static_map: StaticMap = world.static_map()
+
+    def observe(
+        self, t: float, robot: RobotState, states: list[MotionState], dt: float
+    ) -> Observation:
+        """The observation at time ``t`` (s) from the objects' current states."""
+        objs = []
+        for o, s, h in zip(self.world.objects, states, self._hist, strict=True):
+            h.append(s.position.copy())
+            vel = s.speed * np.array([np.cos(s.heading), np.sin(s.heading)])
+            objs.append(
+                TrackedObject(
+                    id=o.id,
+                    shape=o.shape,
+                    position=s.position.copy(),
+                    velocity=vel,
+                    kind=o.kind,
+                    history=np.array(h),
+                )
+            )
+        return Observation(time=t, robot=robot, objects=tuple(objs), static_map=self._static_map)

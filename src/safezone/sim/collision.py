@@ -1,0 +1,102 @@
+"""Continuous (swept) collision tests between translating polygons.
+
+Over one step every body translates linearly. In the frame of an object, the robot then
+translates by the *relative* displacement, so the robot collides with the object during the
+step exactly when the region the robot sweeps along that relative displacement meets the
+object's shape (at its position at the start of the step). A fast thin object therefore
+cannot tunnel through the robot between two step ends.
+
+Collision means the interiors intersect (DE-9IM ``T********``): touching is not a collision,
+so a robot may pass as close as exactly zero clearance (the paper's "no bounding boxes").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from safezone.geometry.minkowski import swept_pieces
+
+FloatArray = NDArray[np.float64]
+
+_INTERIORS = "T********"
+
+
+def swept_region(
+    pieces: Sequence[FloatArray], start: FloatArray, displacement: FloatArray
+) -> shapely.Geometry:
+    """Region swept by a shape (convex ``pieces`` around the origin) placed at ``start``
+    and translated by ``displacement`` (m)."""
+    hulls = swept_pieces([p + start for p in pieces], displacement)
+    return hulls[0] if len(hulls) == 1 else shapely.union_all(hulls)
+
+
+def overlaps(a: shapely.Geometry, b: shapely.Geometry | NDArray[np.object_]) -> NDArray[np.bool_]:
+    """Whether interiors intersect (vectorised over ``b``)."""
+    return np.asarray(shapely.relate_pattern(a, b, _INTERIORS))
+
+
+def first_contact(
+    robot_pieces: Sequence[FloatArray],
+    p0: FloatArray,
+    d_robot: FloatArray,
+    obstacle: shapely.Geometry,
+    d_obstacle: FloatArray,
+    iterations: int = 30,
+) -> float | None:
+    """Fraction of the step in [0, 1] at which the robot first overlaps an obstacle.
+
+    Parameters
+    ----------
+    robot_pieces
+        Convex pieces of the robot around its reference point, m.
+    p0
+        Robot position at the start of the step, m.
+    d_robot, d_obstacle
+        Displacements of the robot and the obstacle over the step, m.
+    obstacle
+        The obstacle's shape at the start of the step, m.
+    iterations
+        Bisection steps on the time of contact.
+
+    Returns
+    -------
+    float or None
+        None when they do not collide during the step.
+    """
+    rel = np.asarray(d_robot, dtype=float) - np.asarray(d_obstacle, dtype=float)
+    if not overlaps(obstacle, swept_region(robot_pieces, p0, rel)):
+        return None
+    lo, hi = 0.0, 1.0
+    if overlaps(obstacle, swept_region(robot_pieces, p0, rel * 0.0)):
+        return 0.0
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if overlaps(obstacle, swept_region(robot_pieces, p0, rel * mid)):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def goal_reached_fraction(
+    p0: FloatArray, p1: FloatArray, goal: FloatArray, tol: float
+) -> float | None:
+    """First fraction of the step at which the segment p0 → p1 comes within ``tol`` of goal."""
+    d = p1 - p0
+    f = p0 - goal
+    if float(f @ f) <= tol * tol:
+        return 0.0
+    a = float(d @ d)
+    if a == 0.0:
+        return None
+    b = 2.0 * float(f @ d)
+    c = float(f @ f) - tol * tol
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return None
+    s = (-b - np.sqrt(disc)) / (2 * a)
+    return float(s) if 0.0 <= s <= 1.0 else None

@@ -1,0 +1,125 @@
+"""The record of one episode: every step's true states, decision and planning time."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from safezone.scenario.scenario import Scenario
+
+FloatArray = NDArray[np.float64]
+
+
+class Outcome(StrEnum):
+    """How an episode ended."""
+
+    SUCCESS = "success"
+    COLLISION = "collision"
+    TIMEOUT = "timeout"
+
+
+@dataclass
+class Episode:
+    """Everything that happened in one episode.
+
+    Arrays are indexed by step boundary ``k = 0..T`` (positions) or by step ``k = 0..T-1``
+    (decisions). Positions are m, velocities m/s, times s, planning times ms.
+
+    Attributes
+    ----------
+    end_time
+        Time the episode ended, s: the exact instant of arrival or first contact inside the
+        last step, or the time limit.
+    collided_with
+        Name of what the robot hit (an object's name or ``"wall"``), if anything.
+    """
+
+    scenario: Scenario
+    planner: str
+    planner_config: dict[str, Any]
+    seed: int
+    perception: str
+    times: FloatArray
+    robot_positions: FloatArray
+    robot_velocities: FloatArray
+    object_positions: FloatArray
+    commands: FloatArray
+    targets: FloatArray
+    modes: list[str]
+    plan_ms: FloatArray
+    outcome: Outcome
+    end_time: float
+    collided_with: str | None = None
+    infos: list[dict[str, Any]] = field(default_factory=list)
+    decisions: list[Any] = field(default_factory=list, repr=False)
+
+    @property
+    def steps(self) -> int:
+        """Number of steps taken."""
+        return len(self.commands)
+
+    def end_position(self) -> FloatArray:
+        """Robot position at ``end_time`` (interpolated inside the last step), m."""
+        if self.steps == 0:
+            return self.robot_positions[0]
+        t0 = self.times[-2]
+        dt = self.times[-1] - t0
+        f = 1.0 if dt <= 0 else (self.end_time - t0) / dt
+        return self.robot_positions[-2] + f * (self.robot_positions[-1] - self.robot_positions[-2])
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-able record of every step (``episode.json``)."""
+        w = self.scenario.world
+        return {
+            "scenario": self.scenario.name,
+            "planner": self.planner,
+            "planner_config": self.planner_config,
+            "seed": self.seed,
+            "perception": self.perception,
+            "dt": self.scenario.dt,
+            "outcome": str(self.outcome),
+            "end_time": self.end_time,
+            "collided_with": self.collided_with,
+            "robot": {
+                "shape": self.scenario.robot.shape.tolist(),
+                "v_max": self.scenario.robot.v_max,
+                "a_max": None
+                if not np.isfinite(self.scenario.robot.a_max)
+                else self.scenario.robot.a_max,
+                "start": self.scenario.start.tolist(),
+                "goal": self.scenario.goal.tolist(),
+                "goal_tolerance": self.scenario.goal_tolerance,
+            },
+            "bounds": list(w.bounds),
+            "objects": [
+                {"id": o.id, "name": o.name, "kind": str(o.kind), "shape": o.shape.tolist()}
+                for o in w.objects
+            ],
+            "steps": [
+                {
+                    "k": k,
+                    "t": float(self.times[k]),
+                    "robot": self.robot_positions[k].tolist(),
+                    "velocity": self.robot_velocities[k].tolist(),
+                    "objects": self.object_positions[k].tolist(),
+                    **(
+                        {
+                            "command": self.commands[k].tolist(),
+                            "mode": self.modes[k],
+                            "target": None
+                            if np.isnan(self.targets[k]).any()
+                            else self.targets[k].tolist(),
+                            "plan_ms": float(self.plan_ms[k]),
+                            "info": self.infos[k] if k < len(self.infos) else {},
+                        }
+                        if k < self.steps
+                        else {}
+                    ),
+                }
+                for k in range(len(self.times))
+            ],
+        }

@@ -1,0 +1,184 @@
+"""The episode loop.
+
+Each step, in this order (one-way data flow): the world's true state → perception →
+observation → planner → command (clipped to the robot's limits) → robot and objects move
+for ``dt`` → swept collision and goal tests over the step → record.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+
+from safezone.control.base import Planner, limit_velocity
+from safezone.geometry.minkowski import convex_pieces
+from safezone.scenario.scenario import Scenario
+from safezone.sensing.perfect import PerfectPerception
+from safezone.sim.collision import first_contact, goal_reached_fraction, overlaps, swept_region
+from safezone.sim.episode import Episode, Outcome
+from safezone.types import RobotState
+
+ProgressCallback = Callable[[int, int], None]
+
+
+class Simulator:
+    """Runs one scenario with one planner.
+
+    Parameters
+    ----------
+    scenario
+        The scenario.
+    planner
+        A planner (see :mod:`safezone.control`).
+    seed
+        Seed of the episode: the world and the planner draw from independent streams
+        spawned from it, so the same seed gives the same episode bit for bit.
+    perception
+        ``"perfect"`` (true shapes and states).
+    keep_decisions
+        Keep every :class:`~safezone.types.Decision` (zones, paths) for plots.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        planner: Planner,
+        seed: int = 0,
+        perception: str = "perfect",
+        keep_decisions: bool = False,
+    ):
+        if perception != "perfect":
+            from safezone.errors import SafezoneError
+
+            raise SafezoneError(f"unknown perception {perception!r}; valid: perfect")
+        self.scenario = scenario
+        self.planner = planner
+        self.seed = int(seed)
+        self.perception = perception
+        self.keep_decisions = keep_decisions
+        self._robot_pieces = convex_pieces(scenario.robot.shape)
+
+    def run(self, progress: ProgressCallback | None = None) -> Episode:
+        """Simulate until success, collision or the time limit."""
+        sc = self.scenario
+        world = sc.world
+        dt = sc.dt
+        world_ss, planner_ss = np.random.SeedSequence(self.seed).spawn(2)
+        world_rng = np.random.default_rng(world_ss)
+        planner_rng = np.random.default_rng(planner_ss)
+        sensor = PerfectPerception(world)
+        states = world.initial_states(sc.initial_positions)
+        self.planner.reset(sc.goal, sensor._static_map, sc.robot, dt, planner_rng)
+
+        p = sc.start.copy()
+        v = np.zeros(2)
+        times = [0.0]
+        rpos = [p.copy()]
+        rvel = [v.copy()]
+        opos = [np.array([s.position for s in states]).reshape(-1, 2)]
+        cmds, targets, modes, plan_ms, infos, decisions = [], [], [], [], [], []
+        outcome = Outcome.TIMEOUT
+        end_time = sc.max_steps * dt
+        hit: str | None = None
+        n_steps = sc.max_steps
+
+        # A robot that starts at the goal has succeeded at once.
+        if goal_reached_fraction(p, p, sc.goal, sc.goal_tolerance) is not None:
+            n_steps, outcome, end_time = 0, Outcome.SUCCESS, 0.0
+
+        for k in range(n_steps):
+            t = k * dt
+            obs = sensor.observe(t, RobotState(position=p.copy(), velocity=v.copy()), states, dt)
+            t0 = time.perf_counter()
+            dec = self.planner.plan(obs)
+            ms = (time.perf_counter() - t0) * 1e3
+            cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
+            if not np.all(np.isfinite(cmd)):
+                cmd = np.zeros(2)
+            v_new = limit_velocity(cmd, v, sc.robot.v_max, sc.robot.a_max, dt)
+            p_new = p + v_new * dt
+            new_states = world.step(states, t, dt, world_rng)
+
+            f_hit, hit = self._contact(p, p_new - p, states, new_states)
+            f_goal = goal_reached_fraction(p, p_new, sc.goal, sc.goal_tolerance)
+
+            cmds.append(cmd)
+            targets.append(
+                np.full(2, np.nan) if dec.target is None else np.asarray(dec.target, float)
+            )
+            modes.append(str(dec.mode))
+            plan_ms.append(ms)
+            infos.append(dict(dec.info))
+            if self.keep_decisions:
+                decisions.append(dec)
+            p, v, states = p_new, v_new, new_states
+            times.append((k + 1) * dt)
+            rpos.append(p.copy())
+            rvel.append(v.copy())
+            opos.append(np.array([s.position for s in states]).reshape(-1, 2))
+            if progress is not None:
+                progress(k + 1, sc.max_steps)
+            if f_hit is not None and (f_goal is None or f_hit <= f_goal):
+                outcome, end_time = Outcome.COLLISION, t + f_hit * dt
+                break
+            if f_goal is not None:
+                outcome, end_time, hit = Outcome.SUCCESS, t + f_goal * dt, None
+                break
+            hit = None
+
+        return Episode(
+            scenario=sc,
+            planner=self.planner.name,
+            planner_config=self.planner.config(),
+            seed=self.seed,
+            perception=self.perception,
+            times=np.array(times),
+            robot_positions=np.array(rpos),
+            robot_velocities=np.array(rvel),
+            object_positions=np.array(opos),
+            commands=np.array(cmds).reshape(-1, 2),
+            targets=np.array(targets).reshape(-1, 2),
+            modes=modes,
+            plan_ms=np.array(plan_ms),
+            outcome=outcome,
+            end_time=float(end_time),
+            collided_with=hit,
+            infos=infos,
+            decisions=decisions,
+        )
+
+    def _contact(self, p0, d_robot, states, new_states):  # type: ignore[no-untyped-def]
+        """Earliest contact fraction in the step and what was hit, or (None, None)."""
+        world = self.scenario.world
+        best: tuple[float | None, str | None] = (None, None)
+        swept = swept_region(self._robot_pieces, p0, d_robot)
+        if overlaps(world.walls, swept):
+            f = first_contact(self._robot_pieces, p0, d_robot, world.walls, np.zeros(2))
+            if f is not None:
+                best = (f, "wall")
+        if world.objects:
+            q0 = np.array([s.position for s in states])
+            q1 = np.array([s.position for s in new_states])
+            # Broad phase: objects whose swept hull can reach the robot's swept region.
+            reach = shapely.buffer(swept, float(np.linalg.norm(q1 - q0, axis=1).max()) + 1e-9)
+            shapes = [world.shape_at(o, q) for o, q in zip(world.objects, q0, strict=True)]
+            near = np.flatnonzero(shapely.intersects(reach, np.array(shapes, dtype=object)))
+            for i in near:
+                f = first_contact(self._robot_pieces, p0, d_robot, shapes[i], q1[i] - q0[i])
+                if f is not None and (best[0] is None or f < best[0]):
+                    best = (f, world.objects[i].name)
+        return best
+
+
+def run_episode(
+    scenario: Scenario,
+    planner: Planner,
+    seed: int = 0,
+    keep_decisions: bool = False,
+    progress: ProgressCallback | None = None,
+) -> Episode:
+    """Run one episode (see :class:`Simulator`)."""
+    return Simulator(scenario, planner, seed=seed, keep_decisions=keep_decisions).run(progress)

@@ -1,0 +1,149 @@
+"""The small typed records that flow through one step (MODEL.md §1: metres, seconds, radians).
+
+World → sensing → :class:`Observation` → planner → :class:`Decision` → world. A planner sees
+only an :class:`Observation`; nothing in it refers to the simulator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class ObjectKind(StrEnum):
+    """How an object moves (MODEL.md §2)."""
+
+    STATIC = "static"
+    DETERMINISTIC = "deterministic"
+    NONDETERMINISTIC = "nondeterministic"
+
+
+class DecisionMode(StrEnum):
+    """Which rule produced a decision (MODEL.md §5), or why there is none."""
+
+    NORMAL = "normal"
+    SKIP_ZONE = "skip_zone"
+    LEAST_PROBABILITY = "least_probability"
+    FOLLOW_PATH = "follow_path"
+    BRAKE = "brake"
+    NO_PATH = "no_path"
+    AT_GOAL = "at_goal"
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot: shape and limits (MODEL.md §3).
+
+    Attributes
+    ----------
+    shape
+        ``(n, 2)`` body-frame polygon around the reference point, m.
+    v_max
+        Maximum speed, m/s.
+    a_max
+        Maximum acceleration (and deceleration), m/s²; ``inf`` for none.
+    """
+
+    shape: FloatArray
+    v_max: float
+    a_max: float = float("inf")
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """Position (m) and velocity (m/s) of the robot's reference point."""
+
+    position: FloatArray
+    velocity: FloatArray
+
+
+@dataclass(frozen=True)
+class TrackedObject:
+    """What the planner knows of one object that is not part of the static map.
+
+    Attributes
+    ----------
+    id
+        Stable identifier over time.
+    shape
+        ``(n, 2)`` polygon in the object's body frame (around ``position``), m.
+    position
+        Current position of the body-frame origin, m.
+    velocity
+        Velocity estimated from the last observed step, m/s.
+    kind
+        Static, deterministic or non-deterministic.
+    history
+        ``(H, 2)`` last observed positions, oldest first, the current one last, m.
+    """
+
+    id: int
+    shape: FloatArray
+    position: FloatArray
+    velocity: FloatArray
+    kind: ObjectKind
+    history: FloatArray
+
+
+@dataclass(frozen=True)
+class StaticMap:
+    """What is known of the walls: obstacles in the world frame and the map's bounds.
+
+    Attributes
+    ----------
+    obstacles
+        Union of the static obstacles (shapely geometry), m.
+    bounds
+        ``(xmin, ymin, xmax, ymax)``, m; outside is treated as a wall.
+    version
+        Increases whenever the map changes, so that planners can cache on it.
+    """
+
+    obstacles: shapely.Geometry
+    bounds: tuple[float, float, float, float]
+    version: int = 0
+
+
+@dataclass(frozen=True)
+class Observation:
+    """Everything a planner may see at one step."""
+
+    time: float
+    robot: RobotState
+    objects: tuple[TrackedObject, ...]
+    static_map: StaticMap
+
+
+@dataclass
+class Decision:
+    """A planner's answer for one step: a velocity command and its diagnostics.
+
+    Attributes
+    ----------
+    velocity
+        Commanded velocity for the next step, m/s (the simulator clips it to the limits).
+    mode
+        The rule that produced it.
+    target
+        The point ``Q`` steered to, m, if the planner has one.
+    path
+        The planned path ``(k, 2)``, m, if any.
+    zones
+        Safe zones as shapely geometries, for plots, if any.
+    info
+        Further planner-specific diagnostics (plain JSON-able values).
+    """
+
+    velocity: FloatArray
+    mode: DecisionMode
+    target: FloatArray | None = None
+    path: FloatArray | None = None
+    zones: list[shapely.Geometry] = field(default_factory=list)
+    info: dict[str, Any] = field(default_factory=dict)

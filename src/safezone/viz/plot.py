@@ -1,0 +1,177 @@
+"""A still plot of an episode and an animated GIF of it (matplotlib Agg + Pillow)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import shapely
+from matplotlib.axes import Axes
+from matplotlib.patches import Polygon as MplPolygon
+from PIL import Image
+
+from safezone.sim.episode import Episode
+
+KIND_COLOURS = {"static": "#7f7f7f", "deterministic": "#1f77b4", "nondeterministic": "#d62728"}
+ROBOT_COLOUR = "#2ca02c"
+
+
+def _draw_geometry(ax: Axes, geom: shapely.Geometry, **kw: object) -> None:
+    for part in shapely.get_parts(geom):
+        if isinstance(part, shapely.Polygon) and not part.is_empty:
+            ax.add_patch(MplPolygon(np.asarray(part.exterior.coords), closed=True, **kw))
+            for hole in part.interiors:
+                ax.add_patch(
+                    MplPolygon(np.asarray(hole.coords), closed=True, fc="white", ec="none")
+                )
+
+
+def _base(ep: Episode, ax: Axes) -> None:
+    sc = ep.scenario
+    xmin, ymin, xmax, ymax = sc.world.bounds
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.add_patch(
+        MplPolygon(
+            [[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]], fill=False, ec="black", lw=1.0
+        )
+    )
+    _draw_geometry(ax, sc.world.static, fc="#555555", ec="#333333", lw=0.5)
+    ax.plot(*sc.start, marker="o", color=ROBOT_COLOUR, ms=7, label="start", zorder=5)
+    ax.plot(*sc.goal, marker="*", color="gold", mec="black", ms=14, label="goal", zorder=5)
+
+
+def plot_episode(
+    ep: Episode, path: str | Path | None = None, title: str | None = None
+) -> plt.Figure:
+    """Map, objects (where they ended, with their tracks), the robot's path and the
+    shortest path on the true static map.
+
+    Parameters
+    ----------
+    ep
+        The episode.
+    path
+        Where to save a PNG (None: do not save).
+    title
+        Figure title (default: scenario, planner, outcome).
+    """
+    from safezone.metrics.summary import shortest_path
+
+    sc = ep.scenario
+    fig, ax = plt.subplots(figsize=_figsize(sc.world.bounds), dpi=110)
+    _base(ep, ax)
+    k_end = len(ep.times) - 1
+    for i, o in enumerate(sc.world.objects):
+        col = KIND_COLOURS[str(o.kind)]
+        track = ep.object_positions[:, i]
+        ax.plot(track[:, 0], track[:, 1], color=col, lw=0.8, alpha=0.5)
+        ax.add_patch(
+            MplPolygon(o.shape + track[k_end], closed=True, fc=col, ec="black", lw=0.5, alpha=0.8)
+        )
+    sp = shortest_path(ep)
+    if sp is not None:
+        ax.plot(sp[:, 0], sp[:, 1], "--", color="black", lw=1.2, label="shortest path (static)")
+    rp = ep.robot_positions
+    ax.plot(rp[:, 0], rp[:, 1], "-", color=ROBOT_COLOUR, lw=2.0, label="robot path")
+    ax.add_patch(
+        MplPolygon(sc.robot.shape + rp[-1], closed=True, fc=ROBOT_COLOUR, ec="black", lw=0.8)
+    )
+    for kind, col in KIND_COLOURS.items():
+        if any(str(o.kind) == kind for o in sc.world.objects):
+            ax.plot([], [], "s", color=col, label=kind)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
+    ax.set_title(
+        title or f"{sc.name} · {ep.planner} · {ep.outcome} at {ep.end_time:.2f} s", fontsize=9
+    )
+    fig.tight_layout()
+    if path is not None:
+        tmp = Path(str(path) + ".tmp.png")
+        fig.savefig(tmp, format="png")
+        tmp.replace(path)
+        plt.close(fig)
+    return fig
+
+
+def _figsize(bounds: tuple[float, float, float, float]) -> tuple[float, float]:
+    w = bounds[2] - bounds[0]
+    h = bounds[3] - bounds[1]
+    s = 7.0 / max(w, h)
+    return (max(4.0, w * s + 1.2), max(3.5, h * s + 0.8))
+
+
+def animate_episode(
+    ep: Episode,
+    path: str | Path,
+    max_frames: int = 150,
+    fps: int = 8,
+    progress: Callable[[int, int], None] | None = None,
+) -> int:
+    """Write an animated GIF of the episode.
+
+    Parameters
+    ----------
+    ep
+        The episode.
+    path
+        Output ``.gif`` path.
+    max_frames
+        At most this many frames (steps are subsampled evenly).
+    fps
+        Frames per second of the GIF.
+    progress
+        Called with (frames done, total).
+
+    Returns
+    -------
+    int
+        Number of frames written.
+    """
+    sc = ep.scenario
+    n = len(ep.times)
+    idx = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
+    fig, ax = plt.subplots(figsize=_figsize(sc.world.bounds), dpi=80)
+    _base(ep, ax)
+    obj_patches = []
+    for o in sc.world.objects:
+        patch = MplPolygon(
+            o.shape, closed=True, fc=KIND_COLOURS[str(o.kind)], ec="black", lw=0.5, alpha=0.85
+        )
+        ax.add_patch(patch)
+        obj_patches.append(patch)
+    robot = MplPolygon(sc.robot.shape, closed=True, fc=ROBOT_COLOUR, ec="black", lw=0.8, zorder=6)
+    ax.add_patch(robot)
+    (trail,) = ax.plot([], [], "-", color=ROBOT_COLOUR, lw=1.5)
+    (target,) = ax.plot([], [], "x", color="purple", ms=8, mew=2, zorder=7)
+    title = ax.set_title("", fontsize=9)
+    fig.tight_layout()
+    frames: list[Image.Image] = []
+    for j, k in enumerate(idx):
+        for patch, o, q in zip(obj_patches, sc.world.objects, ep.object_positions[k], strict=True):
+            patch.set_xy(o.shape + q)
+        robot.set_xy(sc.robot.shape + ep.robot_positions[k])
+        trail.set_data(ep.robot_positions[: k + 1, 0], ep.robot_positions[: k + 1, 1])
+        if k < ep.steps and not np.isnan(ep.targets[k]).any():
+            target.set_data([ep.targets[k, 0]], [ep.targets[k, 1]])
+        mode = ep.modes[k] if k < ep.steps else str(ep.outcome)
+        title.set_text(f"{sc.name} · {ep.planner} · t = {ep.times[k]:.2f} s · {mode}")
+        fig.canvas.draw()
+        buf = np.asarray(fig.canvas.buffer_rgba())[..., :3]
+        frames.append(
+            Image.fromarray(buf.copy()).quantize(colors=64, method=Image.Quantize.MEDIANCUT)
+        )
+        if progress is not None:
+            progress(j + 1, len(idx))
+    plt.close(fig)
+    tmp = Path(str(path) + ".tmp.gif")
+    frames[0].save(tmp, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
+    tmp.replace(path)
+    return len(frames)

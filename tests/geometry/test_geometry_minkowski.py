@@ -1,0 +1,42 @@
+import numpy as np
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from safezone.geometry.minkowski import configuration_space, convex_pieces, minkowski_sum
+from safezone.geometry.shapes import disc_vertices
+
+L_SHAPE = np.array([[0, 0], [3, 0], [3, 1], [1, 1], [1, 3], [0, 3]], dtype=float)
+
+
+def test_convex_pieces_cover_nonconvex_polygon():
+    pieces = convex_pieces(L_SHAPE)
+    assert len(pieces) > 1
+    union = shapely.union_all([shapely.Polygon(p) for p in pieces])
+    assert abs(union.area - shapely.Polygon(L_SHAPE).area) < 1e-9
+
+
+def test_minkowski_of_squares_is_exact():
+    sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    s = minkowski_sum(sq, sq)
+    assert abs(s.area - 4.0) < 1e-12
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.05, 1.0), st.floats(-3, 3), st.floats(-3, 3))
+def test_minkowski_contains_sampled_sums(r, dx, dy):
+    disc = disc_vertices(r, 12) + [dx, dy]
+    s = minkowski_sum(L_SHAPE, disc)
+    rng = np.random.default_rng(0)
+    a = L_SHAPE[rng.integers(0, len(L_SHAPE), 200)]
+    b = disc[rng.integers(0, len(disc), 200)]
+    pts = a + b
+    assert shapely.covers(s.buffer(1e-9), shapely.points(pts)).all()
+
+
+def test_configuration_space_of_disc_robot_grows_by_radius():
+    wall = np.array([[0, 0], [4, 0], [4, 1], [0, 1]], dtype=float)
+    cs = configuration_space([wall], disc_vertices(0.3, 32))
+    # A point 0.29 m above the wall is forbidden, 0.31 m is free.
+    assert cs.contains(shapely.Point(2, 1.29))
+    assert not cs.contains(shapely.Point(2, 1.31))

@@ -1,0 +1,50 @@
+import numpy as np
+
+from safezone.control import make_planner
+from safezone.sim import run_episode
+
+
+def _fingerprint(ep):
+    return (
+        ep.robot_positions.tobytes(),
+        ep.robot_velocities.tobytes(),
+        ep.object_positions.tobytes(),
+        ep.commands.tobytes(),
+        ep.targets.tobytes(),
+        tuple(ep.modes),
+        str(ep.outcome),
+        ep.end_time,
+    )
+
+
+def test_same_seed_same_episode_bit_for_bit(default_scenario):
+    a = run_episode(default_scenario, make_planner("shortest-path"), seed=11)
+    b = run_episode(default_scenario, make_planner("shortest-path"), seed=11)
+    assert _fingerprint(a) == _fingerprint(b)
+    # Only the wall-clock planning times may differ.
+    assert a.plan_ms.shape == b.plan_ms.shape
+
+
+def test_different_seeds_move_random_objects_differently(default_scenario):
+    a = run_episode(default_scenario, make_planner("shortest-path"), seed=1)
+    b = run_episode(default_scenario, make_planner("shortest-path"), seed=2)
+    n = min(len(a.times), len(b.times))
+    assert not np.array_equal(a.object_positions[:n], b.object_positions[:n])
+
+
+def test_episode_records_every_step(default_scenario):
+    ep = run_episode(default_scenario, make_planner("shortest-path"), seed=0)
+    assert len(ep.times) == ep.steps + 1 == len(ep.robot_positions)
+    assert ep.object_positions.shape == (ep.steps + 1, len(default_scenario.world.objects), 2)
+    assert len(ep.modes) == len(ep.plan_ms) == ep.steps
+    d = ep.to_dict()
+    assert len(d["steps"]) == ep.steps + 1 and "plan_ms" in d["steps"][0]
+
+
+def test_robot_limits_are_enforced(default_scenario):
+    ep = run_episode(default_scenario, make_planner("shortest-path"), seed=0)
+    sc = default_scenario
+    speed = np.linalg.norm(ep.robot_velocities, axis=1)
+    assert speed.max() <= sc.robot.v_max + 1e-12
+    acc = np.linalg.norm(np.diff(ep.robot_velocities, axis=0), axis=1) / sc.dt
+    assert acc.max() <= sc.robot.a_max + 1e-9

@@ -1,0 +1,92 @@
+import json
+
+import numpy as np
+from PIL import Image
+
+from safezone.cli import main
+
+
+def test_run_default_writes_all_four_files(tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path), "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "default" in out and "shortest-path" in out
+    for f in ("summary.json", "episode.json", "plot.png", "animation.gif"):
+        assert (tmp_path / f).stat().st_size > 0, f
+    s = json.loads((tmp_path / "summary.json").read_text())
+    for key in (
+        "scenario",
+        "planner",
+        "seed",
+        "success",
+        "collision",
+        "timeout",
+        "steps",
+        "time_s",
+        "path_length_m",
+        "shortest_path_m",
+        "cost_J",
+        "min_clearance_m",
+        "plan_ms_median",
+        "plan_ms_p99",
+    ):
+        assert key in s
+    assert s["scenario"] == "default" and s["seed"] == 3
+    ep = json.loads((tmp_path / "episode.json").read_text())
+    assert len(ep["steps"]) == s["steps"] + 1
+    # The PNG shows the scene: many distinct colours, not a blank canvas.
+    img = np.asarray(Image.open(tmp_path / "plot.png").convert("RGB"))
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 50
+    gif = Image.open(tmp_path / "animation.gif")
+    assert gif.n_frames > 5
+
+
+def test_no_animation_flag(tmp_path):
+    assert main(["run", "default", "--out", str(tmp_path), "--no-animation", "--quiet"]) == 0
+    assert not (tmp_path / "animation.gif").exists()
+
+
+def test_bad_scenario_file_exits_2_without_traceback(tmp_path, capsys):
+    bad = tmp_path / "scenario.yaml"
+    bad.write_text(
+        "bounds: [0, 0, 10, 10]\nrobot: {start: [1, 1], goal: [9, 9]}\nobjects:\n"
+        "  - shape: {type: polygon, vertices: [[4, 4], [6, 6], [6, 4], [4, 6]]}\n"
+    )
+    assert main(["run", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "objects[0].shape.vertices: polygon is self-intersecting" in err
+    assert "Traceback" not in err
+
+
+def test_unknown_planner_and_scenario_exit_2(tmp_path, capsys):
+    assert main(["run", "--planner", "nope", "--out", str(tmp_path)]) == 2
+    assert "valid: " in capsys.readouterr().err
+    assert main(["run", "nope", "--out", str(tmp_path)]) == 2
+
+
+def test_listings(capsys):
+    assert main(["scenarios"]) == 0
+    out = capsys.readouterr().out
+    assert "default" in out and "movingai/arena" in out
+    assert main(["planners"]) == 0
+    assert "shortest-path" in capsys.readouterr().out
+
+
+def test_run_movingai_builtin(tmp_path, capsys):
+    assert (
+        main(
+            [
+                "run",
+                "movingai/arena",
+                "--scen-line",
+                "120",
+                "--out",
+                str(tmp_path),
+                "--no-animation",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["scenario"] == "movingai/arena#120" and s["success"]
+    assert s["path_length_m"] >= s["shortest_path_m"] - 0.1 - 1e-9
