@@ -131,23 +131,10 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
-def cmd_scenarios(console: Console) -> int:
-    """``safezone scenarios``."""
-    from safezone.scenario import builtin_descriptions
-
+def _print_names(console: Console, rows: dict[str, str]) -> int:
+    """Print a name → description table (``safezone scenarios`` and ``safezone planners``)."""
     table = Table("name", "description", box=None)
-    for name, desc in builtin_descriptions().items():
-        table.add_row(name, desc)
-    console.print(table)
-    return 0
-
-
-def cmd_planners(console: Console) -> int:
-    """``safezone planners``."""
-    from safezone.control import planner_descriptions
-
-    table = Table("name", "description", box=None)
-    for name, desc in planner_descriptions().items():
+    for name, desc in rows.items():
         table.add_row(name, desc)
     console.print(table)
     return 0
@@ -162,9 +149,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "run":
             return cmd_run(args, console)
         if args.command == "scenarios":
-            return cmd_scenarios(console)
+            from safezone.scenario import builtin_descriptions
+
+            return _print_names(console, builtin_descriptions())
         if args.command == "planners":
-            return cmd_planners(console)
+            from safezone.control import planner_descriptions
+
+            return _print_names(console, planner_descriptions())
     except SafezoneError as exc:
         err.print(f"safezone: error: {exc}", highlight=False, markup=False, soft_wrap=True)
         return EXIT_INPUT
