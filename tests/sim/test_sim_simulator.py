@@ -48,3 +48,23 @@ def test_robot_limits_are_enforced(default_scenario):
     assert speed.max() <= sc.robot.v_max + 1e-12
     acc = np.linalg.norm(np.diff(ep.robot_velocities, axis=0), axis=1) / sc.dt
     assert acc.max() <= sc.robot.a_max + 1e-9
+
+
+def test_unreachable_goal_is_a_typed_status_not_an_exception():
+    from safezone.metrics import summarize
+    from safezone.scenario import load_scenario_text
+
+    sc = load_scenario_text(
+        """
+        dt: 0.5
+        time_limit: 3
+        bounds: [0, 0, 10, 4]
+        robot: {start: [1, 2], goal: [9, 2]}
+        objects:
+          - shape: {type: polygon, vertices: [[4.8, 0], [5.2, 0], [5.2, 4], [4.8, 4]]}
+        """
+    )
+    ep = run_episode(sc, make_planner("shortest-path"), seed=0)
+    assert set(ep.modes) == {"no_path"} and str(ep.outcome) == "timeout"
+    s = summarize(ep)
+    assert s["timeout"] and s["shortest_path_m"] is None and s["cost_J"] is None
