@@ -148,7 +148,7 @@ def configuration_space(
     """
     pieces: list[FloatArray] = []
     for ob in obstacles:
-        pieces.extend(_as_pieces(ob) if not isinstance(ob, np.ndarray) else convex_pieces(ob))
+        pieces.extend(_as_pieces(ob))
     if not pieces:
         return shapely.Polygon()
     reflected = [-p for p in convex_pieces(np.asarray(robot_vertices, dtype=float))]

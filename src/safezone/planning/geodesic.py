@@ -97,7 +97,7 @@ def geodesic_map(
     shape = np.asarray(robot_shape, dtype=float)
     pieces = convex_pieces(shapely.union(static_map.obstacles, bound_walls(static_map.bounds)))
     if margin > 0:
-        robot_pieces = [shape] if len(convex_pieces(shape)) == 1 else convex_pieces(shape)
+        robot_pieces = convex_pieces(shape)
         grown = [
             np.asarray(
                 shapely.get_coordinates(

@@ -32,7 +32,7 @@ class PerfectPerception:
         self.world = world
         self.history = history
         self._hist: list[deque[FloatArray]] = [deque(maxlen=history) for _ in world.objects]
-        self._static_map: StaticMap = world.static_map()
+        self.static_map: StaticMap = world.static_map()
 
     def observe(
         self, t: float, robot: RobotState, states: list[MotionState], dt: float
@@ -52,4 +52,4 @@ class PerfectPerception:
                     history=np.array(h),
                 )
             )
-        return Observation(time=t, robot=robot, objects=tuple(objs), static_map=self._static_map)
+        return Observation(time=t, robot=robot, objects=tuple(objs), static_map=self.static_map)

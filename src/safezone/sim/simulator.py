@@ -71,7 +71,7 @@ class Simulator:
         planner_rng = np.random.default_rng(planner_ss)
         sensor = PerfectPerception(world)
         states = world.initial_states(sc.initial_positions)
-        self.planner.reset(sc.goal, sensor._static_map, sc.robot, dt, planner_rng)
+        self.planner.reset(sc.goal, sensor.static_map, sc.robot, dt, planner_rng)
 
         p = sc.start.copy()
         v = np.zeros(2)
