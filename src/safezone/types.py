@@ -31,6 +31,7 @@ class DecisionMode(StrEnum):
     NORMAL = "normal"
     SKIP_ZONE = "skip_zone"
     LEAST_PROBABILITY = "least_probability"
+    EVADE = "evade"
     FOLLOW_PATH = "follow_path"
     BRAKE = "brake"
     NO_PATH = "no_path"
@@ -82,6 +83,9 @@ class TrackedObject:
         Static, deterministic or non-deterministic.
     history
         ``(H, 2)`` last observed positions, oldest first, the current one last, m.
+    max_speed
+        Largest speed observed over the track's whole life, m/s (a door that stands open
+        now but has slid before may slide again).
     """
 
     id: int
@@ -90,6 +94,7 @@ class TrackedObject:
     velocity: FloatArray
     kind: ObjectKind
     history: FloatArray
+    max_speed: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -110,7 +110,7 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
 
 def _load_builtin() -> None:
     # Importing the modules registers their planners.
-    from safezone.control import shortest_path  # noqa: F401
+    from safezone.control import paper, safezone_planner, shortest_path  # noqa: F401
 
 
 def limit_velocity(

@@ -162,3 +162,84 @@ def swept_pieces(pieces: Sequence[FloatArray], displacement: FloatArray) -> NDAr
     """
     seg = np.array([[0.0, 0.0], np.asarray(displacement, dtype=float)])[None]
     return hull_sums(_stack(pieces), seg)
+
+
+def _edges_from_lowest(piece: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Start vertex (lowest, then leftmost) and ccw edge vectors of a convex piece."""
+    p = np.asarray(piece, dtype=float)
+    if len(p) == 1:
+        return p[0], np.zeros((0, 2))
+    if len(p) >= 3 and _signed_area2(p) < 0:
+        p = p[::-1]
+    i = int(np.lexsort((p[:, 0], p[:, 1]))[0])
+    p = np.roll(p, -i, axis=0)
+    return p[0], np.roll(p, -1, axis=0) - p
+
+
+def _signed_area2(p: FloatArray) -> float:
+    return float(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(np.roll(p[:, 0], -1), p[:, 1]))
+
+
+class ConvexSumBatch:
+    """Pairwise Minkowski sums ``a[i] ⊕ k·b[i]`` of convex pieces, for any scale ``k > 0``.
+
+    Uses the classic edge merge: starting from the sum of the two lowest vertices, the
+    edges of both polygons sorted by direction trace the boundary of the sum. Scaling ``b``
+    by ``k > 0`` changes neither its lowest vertex nor its edge directions, so the merge
+    order is computed once and every scale costs two cumulative sums (vectorised over all
+    pairs; shorter edge lists are padded with zero edges). Points and segments are accepted
+    as degenerate pieces (a segment's "edges" go out and back).
+
+    Parameters
+    ----------
+    a, b
+        Equal-length sequences of convex vertex arrays, m.
+    """
+
+    def __init__(self, a: Sequence[FloatArray], b: Sequence[FloatArray]):
+        n = len(a)
+        self.n = n
+        sa = np.empty((n, 2))
+        sb = np.empty((n, 2))
+        la, lb = [], []
+        for i in range(n):
+            sa[i], ea = _edges_from_lowest(a[i])
+            sb[i], eb = _edges_from_lowest(b[i])
+            la.append(ea)
+            lb.append(eb)
+        m = max([len(x) + len(y) for x, y in zip(la, lb, strict=True)] + [1])
+        edges = np.zeros((n, m, 2))
+        from_b = np.zeros((n, m), dtype=bool)
+        for i, (ea, eb) in enumerate(zip(la, lb, strict=True)):
+            edges[i, : len(ea)] = ea
+            edges[i, len(ea) : len(ea) + len(eb)] = eb
+            from_b[i, len(ea) : len(ea) + len(eb)] = True
+        ang = np.arctan2(edges[..., 1], edges[..., 0]) % (2 * np.pi)
+        zero = (edges[..., 0] == 0) & (edges[..., 1] == 0)
+        ang = np.where(zero, -1.0, ang)  # zero edges first: they only repeat the start
+        order = np.argsort(ang, axis=1, kind="stable")
+        e = np.take_along_axis(edges, order[..., None], axis=1)
+        fb = np.take_along_axis(from_b, order, axis=1)[..., None]
+        self._start_a, self._start_b = sa, sb
+        self._cum_a = self._cum(np.where(fb, 0.0, e))
+        self._cum_b = self._cum(np.where(fb, e, 0.0))
+
+    @staticmethod
+    def _cum(e: FloatArray) -> FloatArray:
+        n = e.shape[0]
+        return np.concatenate([np.zeros((n, 1, 2)), np.cumsum(e, axis=1)[:, :-1]], axis=1)
+
+    def vertices(self, k: float = 1.0) -> FloatArray:
+        """Vertex arrays ``(n, m, 2)`` of ``a[i] ⊕ k·b[i]`` (m)."""
+        return (self._start_a + k * self._start_b)[:, None, :] + self._cum_a + k * self._cum_b
+
+    def polygons(self, k: float = 1.0) -> NDArray[np.object_]:
+        """The sums ``a[i] ⊕ k·b[i]`` as shapely polygons."""
+        if self.n == 0:
+            return np.empty(0, dtype=object)
+        return shapely.polygons(self.vertices(k))
+
+
+def convex_sum_batch(a: Sequence[FloatArray], b: Sequence[FloatArray]) -> NDArray[np.object_]:
+    """Pairwise Minkowski sums ``a[i] ⊕ b[i]`` of convex pieces (see :class:`ConvexSumBatch`)."""
+    return ConvexSumBatch(a, b).polygons(1.0)

@@ -331,6 +331,11 @@ class GoalDistances:
     def distance(self, points: ArrayLike) -> FloatArray:
         """Shortest-path length from each point to the goal, m (inf if none or not free).
 
+        Exact, and vectorised over the points: every point ranks the nodes by
+        ``|x − v| + D(v)`` (tangent ones only); then, rank by rank, one visibility test per
+        still unresolved point decides it when that node is visible. Most points resolve in
+        the first few ranks.
+
         Parameters
         ----------
         points
@@ -338,15 +343,60 @@ class GoalDistances:
         """
         p = np.atleast_2d(np.asarray(points, dtype=float))
         out = np.full(len(p), np.inf)
-        free = self.graph.contains(p)
-        idx = np.flatnonzero(free)
+        g = self.graph
+        idx = np.flatnonzero(g.contains(p))
         if len(idx) == 0:
             return out
-        direct = self.graph.visible(p[idx], self.goal)
+        direct = g.visible(p[idx], self.goal)
         out[idx[direct]] = np.linalg.norm(p[idx[direct]] - self.goal, axis=1)
-        for i in idx[~direct]:
-            out[i] = self._first_vertex(p[i])[0]
+        rest = idx[~direct]
+        finite = np.flatnonzero(np.isfinite(self.node_dist))
+        if len(rest) == 0 or len(finite) == 0:
+            return out
+        chunk = max(1, 2_000_000 // len(finite))
+        for lo in range(0, len(rest), chunk):
+            self._resolve(p, rest[lo : lo + chunk], finite, out)
         return out
+
+    def _resolve(
+        self, p: FloatArray, which: NDArray[np.int64], finite: NDArray[np.int64], out: FloatArray
+    ) -> None:
+        g = self.graph
+        x = p[which]
+        nodes = g.nodes[finite]
+        total = np.linalg.norm(x[:, None, :] - nodes[None], axis=2) + self.node_dist[finite][None]
+        tangent = self._tangent_matrix(x, finite)
+        total = np.where(tangent, total, np.inf)
+        order = np.argsort(total, axis=1, kind="stable")
+        ranked = np.take_along_axis(total, order, axis=1)
+        open_ = np.arange(len(which))
+        r, block, n_rank = 0, 4, order.shape[1]
+        while len(open_) and r < n_rank:
+            cols = np.arange(r, min(r + block, n_rank))
+            vals = ranked[open_][:, cols]
+            live = np.isfinite(vals)
+            rows, cc = np.nonzero(live)
+            vis = np.zeros(vals.shape, dtype=bool)
+            if len(rows):
+                v = finite[order[open_[rows], cols[cc]]]
+                vis[rows, cc] = g.visible(x[open_[rows]], g.nodes[v])
+            hit = vis.any(axis=1)
+            first = np.argmax(vis, axis=1)
+            done = open_[hit]
+            out[which[done]] = vals[hit, first[hit]]
+            # Rows whose remaining ranks are all inf (no more tangent nodes) are finished too.
+            open_ = open_[~hit & live.all(axis=1)]
+            r += block
+            block *= 4
+
+    def _tangent_matrix(self, x: FloatArray, finite: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """``(m, N)``: whether the line from each point to each node is tangent there."""
+        g = self.graph
+        u = g.nodes[finite][None]
+        s1 = _side(u, x[:, None, :], g.prev[finite][None])
+        s2 = _side(u, x[:, None, :], g.next[finite][None])
+        scale = max(float(np.abs(g.nodes).max(initial=1.0)), 1.0) ** 2
+        return s1 * s2 >= -1e-18 * scale
 
     def path(self, start: ArrayLike) -> FloatArray | None:
         """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None."""

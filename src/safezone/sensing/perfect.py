@@ -32,6 +32,7 @@ class PerfectPerception:
         self.world = world
         self.history = history
         self._hist: list[deque[FloatArray]] = [deque(maxlen=history) for _ in world.objects]
+        self._max_speed = [0.0 for _ in world.objects]
         self.static_map: StaticMap = world.static_map()
 
     def observe(
@@ -42,6 +43,7 @@ class PerfectPerception:
         for o, s, h in zip(self.world.objects, states, self._hist, strict=True):
             h.append(s.position.copy())
             vel = s.speed * np.array([np.cos(s.heading), np.sin(s.heading)])
+            self._max_speed[o.id] = max(self._max_speed[o.id], float(s.speed))
             objs.append(
                 TrackedObject(
                     id=o.id,
@@ -50,6 +52,7 @@ class PerfectPerception:
                     velocity=vel,
                     kind=o.kind,
                     history=np.array(h),
+                    max_speed=self._max_speed[o.id],
                 )
             )
         return Observation(time=t, robot=robot, objects=tuple(objs), static_map=self.static_map)

@@ -1,0 +1,128 @@
+"""Candidate points of the decision rule (MODEL.md §5).
+
+The argmin of the paper is over a continuous set. The candidates are: points along rays
+from the robot, each ray cast to the first obstacle or zone boundary (so every candidate is
+visible from the robot by construction, up to a tiny ε), at several fractions of that
+distance, plus the goal. ``n_directions`` and ``samples`` are the resolution; the result
+converges as they grow (tested). Every chosen point is then re-checked by an exact test.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Candidates stop this far (m) before the boundary they were cast to.
+EPSILON = 1e-6
+#: Candidates closer than this (m) to the robot are dropped: "stay where you are" is not a
+#: direction, and near a wall it would tie with every real progress.
+MIN_DISTANCE = 1e-3
+
+
+def ray_lengths(
+    origin: FloatArray, directions: FloatArray, length: float, boundaries: list[shapely.Geometry]
+) -> FloatArray:
+    """Distance (m) from ``origin`` along each unit direction to the first boundary hit."""
+    ends = origin + directions * length
+    rays = shapely.linestrings(np.stack([np.broadcast_to(origin, ends.shape), ends], axis=1))
+    best = np.full(len(directions), length)
+    for b in boundaries:
+        if b is None or b.is_empty:
+            continue
+        hits = shapely.intersection(rays, b)
+        coords, idx = shapely.get_coordinates(hits, return_index=True)
+        if len(idx):
+            d = np.linalg.norm(coords - origin, axis=1)
+            np.minimum.at(best, idx, d)
+    return best
+
+
+def ray_candidates(
+    origin: FloatArray,
+    n_directions: int,
+    samples: int,
+    length: float,
+    boundaries: list[shapely.Geometry],
+) -> FloatArray:
+    """Candidate points ``(n, 2)`` along ``n_directions`` rays at ``samples`` fractions."""
+    ang = np.arange(n_directions) * (2 * np.pi / n_directions)
+    dirs = np.column_stack([np.cos(ang), np.sin(ang)])
+    r = np.maximum(ray_lengths(origin, dirs, length, boundaries) - EPSILON, 0.0)
+    frac = np.arange(1, samples + 1) / samples
+    dist = (r[:, None] * frac[None, :]).reshape(-1)
+    pts = origin + np.repeat(dirs, samples, axis=0) * dist[:, None]
+    return pts[dist >= MIN_DISTANCE]
+
+
+def reachable_samples(
+    position: FloatArray,
+    velocity: FloatArray,
+    v_max: float,
+    a_max: float,
+    dt: float,
+    resolution: int,
+) -> FloatArray:
+    """Points the robot can reach in one step, sampled on a polar grid (m).
+
+    Without an acceleration limit the set ``C_r`` is the disc of radius ``v_max·dt``;
+    with one, the disc of radius ``a_max·dt²`` around ``position + velocity·dt``, within
+    the speed limit (MODEL.md §5).
+    """
+    rings = max(1, resolution // 4)
+    n_ang = max(8, resolution)
+    ang = np.arange(n_ang) * (2 * np.pi / n_ang)
+    radii = np.arange(1, rings + 1) / rings
+    unit = (radii[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)[None]).reshape(
+        -1, 2
+    )
+    unit = np.vstack([[0.0, 0.0], unit])
+    if np.isfinite(a_max):
+        centre = position + velocity * dt
+        pts = centre + unit * (a_max * dt * dt)
+        d = pts - position
+        n = np.linalg.norm(d, axis=1)
+        lim = v_max * dt
+        scale = np.where(n > lim, lim / np.maximum(n, 1e-300), 1.0)
+        pts = position + d * scale[:, None]
+        return np.unique(pts, axis=0)
+    return position + unit * (v_max * dt)
+
+
+def lazy_argmin(
+    points: FloatArray,
+    lower_bound: FloatArray,
+    exact: Callable[[FloatArray], FloatArray],
+    admissible: Callable[[FloatArray], NDArray[np.bool_]],
+    batch: int = 24,
+) -> tuple[int, float]:
+    """Index and value of the admissible point with the least exact cost, evaluated lazily.
+
+    Points are visited in increasing ``lower_bound`` (which must not exceed the exact
+    cost); the search stops once the next bound cannot beat the best admissible value, so
+    the answer is the exact argmin while most points are never evaluated.
+
+    Returns
+    -------
+    (index, value)
+        ``(-1, inf)`` when no point is admissible with a finite cost.
+    """
+    order = np.argsort(lower_bound, kind="stable")
+    best_i, best_v = -1, np.inf
+    for lo in range(0, len(order), batch):
+        idx = order[lo : lo + batch]
+        if lower_bound[idx[0]] >= best_v:
+            break
+        val = exact(points[idx])
+        live = np.flatnonzero(np.isfinite(val) & (val < best_v))
+        if len(live) == 0:
+            continue
+        ok = admissible(points[idx[live]])
+        if ok.any():
+            j = live[ok][np.argmin(val[live[ok]])]
+            best_i, best_v = int(idx[j]), float(val[j])
+    return best_i, best_v

@@ -1,0 +1,139 @@
+"""``paper``: the one-step decision rule of the paper, faithfully (MODEL.md §5).
+
+Each step: ``SZ_{t+1}`` = union of all objects' one-step safe zones in configuration space.
+``Q = argmin |SP(x, B)|`` over candidate points ``x`` outside ``SZ_{t+1}`` whose segment from
+the robot meets neither ``SZ_{t+1}`` nor a wall (exact test); speed
+``min(v_max, |Q − act|/dt)`` toward ``Q``, under ``a_max``. With no admissible point, run away:
+the best point of the skip zone ``D = C_r \\ SZ_{t+1}``, or, when ``D`` is empty, the point of
+``C_r`` that the threatening objects are least likely to reach (sum of the densities of the
+heading and speed errors each would need), then the one nearest the goal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from safezone.control.base import along_direction, limit_velocity, register
+from safezone.control.candidates import lazy_argmin, ray_candidates, reachable_samples
+from safezone.control.zone_planner import ZonePlannerBase
+from safezone.prediction.errors import heading_error_pdf, speed_error_pdf
+from safezone.prediction.predictors import Forecast, wrap
+from safezone.safezones.builder import ZoneSet
+from safezone.types import Decision, DecisionMode, ObjectKind, Observation
+
+FloatArray = NDArray[np.float64]
+
+
+@register("paper", "the paper's one-step safe-zone rule with run-away (faithful)")
+class PaperPlanner(ZonePlannerBase):
+    """The paper's planner. Parameters: see :class:`ZonePlannerBase`."""
+
+    name = "paper"
+
+    def plan(self, obs: Observation) -> Decision:
+        """See :class:`~safezone.control.base.Planner`."""
+        geo = self._sync_map(obs)
+        act = np.asarray(obs.robot.position, dtype=float)
+        v0 = np.asarray(obs.robot.velocity, dtype=float)
+        forecasts = self.forecasts(obs, 1)
+        zs = self._builder.build(obs.objects, forecasts, self.dt, 1)
+        zone = zs.union(1)
+        dist = geo.to_goal(self.goal)
+        zones_out = [zone]
+        if np.linalg.norm(self.goal - act) < 1e-9:
+            return Decision(np.zeros(2), DecisionMode.AT_GOAL, target=self.goal, zones=zones_out)
+
+        cands = ray_candidates(
+            act,
+            self.n_directions,
+            self.samples,
+            self._ray_length,
+            [self._static_boundary, zone.boundary],
+        )
+        cands = np.vstack([self.fixed_candidates(act), cands])
+        i, _ = lazy_argmin(
+            cands,
+            np.linalg.norm(cands - self.goal, axis=1),
+            dist.distance,
+            lambda pts: self._admissible(act, pts, zone),
+        )
+        if i >= 0:
+            q = cands[i]
+            d = float(np.linalg.norm(q - act))
+            v = along_direction(
+                q - act, min(self.robot.v_max, d / self.dt), v0, self.robot.a_max, self.dt
+            )
+            return Decision(v, DecisionMode.NORMAL, target=q, zones=zones_out)
+        return self._run_away(obs, act, v0, zs, forecasts, zones_out)
+
+    def _admissible(
+        self, act: FloatArray, pts: FloatArray, zone: shapely.Geometry
+    ) -> NDArray[np.bool_]:
+        """Exact test: the segment from ``act`` to each point avoids the zone and the walls."""
+        assert self._geo is not None
+        segs = shapely.linestrings(np.stack([np.broadcast_to(act, pts.shape), pts], axis=1))
+        return ~shapely.intersects(zone, segs) & self._geo.graph.visible(act, pts)
+
+    def _run_away(
+        self,
+        obs: Observation,
+        act: FloatArray,
+        v0: FloatArray,
+        zs: ZoneSet,
+        forecasts: list[Forecast | None],
+        zones_out: list[shapely.Geometry],
+    ) -> Decision:
+        geo = self._geo
+        assert geo is not None
+        reach = reachable_samples(
+            act, v0, self.robot.v_max, self.robot.a_max, self.dt, self.runaway_resolution
+        )
+        reach = reach[geo.graph.visible(act, reach)]
+        if len(reach) == 0:
+            v = limit_velocity(np.zeros(2), v0, self.robot.v_max, self.robot.a_max, self.dt)
+            return Decision(v, DecisionMode.BRAKE, zones=zones_out)
+        zone = zs.union(1)
+        outside = ~shapely.intersects_xy(zone, reach[:, 0], reach[:, 1])
+        dist = geo.to_goal(self.goal)
+        if outside.any():
+            skip = reach[outside]
+            q = skip[int(np.argmin(dist.distance(skip)))]
+            mode = DecisionMode.SKIP_ZONE
+        else:
+            threat = zs.containing(act, 1)
+            score = self._threat_density(obs, forecasts, threat, reach)
+            best = score <= score.min() * (1 + 1e-9) + 1e-12
+            m = reach[best]
+            q = m[int(np.argmin(dist.distance(m)))]
+            mode = DecisionMode.LEAST_PROBABILITY
+        v = limit_velocity((q - act) / self.dt, v0, self.robot.v_max, self.robot.a_max, self.dt)
+        return Decision(v, mode, target=q, zones=zones_out)
+
+    def _threat_density(
+        self,
+        obs: Observation,
+        forecasts: list[Forecast | None],
+        threat: NDArray[np.int64],
+        pts: FloatArray,
+    ) -> FloatArray:
+        """``Σ_j [P_j(Δθ needed) + P_j(Δv needed)]`` at each point (MODEL.md §5).
+
+        For object ``j`` at ``q_j`` with expected heading ``d_j`` and speed ``v_j``, reaching
+        ``x`` in one step needs ``Δθ = wrap(angle(x − q_j) − d_j)`` and
+        ``Δv = |x − q_j|/dt − v_j``. A deterministic or static object cannot deviate: its
+        density is infinite inside its zone and zero outside.
+        """
+        score = np.zeros(len(pts))
+        for j in threat:
+            o = obs.objects[int(j)]
+            f = forecasts[int(j)]
+            if o.kind != ObjectKind.NONDETERMINISTIC or f is None:
+                continue  # Dirac errors: every reachable point is inside its zone alike
+            rel = pts - o.position
+            need_d = wrap(np.arctan2(rel[:, 1], rel[:, 0]) - f.heading[0])
+            need_v = np.hypot(rel[:, 0], rel[:, 1]) / self.dt - f.speed[0]
+            score += heading_error_pdf(need_d, f.sigma_d, f.stopped)
+            score += speed_error_pdf(need_v, float(f.speed[0]), f.sigma_v)
+        return score

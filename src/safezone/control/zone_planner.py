@@ -1,0 +1,176 @@
+"""What the paper's planner and its improved variant share: per-step perception of zones.
+
+Each step: forecasts from every non-deterministic track's history → safe zones in
+configuration space (one step or a horizon) → the static shortest-path field ``|SP(x, B)|``.
+The subclasses differ only in how they choose the command from these.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from safezone.errors import SafezoneError
+from safezone.planning.geodesic import GeodesicMap, geodesic_map
+from safezone.prediction.predictors import Forecast, make_predictor, predictor_names
+from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
+from safezone.types import ObjectKind, Observation, RobotSpec, StaticMap
+
+FloatArray = NDArray[np.float64]
+
+
+class ZonePlannerBase:
+    """Common state of the safe-zone planners.
+
+    Parameters
+    ----------
+    p
+        Confidence level of the error bounds (MODEL.md §4), in (0, 1).
+    window
+        ``H``: past (speed, heading) pairs the predictor uses.
+    predictor
+        ``moving-average``, ``naive-ar``, ``general-ar`` or ``kalman``.
+    n_directions, samples
+        Candidate resolution: rays from the robot, and points per ray.
+    runaway_resolution
+        Angular samples of the reachable set in run-away.
+    sigma_v_min, sigma_d_min
+        Floors of the per-object error spreads estimated from residuals (m/s, rad): the
+        paper takes σ as given; these are the least the planner assumes.
+    margin
+        Clearance kept from walls, m: numeric safety only (a robot driven exactly onto a
+        configuration-space vertex touches the wall, and rounding can make that overlap).
+    """
+
+    name = "zone-base"
+
+    def __init__(
+        self,
+        p: float = 0.95,
+        window: int = 4,
+        predictor: str = "moving-average",
+        n_directions: int = 72,
+        samples: int = 4,
+        runaway_resolution: int = 32,
+        sigma_v_min: float = 0.1,
+        sigma_d_min: float = 0.2,
+        margin: float = 0.01,
+    ):
+        if not 0 < p < 1:
+            raise SafezoneError(f"{self.name}: p must be in (0, 1), got {p}")
+        if window < 1:
+            raise SafezoneError(f"{self.name}: window must be >= 1, got {window}")
+        if predictor not in predictor_names():
+            valid = ", ".join(predictor_names())
+            raise SafezoneError(f"{self.name}: unknown predictor {predictor!r}; valid: {valid}")
+        if n_directions < 4 or samples < 1 or runaway_resolution < 8:
+            raise SafezoneError(
+                f"{self.name}: need n_directions >= 4, samples >= 1, runaway_resolution >= 8"
+            )
+        self.p = float(p)
+        self.window = int(window)
+        self.predictor_name = predictor
+        self.n_directions = int(n_directions)
+        self.samples = int(samples)
+        self.runaway_resolution = int(runaway_resolution)
+        if not np.isfinite(margin) or margin < 0:
+            raise SafezoneError(f"{self.name}: margin must be >= 0 m, got {margin}")
+        self.margin = float(margin)
+        if sigma_v_min < 0 or sigma_d_min < 0:
+            raise SafezoneError(f"{self.name}: sigma floors must be >= 0")
+        self.sigma_v_min = float(sigma_v_min)
+        self.sigma_d_min = float(sigma_d_min)
+        self._predictor = make_predictor(
+            predictor,
+            window=self.window,
+            sigma_v_min=self.sigma_v_min,
+            sigma_d_min=self.sigma_d_min,
+        )
+        self._geo: GeodesicMap | None = None
+
+    def config(self) -> dict[str, Any]:
+        """See :class:`~safezone.control.base.Planner`."""
+        return {
+            "p": self.p,
+            "window": self.window,
+            "predictor": self.predictor_name,
+            "n_directions": self.n_directions,
+            "samples": self.samples,
+            "runaway_resolution": self.runaway_resolution,
+            "sigma_v_min": self.sigma_v_min,
+            "sigma_d_min": self.sigma_d_min,
+            "margin": self.margin,
+        }
+
+    def reset(
+        self,
+        goal: ArrayLike,
+        static_map: StaticMap,
+        robot: RobotSpec,
+        dt: float,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        """See :class:`~safezone.control.base.Planner`."""
+        self.goal = np.asarray(goal, dtype=float).reshape(2)
+        self.robot = robot
+        self.dt = float(dt)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._map = static_map
+        self._load_maps(static_map)
+        self._builder = self._make_builder()
+        b = static_map.bounds
+        self._ray_length = float(np.hypot(b[2] - b[0], b[3] - b[1]))
+
+    def _load_maps(self, static_map: StaticMap) -> None:
+        self._geo_margin = geodesic_map(static_map, self.robot.shape, self.margin)
+        self._geo_exact = geodesic_map(static_map, self.robot.shape, 0.0)
+        self._geo = self._geo_margin
+        self._version = static_map.version
+
+    def _make_builder(self) -> SafeZoneBuilder:
+        return SafeZoneBuilder(self.robot.shape, self.p)
+
+    def _sync_map(self, obs: Observation) -> GeodesicMap:
+        """The map for this step: walls grown by the margin, or the exact ones while the
+        robot stands within the margin of a wall (e.g. at its start)."""
+        if obs.static_map.version != self._version:
+            self._load_maps(obs.static_map)
+        inside = self._geo_margin.graph.contains(obs.robot.position)[0]
+        self._geo = self._geo_margin if inside else self._geo_exact
+        self._static_boundary = self._geo.graph.free.boundary
+        return self._geo
+
+    def forecasts(self, obs: Observation, steps: int) -> list[Forecast | None]:
+        """Forecast of each non-deterministic object (None for the others)."""
+        out: list[Forecast | None] = []
+        for o in obs.objects:
+            if o.kind == ObjectKind.NONDETERMINISTIC:
+                h = (
+                    o.history[-(self.window + 1) :]
+                    if self.predictor_name != "kalman"
+                    else o.history
+                )
+                if len(h) < 2:  # nothing observed yet but the current velocity
+                    h = np.vstack([o.position - o.velocity * self.dt, o.position])
+                out.append(self._predictor.forecast(h, self.dt, steps, self.rng))
+            else:
+                out.append(None)
+        return out
+
+    def fixed_candidates(self, act: FloatArray) -> FloatArray:
+        """The goal and the first vertex of the static shortest path from ``act`` (m): the
+        map vertex where the best route bends (MODEL.md §5 allows map vertices)."""
+        assert self._geo is not None
+        pts = [self.goal]
+        path = self._geo.path(act, self.goal)
+        if path is not None:
+            ahead = path[1:-1][np.linalg.norm(path[1:-1] - act, axis=1) > 1e-3]
+            if len(ahead):
+                pts.append(ahead[0])
+        return np.array(pts)
+
+    def zones(self, obs: Observation, horizon: int) -> ZoneSet:
+        """Safe zones of every object for ``k = 1..horizon``."""
+        return self._builder.build(obs.objects, self.forecasts(obs, 1), self.dt, horizon)

@@ -1,0 +1,183 @@
+"""Build the safe zones of tracked objects in configuration space (MODEL.md §4).
+
+For object ``i`` and horizon step ``k`` (the interval from now to ``k·dt``):
+
+* static: ``SZ = shape``;
+* deterministic: ``SZ = shape ⊕ [0, k·v·dt]``, the shape swept along its known motion
+  (extrapolated at its observed velocity);
+* non-deterministic: ``SZ = shape ⊕ k·K`` with ``K`` the sector of radius ``v_hi·dt``
+  and half-angle ``Δθ_p`` around the predicted heading (a whole disc after a stop); for a
+  convex ``K``, ``k`` steps of the same bound give ``k·K`` (MODEL.md §4, space-time).
+
+Everything is built in the robot's configuration space: ``SZ ⊕ (−R)``. Minkowski sums are
+associative, so each zone is the union of the sums (convex piece of ``shape ⊕ (−R)``) ⊕
+(convex piece of ``K``); the first factor is computed once per shape, the second once per
+object and step and scaled by ``k``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from safezone.geometry.minkowski import ConvexSumBatch, convex_pieces
+from safezone.prediction.errors import heading_bound, speed_bound
+from safezone.prediction.predictors import Forecast
+from safezone.safezones.sector import sector_pieces
+from safezone.types import ObjectKind, TrackedObject
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class ZoneSet:
+    """The zones of every object for horizon steps ``k = 1..K``.
+
+    Attributes
+    ----------
+    hulls
+        ``hulls[k - 1]``: array of convex shapely polygons whose union is ``SZ_{t+k}``.
+    owners
+        ``owners[k - 1]``: index (into the tracked objects) of the object of each hull.
+    """
+
+    hulls: list[NDArray[np.object_]]
+    owners: list[NDArray[np.int64]]
+    _unions: dict[int, shapely.Geometry] = field(default_factory=dict, repr=False)
+
+    @property
+    def horizon(self) -> int:
+        """Number of horizon steps."""
+        return len(self.hulls)
+
+    def union(self, k: int = 1) -> shapely.Geometry:
+        """``SZ_{t+k}`` as one prepared geometry."""
+        if k not in self._unions:
+            h = self.hulls[k - 1]
+            u = shapely.union_all(h) if len(h) else shapely.Polygon()
+            shapely.prepare(u)
+            self._unions[k] = u
+        return self._unions[k]
+
+    def containing(self, point: FloatArray, k: int = 1) -> NDArray[np.int64]:
+        """Indices of the objects whose step-``k`` zone contains ``point`` (m)."""
+        h = self.hulls[k - 1]
+        if len(h) == 0:
+            return np.zeros(0, np.int64)
+        inside = shapely.intersects_xy(h, point[0], point[1])
+        return np.unique(self.owners[k - 1][inside])
+
+
+class SafeZoneBuilder:
+    """Safe zones at confidence ``p`` for a robot of a given shape.
+
+    Parameters
+    ----------
+    robot_shape
+        ``(n, 2)`` body-frame robot polygon, m.
+    p
+        Confidence level of the error bounds, in (0, 1).
+    standing_growth
+        Largest number of steps a *standing* non-deterministic object's zone keeps growing
+        over a horizon (None: grows with every step, as the plain ``k·K`` rule).
+    wary_of_paused
+        Give a deterministic object that stands still now but was seen moving before (a
+        door, a patrol robot at a stop) a disc of radius ``k·max_speed·dt``: it may start
+        again in any direction. False: the paper's reading (its zone is its shape).
+    """
+
+    def __init__(
+        self,
+        robot_shape: FloatArray,
+        p: float = 0.95,
+        standing_growth: int | None = None,
+        wary_of_paused: bool = False,
+    ):
+        self.robot_shape = np.asarray(robot_shape, dtype=float)
+        self.p = float(p)
+        self.standing_growth = standing_growth
+        self.wary_of_paused = wary_of_paused
+        self._cshape: dict[bytes, list[FloatArray]] = {}
+        self._reflected = [-q for q in convex_pieces(self.robot_shape)]
+
+    def cspace_pieces(self, shape: FloatArray) -> list[FloatArray]:
+        """Convex pieces of ``shape ⊕ (−R)`` around the object's origin (cached)."""
+        key = np.ascontiguousarray(shape, dtype=float).tobytes()
+        hit = self._cshape.get(key)
+        if hit is None:
+            hit = []
+            for a in convex_pieces(np.asarray(shape, dtype=float)):
+                for b in self._reflected:
+                    pts = (a[:, None, :] + b[None, :, :]).reshape(-1, 2)
+                    hull = shapely.convex_hull(shapely.multipoints(pts))
+                    hit.append(np.asarray(hull.exterior.coords)[:-1])
+            self._cshape[key] = hit
+        return hit
+
+    def displacement_pieces(
+        self, obj: TrackedObject, forecast: Forecast | None, dt: float, k: int = 1
+    ) -> list[FloatArray]:
+        """Convex pieces of the displacement set over ``k`` steps (m)."""
+        base, standing = self._unit_displacement(obj, forecast, dt)
+        steps = k if not standing or self.standing_growth is None else min(k, self.standing_growth)
+        return [q * steps for q in base]
+
+    def _unit_displacement(
+        self, obj: TrackedObject, forecast: Forecast | None, dt: float
+    ) -> tuple[list[FloatArray], bool]:
+        """One step's displacement pieces and whether the object is standing."""
+        if obj.kind == ObjectKind.STATIC:
+            return [np.zeros((1, 2))], False
+        if obj.kind == ObjectKind.DETERMINISTIC or forecast is None:
+            v = np.asarray(obj.velocity, dtype=float)
+            speed = float(np.hypot(v[0], v[1]))
+            if self.wary_of_paused and speed <= 1e-9 and obj.max_speed > 0:
+                return sector_pieces(0.0, np.pi, obj.max_speed * dt), False
+            return sector_pieces(float(np.arctan2(v[1], v[0])), 0.0, speed * dt), False
+        half = float(heading_bound(forecast.sigma_d, self.p, forecast.stopped))
+        v_hi = float(speed_bound(forecast.speed[0], forecast.sigma_v, self.p))
+        return sector_pieces(float(forecast.heading[0]), half, v_hi * dt), forecast.stopped
+
+    def build(
+        self,
+        objects: Sequence[TrackedObject],
+        forecasts: Sequence[Forecast | None],
+        dt: float,
+        horizon: int = 1,
+    ) -> ZoneSet:
+        """Zones of every object for ``k = 1..horizon`` (configuration space, m)."""
+        cs_all, base_all, own_base = [], [], []
+        for i, (o, f) in enumerate(zip(objects, forecasts, strict=True)):
+            base, standing = self._unit_displacement(o, f, dt)
+            for c in self.cspace_pieces(o.shape):
+                for q in base:
+                    cs_all.append(c + o.position)
+                    base_all.append((q, standing))
+                    own_base.append(i)
+        own = np.array(own_base, dtype=np.int64)
+        moving = [q for q, standing in base_all if not standing]
+        still = [q for q, standing in base_all if standing]
+        is_still = np.array([standing for _, standing in base_all], dtype=bool)
+        sums_moving = ConvexSumBatch(
+            [c for c, (_, st) in zip(cs_all, base_all, strict=True) if not st], moving
+        )
+        sums_still = ConvexSumBatch(
+            [c for c, (_, st) in zip(cs_all, base_all, strict=True) if st], still
+        )
+        cap = self.standing_growth
+        hulls: list[NDArray[np.object_]] = []
+        owners: list[NDArray[np.int64]] = []
+        for k in range(1, horizon + 1):
+            h = np.empty(len(own), dtype=object)
+            h[~is_still] = sums_moving.polygons(float(k))
+            h[is_still] = sums_still.polygons(float(k if cap is None else min(k, cap)))
+            hulls.append(h)
+            owners.append(own)
+        return ZoneSet(hulls=hulls, owners=owners)
+
+
+__all__ = ["SafeZoneBuilder", "ZoneSet"]

@@ -1,0 +1,64 @@
+"""The displacement set ``K`` of MODEL.md §4: a circular sector from the origin.
+
+``K = { s·(cos φ, sin φ) : φ ∈ [d − Δθ, d + Δθ], 0 <= s <= ρ }``. It is returned as convex
+polygons whose union *contains* the sector: the arc is replaced by tangent segments (a
+circumscribing polyline), so a zone built from it is never smaller than the exact one, and
+at most about 0.6% larger in area. Sectors wider than π are split into convex sub-sectors;
+a full turn is one circumscribing disc.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: Largest angle (rad) of one tangent segment of the arc.
+MAX_ARC_STEP = np.pi / 12
+
+
+def sector_pieces(heading: float, half_angle: float, radius: float) -> list[FloatArray]:
+    """Convex pieces covering the sector of ``radius`` m around ``heading`` ± ``half_angle``.
+
+    Parameters
+    ----------
+    heading
+        Central direction, rad.
+    half_angle
+        Half the opening, rad, in [0, π]; π gives a whole disc.
+    radius
+        Largest displacement ρ, m (0 gives the point at the origin).
+
+    Returns
+    -------
+    list of ndarray
+        Counter-clockwise vertex arrays. A zero-width sector is the segment to ``ρ·(cos d,
+        sin d)`` (a degenerate two-vertex piece, fine for Minkowski sums).
+    """
+    if radius <= 0:
+        return [np.zeros((1, 2))]
+    half = float(np.clip(half_angle, 0.0, np.pi))
+    if half <= 1e-12:
+        return [np.array([[0.0, 0.0], [radius * np.cos(heading), radius * np.sin(heading)]])]
+    if half >= np.pi - 1e-12:
+        n = int(np.ceil(2 * np.pi / MAX_ARC_STEP))
+        ang = heading + (np.arange(n) + 0.5) * (2 * np.pi / n)
+        r = radius / np.cos(np.pi / n)
+        return [np.column_stack([r * np.cos(ang), r * np.sin(ang)])]
+    width = 2 * half
+    parts = int(np.ceil(width / (np.pi - 1e-9)))  # each sub-sector at most π: convex
+    out = []
+    edges = heading - half + width * np.arange(parts + 1) / parts
+    for a0, a1 in itertools.pairwise(edges):
+        n = max(1, int(np.ceil((a1 - a0) / MAX_ARC_STEP)))
+        step = (a1 - a0) / n
+        mids = a0 + (np.arange(n) + 0.5) * step
+        r_mid = radius / np.cos(step / 2)
+        pts = [[0.0, 0.0], [radius * np.cos(a0), radius * np.sin(a0)]]
+        pts += [[r_mid * np.cos(m), r_mid * np.sin(m)] for m in mids]
+        pts.append([radius * np.cos(a1), radius * np.sin(a1)])
+        out.append(np.array(pts))
+    return out

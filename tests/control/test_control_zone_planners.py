@@ -1,0 +1,129 @@
+import itertools
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from safezone.control import make_planner
+from safezone.geometry.shapes import disc_vertices, rectangle_vertices
+from safezone.metrics import summarize
+from safezone.planning.geodesic import geodesic_map
+from safezone.scenario import load_scenario, load_scenario_text
+from safezone.sim import run_episode
+from safezone.types import (
+    DecisionMode,
+    ObjectKind,
+    Observation,
+    RobotSpec,
+    RobotState,
+    StaticMap,
+    TrackedObject,
+)
+
+ROBOT = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0)
+DT = 0.25
+
+
+def _scene(draw_objects):
+    static = StaticMap(obstacles=shapely.box(4.0, 1.0, 5.0, 6.0), bounds=(0.0, 0.0, 10.0, 8.0))
+    objs = []
+    for i, (x, y, heading, speed, kind, r) in enumerate(draw_objects):
+        pos = np.array([x, y])
+        vel = speed * np.array([np.cos(heading), np.sin(heading)])
+        hist = np.vstack([pos - vel * DT * j for j in range(5, -1, -1)])
+        shape = disc_vertices(r, 12) if i % 2 else rectangle_vertices(2 * r, r)
+        objs.append(TrackedObject(i, shape, pos, vel, kind, hist))
+    return static, tuple(objs)
+
+
+object_strategy = st.tuples(
+    st.floats(0.5, 9.5),
+    st.floats(0.5, 7.5),
+    st.floats(0, 2 * np.pi),
+    st.floats(0, 1.5),
+    st.sampled_from(list(ObjectKind)),
+    st.floats(0.1, 0.6),
+)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(object_strategy, min_size=0, max_size=6), st.floats(0.5, 3.5), st.floats(0.5, 7.5))
+def test_paper_q_is_admissible_by_an_exact_test(objects, rx, ry):
+    static, objs = _scene(objects)
+    planner = make_planner("paper", n_directions=24, samples=2)
+    goal = np.array([9.0, 4.0])
+    planner.reset(goal, static, ROBOT, DT)
+    geo = geodesic_map(static, ROBOT.shape)
+    act = np.array([rx, ry])
+    if not geo.graph.contains(act)[0]:
+        return
+    obs = Observation(0.0, RobotState(act, np.zeros(2)), objs, static)
+    dec = planner.plan(obs)
+    assert np.all(np.isfinite(dec.velocity))
+    assert np.linalg.norm(dec.velocity) <= ROBOT.v_max + 1e-9
+    if dec.mode == DecisionMode.NORMAL:
+        zone = dec.zones[0]
+        seg = shapely.LineString([act, dec.target])
+        assert not zone.intersects(seg)
+        assert geo.graph.free.covers(seg)
+    else:
+        assert dec.mode in (
+            DecisionMode.SKIP_ZONE,
+            DecisionMode.LEAST_PROBABILITY,
+            DecisionMode.BRAKE,
+        )
+
+
+def test_q_converges_as_the_resolution_is_refined():
+    static, objs = _scene([(6.5, 4.0, np.pi, 0.8, ObjectKind.NONDETERMINISTIC, 0.3)])
+    goal = np.array([9.0, 4.0])
+    act = np.array([2.0, 4.0])
+    obs = Observation(0.0, RobotState(act, np.zeros(2)), objs, static)
+    geo = geodesic_map(static, ROBOT.shape)
+    values = []
+    for n in (16, 64, 256, 1024):
+        p = make_planner("paper", n_directions=n, samples=4)
+        p.reset(goal, static, ROBOT, DT)
+        q = p.plan(obs).target
+        values.append(float(geo.to_goal(goal).distance(q)[0]))
+    # Refining never makes the answer worse, and the changes shrink (first order in the
+    # angular step: the optimum lies on a zone boundary between two rays).
+    assert all(b <= a + 1e-9 for a, b in itertools.pairwise(values))
+    diffs = np.abs(np.diff(values))
+    assert diffs[-1] < diffs[0] and diffs[-1] <= 0.01 * values[-1]
+
+
+ROOM = """
+dt: 0.25
+time_limit: 60
+bounds: [0, 0, 12, 8]
+robot: {start: [1, 1], goal: [11, 7], v_max: 1.0}
+objects:
+  - shape: {type: polygon, vertices: [[4, 0], [5, 0], [5, 5], [4, 5]]}
+  - shape: {type: polygon, vertices: [[7, 3], [9, 3], [9, 4], [7.8, 4], [7.8, 8], [7, 8]]}
+"""
+
+
+@pytest.mark.parametrize("planner", ["paper", "safezone"])
+def test_static_map_progress_never_reverses_and_cost_is_near_one(planner):
+    sc = load_scenario_text(ROOM)
+    ep = run_episode(sc, make_planner(planner), seed=0)
+    s = summarize(ep)
+    assert s["success"] and s["cost_J"] <= 1.05
+    sp = (
+        geodesic_map(sc.world.static_map(), sc.robot.shape)
+        .to_goal(sc.goal)
+        .distance(ep.robot_positions)
+    )
+    assert np.all(np.diff(sp) <= 1e-9)
+
+
+@pytest.mark.parametrize("planner", ["paper", "safezone"])
+@pytest.mark.parametrize("scenario", ["default", "movingai/arena"])
+def test_planners_run_on_builtin_scenarios(planner, scenario):
+    sc = load_scenario(scenario)
+    ep = run_episode(sc, make_planner(planner), seed=0)
+    assert ep.steps > 0 and np.all(np.isfinite(ep.commands))
+    assert np.linalg.norm(ep.robot_velocities, axis=1).max() <= sc.robot.v_max + 1e-9
