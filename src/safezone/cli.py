@@ -44,6 +44,14 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--planner", default="shortest-path", help="planner name (see 'safezone planners')"
     )
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="planner_args",
+        help="a planner parameter (repeatable), e.g. --set p=0.99 --set horizon=6",
+    )
     r.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     r.add_argument("--out", type=Path, default=Path("safezone-out"), help="output folder")
     r.add_argument(
@@ -61,6 +69,22 @@ def _parser() -> argparse.ArgumentParser:
     )
     sub.add_parser("planners", help="list the registered planners", description="List planners.")
     return p
+
+
+def parse_assignments(items: Sequence[str]) -> dict[str, object]:
+    """``["p=0.99", "speeds=[1, 0.5]"]`` → ``{"p": 0.99, "speeds": [1, 0.5]}`` (YAML values)."""
+    import yaml
+
+    out: dict[str, object] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise SafezoneError(f"--set: expected KEY=VALUE, got {item!r}")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise SafezoneError(f"--set {key}: cannot read the value {value!r}") from None
+    return out
 
 
 def _progress(console: Console) -> Progress:
@@ -85,7 +109,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     if args.seed < 0:
         raise SafezoneError(f"--seed: must be >= 0, got {args.seed}")
     scenario = load_scenario(args.scenario, scen_line=args.scen_line)
-    planner = make_planner(args.planner)
+    planner = make_planner(args.planner, **parse_assignments(args.planner_args))
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

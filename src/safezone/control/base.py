@@ -100,11 +100,13 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
     if name not in _REGISTRY:
         raise UnknownNameError("planner", name, list(_REGISTRY))
     factory = _REGISTRY[name][0]
+    from safezone.errors import SafezoneError
+
     try:
         return factory(**kwargs)
     except TypeError as exc:
-        from safezone.errors import SafezoneError
-
+        raise SafezoneError(f"planner {name!r}: {exc}") from None
+    except (ValueError, KeyError) as exc:
         raise SafezoneError(f"planner {name!r}: {exc}") from None
 
 

@@ -113,8 +113,11 @@ def lazy_argmin(
     """
     order = np.argsort(lower_bound, kind="stable")
     best_i, best_v = -1, np.inf
-    for lo in range(0, len(order), batch):
+    lo = 0
+    while lo < len(order):
         idx = order[lo : lo + batch]
+        lo += batch
+        batch = min(batch * 2, 96)  # deep searches: fewer, larger rounds (measured)
         if lower_bound[idx[0]] >= best_v:
             break
         val = exact(points[idx])

@@ -37,11 +37,13 @@ class PaperPlanner(ZonePlannerBase):
         geo = self._sync_map(obs)
         act = np.asarray(obs.robot.position, dtype=float)
         v0 = np.asarray(obs.robot.velocity, dtype=float)
+        stuck = self.unreachable(act, v0)
+        if stuck is not None:
+            return stuck
         forecasts = self.forecasts(obs, 1)
         zs = self._builder.build(obs.objects, forecasts, self.dt, 1)
-        zone = zs.union(1)
         dist = geo.to_goal(self.goal)
-        zones_out = [zone]
+        zones_out = [zs.geometry(1)]
         if np.linalg.norm(self.goal - act) < 1e-9:
             return Decision(np.zeros(2), DecisionMode.AT_GOAL, target=self.goal, zones=zones_out)
 
@@ -50,14 +52,14 @@ class PaperPlanner(ZonePlannerBase):
             self.n_directions,
             self.samples,
             self._ray_length,
-            [self._static_boundary, zone.boundary],
+            [self._static_boundary, zs.boundary(1)],
         )
         cands = np.vstack([self.fixed_candidates(act), cands])
         i, _ = lazy_argmin(
             cands,
             np.linalg.norm(cands - self.goal, axis=1),
             dist.distance,
-            lambda pts: self._admissible(act, pts, zone),
+            lambda pts: self._admissible(act, pts, zs),
         )
         if i >= 0:
             q = cands[i]
@@ -68,13 +70,11 @@ class PaperPlanner(ZonePlannerBase):
             return Decision(v, DecisionMode.NORMAL, target=q, zones=zones_out)
         return self._run_away(obs, act, v0, zs, forecasts, zones_out)
 
-    def _admissible(
-        self, act: FloatArray, pts: FloatArray, zone: shapely.Geometry
-    ) -> NDArray[np.bool_]:
+    def _admissible(self, act: FloatArray, pts: FloatArray, zs: ZoneSet) -> NDArray[np.bool_]:
         """Exact test: the segment from ``act`` to each point avoids the zone and the walls."""
         assert self._geo is not None
-        segs = shapely.linestrings(np.stack([np.broadcast_to(act, pts.shape), pts], axis=1))
-        return ~shapely.intersects(zone, segs) & self._geo.graph.visible(act, pts)
+        start = np.broadcast_to(act, pts.shape)
+        return ~zs.meets_segments(start, pts, 1) & self._geo.graph.visible(act, pts)
 
     def _run_away(
         self,
@@ -94,8 +94,7 @@ class PaperPlanner(ZonePlannerBase):
         if len(reach) == 0:
             v = limit_velocity(np.zeros(2), v0, self.robot.v_max, self.robot.a_max, self.dt)
             return Decision(v, DecisionMode.BRAKE, zones=zones_out)
-        zone = zs.union(1)
-        outside = ~shapely.intersects_xy(zone, reach[:, 0], reach[:, 1])
+        outside = ~zs.contains_points(reach, 1)
         dist = geo.to_goal(self.goal)
         if outside.any():
             skip = reach[outside]
@@ -104,7 +103,7 @@ class PaperPlanner(ZonePlannerBase):
         else:
             threat = zs.containing(act, 1)
             score = self._threat_density(obs, forecasts, threat, reach)
-            best = score <= score.min() * (1 + 1e-9) + 1e-12
+            best = score <= score.min() * (1 + 1e-6) + 1e-12  # exact ties: nearest the goal
             m = reach[best]
             q = m[int(np.argmin(dist.distance(m)))]
             mode = DecisionMode.LEAST_PROBABILITY

@@ -103,16 +103,9 @@ class SafeZonePlanner(ZonePlannerBase):
         }
 
     def _make_builder(self) -> SafeZoneBuilder:
-        # The nominal builder sweeps each object along its expected motion only (no error
-        # bounds): what evasion must avoid first.
-        self._nominal = SafeZoneBuilder(self.robot.shape, p=0.5)
         return SafeZoneBuilder(
             self.robot.shape, self.p, standing_growth=self.standing_growth, wary_of_paused=True
         )
-
-    def _nominal_forecasts(self, obs: Observation) -> list[None]:
-        # None: every object moves at its observed velocity (a segment displacement).
-        return [None] * len(obs.objects)
 
     def trajectories(
         self, act: FloatArray, v0: FloatArray, targets: FloatArray, speeds: FloatArray
@@ -151,15 +144,9 @@ class SafeZonePlanner(ZonePlannerBase):
             open_ = first > self.horizon
             if not open_.any():
                 break
-            z = zs.union(k)
             a, b = traj[open_, k - 1], traj[open_, k]
             wall = ~graph.visible(a, b)  # walls: always the whole segment, exactly
-            hit = wall.copy()
-            if not z.is_empty:
-                if segments:
-                    hit |= shapely.intersects(z, shapely.linestrings(np.stack([a, b], axis=1)))
-                else:
-                    hit |= shapely.intersects_xy(z, b[:, 0], b[:, 1])
+            hit = wall | (zs.meets_segments(a, b, k) if segments else zs.contains_points(b, k))
             idx = np.flatnonzero(open_)
             first[idx[hit]] = k
             walled[idx[wall]] = True
@@ -180,8 +167,11 @@ class SafeZonePlanner(ZonePlannerBase):
         v0 = np.asarray(obs.robot.velocity, dtype=float)
         if np.linalg.norm(self.goal - act) < 1e-9:
             return Decision(np.zeros(2), DecisionMode.AT_GOAL, target=self.goal)
+        stuck = self.unreachable(act, v0)
+        if stuck is not None:
+            return stuck
         zs = self._builder.build(obs.objects, self.forecasts(obs, 1), self.dt, self.horizon)
-        zones_out = [zs.union(k) for k in (1, self.horizon)]
+        zones_out = [zs.geometry(k) for k in (1, self.horizon)]
         dist = geo.to_goal(self.goal)
 
         pts = ray_candidates(
@@ -196,10 +186,23 @@ class SafeZonePlanner(ZonePlannerBase):
         # Score: the shortest-path length left after this step, |SP(x1, B)| (the robot
         # replans every step). Ties go to the farther target, which need not be braked for.
         tie = 1e-9 * np.linalg.norm(q - act, axis=1)
+        # Many candidates share their first step (targets beyond one step's reach along the
+        # same ray, at the same speed): compute |SP(x1, B)| once per distinct x1.
+        ux1, group = np.unique(x1, axis=0, return_inverse=True)
+        group = group.reshape(-1)
+        known = np.full(len(ux1), np.nan)
+
+        def sp_x1(idx: NDArray[np.int64]) -> FloatArray:
+            g = group[idx]
+            need = np.unique(g[np.isnan(known[g])])
+            if len(need):
+                known[need] = dist.distance(ux1[need])
+            return known[g]
+
         i, _ = lazy_argmin(
             np.arange(len(q)),
             np.linalg.norm(x1 - self.goal, axis=1) - tie,
-            lambda idx: dist.distance(x1[idx]) - tie[idx],
+            lambda idx: sp_x1(idx) - tie[idx],
             lambda idx: self._first_violation(traj[idx], zs, segments=True) > self.horizon,
         )
         if i >= 0:
@@ -213,17 +216,56 @@ class SafeZonePlanner(ZonePlannerBase):
             )
         return self._evade(obs, act, v0, q, s, zs, dist, zones_out)
 
+    def _first_contact_nominal(self, traj: FloatArray, obs: Observation) -> NDArray[np.int64]:
+        """First step (1..H) at which each trajectory touches an object that keeps its
+        observed velocity (H + 1 if never; 0 if it meets a wall): exact in time, from the
+        robot's motion relative to each object, as the simulator tests collisions."""
+        first = np.full(len(traj), self.horizon + 1)
+        if obs.objects:
+            shapes = np.array(
+                [
+                    shapely.union_all(shapely.polygons(self._builder.cspace_pieces(o.shape)))
+                    for o in obs.objects
+                ],
+                dtype=object,
+            )
+            pos = np.array([o.position for o in obs.objects])
+            step = np.array([o.velocity for o in obs.objects]) * self.dt
+            for k in range(1, self.horizon + 1):
+                open_ = np.flatnonzero(first > self.horizon)
+                if len(open_) == 0:
+                    break
+                a = traj[open_, k - 1][:, None, :] - (pos + (k - 1) * step)[None]
+                b = traj[open_, k][:, None, :] - (pos + k * step)[None]
+                segs = shapely.linestrings(np.stack([a, b], axis=2))
+                hit = shapely.intersects(shapes[None, :], segs).any(axis=1)
+                first[open_[hit]] = k
+        walls = self._first_violation(
+            traj,
+            ZoneSet(
+                [np.empty(0, dtype=object)] * self.horizon, [np.zeros(0, np.int64)] * self.horizon
+            ),
+            True,
+        )
+        first[walls == 0] = 0
+        return first
+
     def _evade(self, obs, act, v0, q, s, zs, dist, zones_out):  # type: ignore[no-untyped-def]
         """No admissible candidate: first stay clear of the objects' *nominal* motion (each
         swept along its predicted velocity, where contact is near certain) for as many steps
         as possible, then of the cautious zones, then go the shortest way."""
-        q_all = np.vstack([q, act[None]])
-        s_all = np.append(s, 0.0)
+        # One target per ray (the farthest of its samples) at each speed, and stopping.
+        rel = q - act
+        ang = np.round(np.arctan2(rel[:, 1], rel[:, 0]), 9)
+        order = np.lexsort((-np.hypot(rel[:, 0], rel[:, 1]), s, ang))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = (ang[order][1:] != ang[order][:-1]) | (s[order][1:] != s[order][:-1])
+        keep = np.zeros(len(q), dtype=bool)
+        keep[order[first]] = True
+        q_all = np.vstack([q[keep], act[None]])
+        s_all = np.append(s[keep], 0.0)
         traj = self.trajectories(act, v0, q_all, s_all)
-        nominal = self._nominal.build(
-            obs.objects, self._nominal_forecasts(obs), self.dt, self.horizon
-        )
-        first_nominal = self._first_violation(traj, nominal, segments=True)
+        first_nominal = self._first_contact_nominal(traj, obs)
         first = self._first_violation(traj, zs, segments=False)
         t = dist.distance(traj[:, -1])
         key = np.lexsort((np.where(np.isfinite(t), t, np.inf), -first, -first_nominal))

@@ -12,11 +12,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from safezone.control.base import limit_velocity
 from safezone.errors import SafezoneError
 from safezone.planning.geodesic import GeodesicMap, geodesic_map
 from safezone.prediction.predictors import Forecast, make_predictor, predictor_names
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
-from safezone.types import ObjectKind, Observation, RobotSpec, StaticMap
+from safezone.types import Decision, DecisionMode, ObjectKind, Observation, RobotSpec, StaticMap
 
 FloatArray = NDArray[np.float64]
 
@@ -158,6 +159,16 @@ class ZonePlannerBase:
             else:
                 out.append(None)
         return out
+
+    def unreachable(self, act: FloatArray, v0: FloatArray) -> Decision | None:
+        """A braking NO_PATH decision when the goal cannot be reached on the static map."""
+        assert self._geo is not None
+        if np.isfinite(self._geo.to_goal(self.goal).distance(act)[0]):
+            return None
+        if np.isfinite(self._geo_exact.to_goal(self.goal).distance(act)[0]):
+            return None
+        v = limit_velocity(np.zeros(2), v0, self.robot.v_max, self.robot.a_max, self.dt)
+        return Decision(v, DecisionMode.NO_PATH)
 
     def fixed_candidates(self, act: FloatArray) -> FloatArray:
         """The goal and the first vertex of the static shortest path from ``act`` (m): the

@@ -164,16 +164,22 @@ def swept_pieces(pieces: Sequence[FloatArray], displacement: FloatArray) -> NDAr
     return hull_sums(_stack(pieces), seg)
 
 
-def _edges_from_lowest(piece: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Start vertex (lowest, then leftmost) and ccw edge vectors of a convex piece."""
+def _edges_from_lowest(piece: FloatArray, ccw: bool = False) -> tuple[FloatArray, FloatArray]:
+    """Start vertex (lowest, then leftmost) and ccw edge vectors of a convex piece.
+
+    ``ccw=True`` skips the orientation check for pieces known to be counter-clockwise.
+    """
     p = np.asarray(piece, dtype=float)
-    if len(p) == 1:
+    n = len(p)
+    if n == 1:
         return p[0], np.zeros((0, 2))
-    if len(p) >= 3 and _signed_area2(p) < 0:
+    if n >= 3 and not ccw and _signed_area2(p) < 0:
         p = p[::-1]
-    i = int(np.lexsort((p[:, 0], p[:, 1]))[0])
-    p = np.roll(p, -i, axis=0)
-    return p[0], np.roll(p, -1, axis=0) - p
+    ys = p[:, 1]
+    low = np.flatnonzero(ys == ys.min())
+    i = int(low[np.argmin(p[low, 0])])
+    q = np.concatenate([p[i:], p[:i]])
+    return q[0], np.concatenate([q[1:], q[:1]]) - q
 
 
 def _signed_area2(p: FloatArray) -> float:
@@ -194,17 +200,30 @@ class ConvexSumBatch:
     ----------
     a, b
         Equal-length sequences of convex vertex arrays, m.
+    a_prepared
+        ``a`` holds ``(start, edges)`` pairs already (see :func:`prepare_piece`).
+    b_ccw
+        The pieces of ``b`` are known to be counter-clockwise.
     """
 
-    def __init__(self, a: Sequence[FloatArray], b: Sequence[FloatArray]):
+    def __init__(
+        self,
+        a: Sequence[FloatArray] | Sequence[tuple[FloatArray, FloatArray]],
+        b: Sequence[FloatArray],
+        a_prepared: bool = False,
+        b_ccw: bool = False,
+    ):
         n = len(a)
         self.n = n
         sa = np.empty((n, 2))
         sb = np.empty((n, 2))
         la, lb = [], []
         for i in range(n):
-            sa[i], ea = _edges_from_lowest(a[i])
-            sb[i], eb = _edges_from_lowest(b[i])
+            if a_prepared:
+                sa[i], ea = a[i]  # type: ignore[misc]
+            else:
+                sa[i], ea = _edges_from_lowest(a[i])  # type: ignore[arg-type]
+            sb[i], eb = _edges_from_lowest(b[i], ccw=b_ccw)
             la.append(ea)
             lb.append(eb)
         m = max([len(x) + len(y) for x, y in zip(la, lb, strict=True)] + [1])
@@ -238,6 +257,11 @@ class ConvexSumBatch:
         if self.n == 0:
             return np.empty(0, dtype=object)
         return shapely.polygons(self.vertices(k))
+
+
+def prepare_piece(piece: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``(start, edges)`` of a convex piece, reusable by :class:`ConvexSumBatch`."""
+    return _edges_from_lowest(piece)
 
 
 def convex_sum_batch(a: Sequence[FloatArray], b: Sequence[FloatArray]) -> NDArray[np.object_]:

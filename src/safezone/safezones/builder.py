@@ -24,7 +24,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from safezone.geometry.minkowski import ConvexSumBatch, convex_pieces
+from safezone.geometry.minkowski import ConvexSumBatch, convex_pieces, prepare_piece
 from safezone.prediction.errors import heading_bound, speed_bound
 from safezone.prediction.predictors import Forecast
 from safezone.safezones.sector import sector_pieces
@@ -37,6 +37,10 @@ FloatArray = NDArray[np.float64]
 class ZoneSet:
     """The zones of every object for horizon steps ``k = 1..K``.
 
+    Each zone is kept as its convex pieces; exact tests run against them through an
+    STRtree, so no union has to be computed on the planning path (:meth:`union` is for
+    plots).
+
     Attributes
     ----------
     hulls
@@ -48,19 +52,50 @@ class ZoneSet:
     hulls: list[NDArray[np.object_]]
     owners: list[NDArray[np.int64]]
     _unions: dict[int, shapely.Geometry] = field(default_factory=dict, repr=False)
+    _trees: dict[int, shapely.STRtree] = field(default_factory=dict, repr=False)
 
     @property
     def horizon(self) -> int:
         """Number of horizon steps."""
         return len(self.hulls)
 
+    def _tree(self, k: int) -> shapely.STRtree:
+        if k not in self._trees:
+            self._trees[k] = shapely.STRtree(self.hulls[k - 1])
+        return self._trees[k]
+
+    def meets(self, geoms: NDArray[np.object_], k: int = 1) -> NDArray[np.bool_]:
+        """Whether each geometry meets ``SZ_{t+k}`` (closed sets: touching counts)."""
+        out = np.zeros(len(geoms), dtype=bool)
+        if len(self.hulls[k - 1]) and len(geoms):
+            hit = self._tree(k).query(geoms, predicate="intersects")
+            out[hit[0]] = True
+        return out
+
+    def meets_segments(self, a: FloatArray, b: FloatArray, k: int = 1) -> NDArray[np.bool_]:
+        """Whether each segment ``a[i] -> b[i]`` (m) meets ``SZ_{t+k}``."""
+        return self.meets(shapely.linestrings(np.stack([a, b], axis=1)), k)
+
+    def contains_points(self, pts: FloatArray, k: int = 1) -> NDArray[np.bool_]:
+        """Whether each point (m) lies in ``SZ_{t+k}``."""
+        return self.meets(shapely.points(pts), k)
+
+    def boundary(self, k: int = 1) -> shapely.Geometry:
+        """The pieces' boundaries, as one multi-line (for ray casting)."""
+        h = self.hulls[k - 1]
+        if len(h) == 0:
+            return shapely.MultiLineString()
+        return shapely.multilinestrings(shapely.get_exterior_ring(h))
+
+    def geometry(self, k: int = 1) -> shapely.Geometry:
+        """``SZ_{t+k}`` as a collection of its pieces (cheap; for diagnostics)."""
+        return shapely.geometrycollections(self.hulls[k - 1])
+
     def union(self, k: int = 1) -> shapely.Geometry:
-        """``SZ_{t+k}`` as one prepared geometry."""
+        """``SZ_{t+k}`` as one geometry (computed on demand, for plots)."""
         if k not in self._unions:
             h = self.hulls[k - 1]
-            u = shapely.union_all(h) if len(h) else shapely.Polygon()
-            shapely.prepare(u)
-            self._unions[k] = u
+            self._unions[k] = shapely.union_all(h) if len(h) else shapely.Polygon()
         return self._unions[k]
 
     def containing(self, point: FloatArray, k: int = 1) -> NDArray[np.int64]:
@@ -102,6 +137,7 @@ class SafeZoneBuilder:
         self.standing_growth = standing_growth
         self.wary_of_paused = wary_of_paused
         self._cshape: dict[bytes, list[FloatArray]] = {}
+        self._cshape_edges: dict[bytes, list[tuple[FloatArray, FloatArray]]] = {}
         self._reflected = [-q for q in convex_pieces(self.robot_shape)]
 
     def cspace_pieces(self, shape: FloatArray) -> list[FloatArray]:
@@ -116,6 +152,14 @@ class SafeZoneBuilder:
                     hull = shapely.convex_hull(shapely.multipoints(pts))
                     hit.append(np.asarray(hull.exterior.coords)[:-1])
             self._cshape[key] = hit
+        return hit
+
+    def _prepared(self, shape: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
+        key = np.ascontiguousarray(shape, dtype=float).tobytes()
+        hit = self._cshape_edges.get(key)
+        if hit is None:
+            hit = [prepare_piece(c) for c in self.cspace_pieces(shape)]
+            self._cshape_edges[key] = hit
         return hit
 
     def displacement_pieces(
@@ -150,23 +194,25 @@ class SafeZoneBuilder:
         horizon: int = 1,
     ) -> ZoneSet:
         """Zones of every object for ``k = 1..horizon`` (configuration space, m)."""
-        cs_all, base_all, own_base = [], [], []
+        cs_all, base_all, still_all, own_base = [], [], [], []
         for i, (o, f) in enumerate(zip(objects, forecasts, strict=True)):
             base, standing = self._unit_displacement(o, f, dt)
-            for c in self.cspace_pieces(o.shape):
+            for start, edges in self._prepared(o.shape):
                 for q in base:
-                    cs_all.append(c + o.position)
-                    base_all.append((q, standing))
+                    cs_all.append((start + o.position, edges))
+                    base_all.append(q)
+                    still_all.append(standing)
                     own_base.append(i)
+        hulls: list[NDArray[np.object_]] = []
+        owners: list[NDArray[np.int64]] = []
         own = np.array(own_base, dtype=np.int64)
-        moving = [q for q, standing in base_all if not standing]
-        still = [q for q, standing in base_all if standing]
-        is_still = np.array([standing for _, standing in base_all], dtype=bool)
+        is_still = np.array(still_all, dtype=bool)
+        m_idx, s_idx = np.flatnonzero(~is_still), np.flatnonzero(is_still)
         sums_moving = ConvexSumBatch(
-            [c for c, (_, st) in zip(cs_all, base_all, strict=True) if not st], moving
+            [cs_all[j] for j in m_idx], [base_all[j] for j in m_idx], a_prepared=True, b_ccw=True
         )
         sums_still = ConvexSumBatch(
-            [c for c, (_, st) in zip(cs_all, base_all, strict=True) if st], still
+            [cs_all[j] for j in s_idx], [base_all[j] for j in s_idx], a_prepared=True, b_ccw=True
         )
         cap = self.standing_growth
         hulls: list[NDArray[np.object_]] = []

@@ -14,8 +14,8 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import truncnorm
 
+from safezone.prediction.errors import sample_truncated_normal
 from safezone.types import ObjectKind
 
 FloatArray = NDArray[np.float64]
@@ -254,15 +254,13 @@ class RandomMover:
         """Samples of Δv ~ N(0, σ_v²) truncated to [−v, ∞), m/s."""
         if self.sigma_v == 0:
             return np.zeros(() if size is None else size)
-        a = -self.speed / self.sigma_v
-        return truncnorm.rvs(a, np.inf, scale=self.sigma_v, size=size, random_state=rng)
+        return sample_truncated_normal(rng, self.sigma_v, -self.speed, np.inf, size)
 
     def heading_error(self, rng: np.random.Generator, size: int | None = None) -> FloatArray:
         """Samples of Δθ ~ N(0, σ_d²) truncated to [−π, π), rad."""
         if self.sigma_d == 0:
             return np.zeros(() if size is None else size)
-        b = np.pi / self.sigma_d
-        return truncnorm.rvs(-b, b, scale=self.sigma_d, size=size, random_state=rng)
+        return sample_truncated_normal(rng, self.sigma_d, -np.pi, np.pi, size)
 
     def advance(self, state, t, dt, rng, blocked):  # type: ignore[no-untyped-def]
         """See :class:`MotionModel`."""
