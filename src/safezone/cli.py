@@ -115,7 +115,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     t0 = time.perf_counter()
     with _progress(console) as prog:
         task = prog.add_task(f"simulating {scenario.name}", total=scenario.max_steps)
-        sim = Simulator(scenario, planner, seed=args.seed)
+        sim = Simulator(scenario, planner, seed=args.seed, keep_decisions=True)
         ep = sim.run(progress=lambda k, n: prog.update(task, completed=k))
         summary = summarize(ep)
         write_json_atomic(out / "summary.json", summary)

@@ -67,8 +67,16 @@ class PaperPlanner(ZonePlannerBase):
             v = along_direction(
                 q - act, min(self.robot.v_max, d / self.dt), v0, self.robot.a_max, self.dt
             )
-            return Decision(v, DecisionMode.NORMAL, target=q, zones=zones_out)
-        return self._run_away(obs, act, v0, zs, forecasts, zones_out)
+            return Decision(
+                v,
+                DecisionMode.NORMAL,
+                target=q,
+                zones=zones_out,
+                info={"predicted": self.predicted(obs, forecasts, 1)},
+            )
+        dec = self._run_away(obs, act, v0, zs, forecasts, zones_out)
+        dec.info["predicted"] = self.predicted(obs, forecasts, 1)
+        return dec
 
     def _admissible(self, act: FloatArray, pts: FloatArray, zs: ZoneSet) -> NDArray[np.bool_]:
         """Exact test: the segment from ``act`` to each point avoids the zone and the walls."""

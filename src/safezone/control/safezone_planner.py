@@ -28,8 +28,10 @@ from safezone.control.base import register
 from safezone.control.candidates import lazy_argmin, ray_candidates
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
+from safezone.prediction.predictors import Forecast
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
 from safezone.types import Decision, DecisionMode, Observation
+from safezone.world.world import bound_walls
 
 FloatArray = NDArray[np.float64]
 
@@ -107,6 +109,43 @@ class SafeZonePlanner(ZonePlannerBase):
             self.robot.shape, self.p, standing_growth=self.standing_growth, wary_of_paused=True
         )
 
+    def forecasts(self, obs: Observation, steps: int) -> list[Forecast | None]:
+        """As the paper's, and *wall-aware*: a mover whose predicted straight motion runs into
+        a wall (or off the map) within the horizon will stop there, and after a stop its
+        heading is uniform (MODEL.md §2), so it gets the stopped (whole-disc) zone."""
+        out = super().forecasts(obs, steps)
+        walls = self._walls(obs)
+        moving = [i for i, f in enumerate(out) if f is not None and not f.stopped]
+        if not moving:
+            return out
+        # The object swept along its predicted straight motion over the horizon.
+        sweeps = []
+        for i in moving:
+            o, f = obs.objects[i], out[i]
+            assert f is not None
+            reach = f.speed[0] * self.dt * self.horizon
+            d = reach * np.array([np.cos(f.heading[0]), np.sin(f.heading[0])])
+            sweeps.append(
+                shapely.convex_hull(
+                    shapely.multipoints(np.vstack([o.shape + o.position, o.shape + o.position + d]))
+                )
+            )
+        blocked = shapely.relate_pattern(walls, np.array(sweeps, dtype=object), "T********")
+        for i, b in zip(moving, blocked, strict=True):
+            f = out[i]
+            if b and f is not None:
+                out[i] = Forecast(f.speed, f.heading, f.sigma_v, f.sigma_d, stopped=True)
+        return out
+
+    def _walls(self, obs: Observation) -> shapely.Geometry:
+        if getattr(self, "_walls_version", None) != obs.static_map.version:
+            self._walls_geom = shapely.union(
+                obs.static_map.obstacles, bound_walls(obs.static_map.bounds)
+            )
+            shapely.prepare(self._walls_geom)
+            self._walls_version = obs.static_map.version
+        return self._walls_geom
+
     def trajectories(
         self, act: FloatArray, v0: FloatArray, targets: FloatArray, speeds: FloatArray
     ) -> FloatArray:
@@ -170,7 +209,9 @@ class SafeZonePlanner(ZonePlannerBase):
         stuck = self.unreachable(act, v0)
         if stuck is not None:
             return stuck
-        zs = self._builder.build(obs.objects, self.forecasts(obs, 1), self.dt, self.horizon)
+        forecasts = self.forecasts(obs, 1)
+        zs = self._builder.build(obs.objects, forecasts, self.dt, self.horizon)
+        predicted = self.predicted(obs, forecasts, self.horizon)
         zones_out = [zs.geometry(k) for k in (1, self.horizon)]
         dist = geo.to_goal(self.goal)
 
@@ -212,9 +253,11 @@ class SafeZonePlanner(ZonePlannerBase):
                 DecisionMode.NORMAL,
                 target=q[i],
                 zones=zones_out,
-                info={"speed_cap": float(s[i])},
+                info={"speed_cap": float(s[i]), "predicted": predicted},
             )
-        return self._evade(obs, act, v0, q, s, zs, dist, zones_out)
+        dec = self._evade(obs, act, v0, q, s, zs, dist, zones_out)
+        dec.info["predicted"] = predicted
+        return dec
 
     def _first_contact_nominal(self, traj: FloatArray, obs: Observation) -> NDArray[np.int64]:
         """First step (1..H) at which each trajectory touches an object that keeps its
@@ -268,7 +311,12 @@ class SafeZonePlanner(ZonePlannerBase):
         first_nominal = self._first_contact_nominal(traj, obs)
         first = self._first_violation(traj, zs, segments=False)
         t = dist.distance(traj[:, -1])
-        key = np.lexsort((np.where(np.isfinite(t), t, np.inf), -first, -first_nominal))
+        # Ties (e.g. the robot starts inside a zone, so every motion is "inside at step 1"):
+        # the fewest horizon steps spent inside the zones, i.e. leave them soonest.
+        inside = np.zeros(len(traj), dtype=np.int64)
+        for k in range(1, self.horizon + 1):
+            inside += zs.contains_points(traj[:, k], k)
+        key = np.lexsort((np.where(np.isfinite(t), t, np.inf), inside, -first, -first_nominal))
         j = int(key[0])
         v = (traj[j, 1] - act) / self.dt
         return Decision(

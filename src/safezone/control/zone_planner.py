@@ -182,6 +182,26 @@ class ZonePlannerBase:
                 pts.append(ahead[0])
         return np.array(pts)
 
+    def predicted(
+        self, obs: Observation, forecasts: list[Forecast | None], steps: int
+    ) -> dict[str, list[list[float]]]:
+        """Predicted positions of each moving object for ``steps`` steps (for plots), m."""
+        out: dict[str, list[list[float]]] = {}
+        for o, f in zip(obs.objects, forecasts, strict=True):
+            if f is not None:
+                fk = Forecast(
+                    np.full(steps, f.speed[0]),
+                    np.full(steps, f.heading[0]),
+                    f.sigma_v,
+                    f.sigma_d,
+                    f.stopped,
+                )
+                out[str(o.id)] = np.round(fk.positions(o.position, self.dt), 4).tolist()
+            elif np.any(o.velocity != 0):
+                k = np.arange(1, steps + 1)[:, None]
+                out[str(o.id)] = np.round(o.position + k * o.velocity * self.dt, 4).tolist()
+        return out
+
     def zones(self, obs: Observation, horizon: int) -> ZoneSet:
         """Safe zones of every object for ``k = 1..horizon``."""
         return self._builder.build(obs.objects, self.forecasts(obs, 1), self.dt, horizon)

@@ -120,9 +120,10 @@ class SafeZoneBuilder:
         Largest number of steps a *standing* non-deterministic object's zone keeps growing
         over a horizon (None: grows with every step, as the plain ``k·K`` rule).
     wary_of_paused
-        Give a deterministic object that stands still now but was seen moving before (a
-        door, a patrol robot at a stop) a disc of radius ``k·max_speed·dt``: it may start
-        again in any direction. False: the paper's reading (its zone is its shape).
+        An object that stands still now but was seen moving before may start again, in any
+        direction, at the largest speed it was seen to move: a deterministic one (a door, a
+        patrol robot at a stop) gets a disc of radius ``k·max_speed·dt``, a non-deterministic
+        one the speed bound of ``max_speed``. False: the paper's reading.
     """
 
     def __init__(
@@ -183,7 +184,10 @@ class SafeZoneBuilder:
                 return sector_pieces(0.0, np.pi, obj.max_speed * dt), False
             return sector_pieces(float(np.arctan2(v[1], v[0])), 0.0, speed * dt), False
         half = float(heading_bound(forecast.sigma_d, self.p, forecast.stopped))
-        v_hi = float(speed_bound(forecast.speed[0], forecast.sigma_v, self.p))
+        v = float(forecast.speed[0])
+        if forecast.stopped and self.wary_of_paused:
+            v = max(v, obj.max_speed)  # a person who paused may set off again at full pace
+        v_hi = float(speed_bound(v, forecast.sigma_v, self.p))
         return sector_pieces(float(forecast.heading[0]), half, v_hi * dt), forecast.stopped
 
     def build(

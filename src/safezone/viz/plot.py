@@ -19,6 +19,50 @@ from safezone.sim.episode import Episode
 
 KIND_COLOURS = {"static": "#7f7f7f", "deterministic": "#1f77b4", "nondeterministic": "#d62728"}
 ROBOT_COLOUR = "#2ca02c"
+ZONE_COLOURS = ("#ff7f0e", "#ffbb78")  # step-1 zone, horizon zone
+MODE_COLOURS = {
+    "normal": "#2ca02c",
+    "follow_path": "#2ca02c",
+    "skip_zone": "#ff7f0e",
+    "least_probability": "#d62728",
+    "evade": "#9467bd",
+    "brake": "#8c564b",
+    "no_path": "#7f7f7f",
+}
+
+
+def _zone_paths(geom: shapely.Geometry) -> list[np.ndarray]:
+    """Exterior rings of the polygon parts of a zone geometry."""
+    out = []
+    for part in shapely.get_parts(geom):
+        for poly in shapely.get_parts(part):
+            if isinstance(poly, shapely.Polygon) and not poly.is_empty:
+                out.append(np.asarray(poly.exterior.coords))
+    return out
+
+
+def _draw_decision(ax: Axes, dec: object, step_target: np.ndarray | None) -> list[object]:
+    """Zones (horizon zone lighter, under), predicted positions and Q of one decision."""
+    from matplotlib.collections import PolyCollection
+
+    artists: list[object] = []
+    zones = list(getattr(dec, "zones", []) or [])
+    for geom, col, alpha in reversed(list(zip(zones, ZONE_COLOURS, (0.45, 0.2), strict=False))):
+        paths = _zone_paths(geom)
+        if paths:
+            pc = PolyCollection(paths, facecolors=col, edgecolors="none", alpha=alpha, zorder=2)
+            ax.add_collection(pc)
+            artists.append(pc)
+    for pts in (getattr(dec, "info", {}) or {}).get("predicted", {}).values():
+        p = np.asarray(pts)
+        (ln,) = ax.plot(p[:, 0], p[:, 1], ".", color="#d62728", ms=3, alpha=0.8, zorder=3)
+        artists.append(ln)
+    if step_target is not None and not np.isnan(step_target).any():
+        (qm,) = ax.plot(
+            [step_target[0]], [step_target[1]], "x", color="purple", ms=8, mew=2, zorder=7
+        )
+        artists.append(qm)
+    return artists
 
 
 def _draw_geometry(ax: Axes, geom: shapely.Geometry, **kw: object) -> None:
@@ -88,10 +132,16 @@ def plot_episode(
     for kind, col in KIND_COLOURS.items():
         if any(str(o.kind) == kind for o in sc.world.objects):
             ax.plot([], [], "s", color=col, label=kind)
+    if ep.decisions:
+        k = len(ep.decisions) - 1
+        _draw_decision(ax, ep.decisions[k], ep.targets[k])
+        if any(d.zones for d in ep.decisions):
+            ax.fill([], [], color=ZONE_COLOURS[0], alpha=0.45, label="safe zones (last step)")
+            ax.plot([], [], "x", color="purple", label="Q (last step)")
     ax.legend(loc="upper left", fontsize=7, framealpha=0.85)
-    ax.set_title(
-        title or f"{sc.name} · {ep.planner} · {ep.outcome} at {ep.end_time:.2f} s", fontsize=9
-    )
+    modes = ", ".join(f"{m} {ep.modes.count(m)}" for m in dict.fromkeys(ep.modes))
+    head = f"{sc.name} · {ep.planner} · {ep.outcome} at {ep.end_time:.2f} s"
+    ax.set_title(title or f"{head}\nsteps by mode: {modes}", fontsize=9)
     fig.tight_layout()
     if path is not None:
         tmp = Path(str(path) + ".tmp.png")
@@ -150,8 +200,8 @@ def animate_episode(
     robot = MplPolygon(sc.robot.shape, closed=True, fc=ROBOT_COLOUR, ec="black", lw=0.8, zorder=6)
     ax.add_patch(robot)
     (trail,) = ax.plot([], [], "-", color=ROBOT_COLOUR, lw=1.5)
-    (target,) = ax.plot([], [], "x", color="purple", ms=8, mew=2, zorder=7)
     title = ax.set_title("", fontsize=9)
+    transient: list[object] = []
     fig.tight_layout()
     frames: list[Image.Image] = []
     for j, k in enumerate(idx):
@@ -159,9 +209,17 @@ def animate_episode(
             patch.set_xy(o.shape + q)
         robot.set_xy(sc.robot.shape + ep.robot_positions[k])
         trail.set_data(ep.robot_positions[: k + 1, 0], ep.robot_positions[: k + 1, 1])
-        if k < ep.steps and not np.isnan(ep.targets[k]).any():
-            target.set_data([ep.targets[k, 0]], [ep.targets[k, 1]])
+        for a in transient:
+            a.remove()  # type: ignore[attr-defined]
+        transient = []
+        if k < ep.steps:
+            dec = ep.decisions[k] if k < len(ep.decisions) else None
+            if dec is not None:
+                transient = _draw_decision(ax, dec, ep.targets[k])
+            elif not np.isnan(ep.targets[k]).any():
+                transient = _draw_decision(ax, object(), ep.targets[k])
         mode = ep.modes[k] if k < ep.steps else str(ep.outcome)
+        title.set_color(MODE_COLOURS.get(mode, "black"))
         title.set_text(f"{sc.name} · {ep.planner} · t = {ep.times[k]:.2f} s · {mode}")
         fig.canvas.draw()
         buf = np.asarray(fig.canvas.buffer_rgba())[..., :3]

@@ -1,0 +1,58 @@
+"""Compare planners on the same seeds of one scenario: success, collision, timeout, J, time.
+
+Run:  python benchmarks/compare_planners.py [--scenario default] [--seeds 100]
+      [--planners shortest-path,paper,safezone]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from safezone import load_scenario, make_planner, run_episode, summarize
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="default")
+    ap.add_argument("--seeds", type=int, default=100)
+    ap.add_argument("--planners", default="shortest-path,paper,safezone")
+    args = ap.parse_args()
+    sc = load_scenario(args.scenario)
+    print(f"{args.scenario}, seeds 0..{args.seeds - 1}")
+    cols = [
+        "planner",
+        "success",
+        "collision",
+        "timeout",
+        "mean J (successes)",
+        "mean time of successes (s)",
+        "plan ms median",
+        "plan ms p99",
+    ]
+    print("| " + " | ".join(cols) + " |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name in args.planners.split(","):
+        rows = [summarize(run_episode(sc, make_planner(name), seed=s)) for s in range(args.seeds)]
+        ok = [r for r in rows if r["success"]]
+        ms = [r["plan_ms_median"] for r in rows]
+        p99 = [r["plan_ms_p99"] for r in rows]
+        rate = {k: np.mean([r[k] for r in rows]) for k in ("success", "collision", "timeout")}
+        j = np.mean([r["cost_J"] for r in ok]) if ok else float("nan")
+        t = np.mean([r["time_s"] for r in ok]) if ok else float("nan")
+        cells = [
+            name,
+            f"{rate['success']:.2f}",
+            f"{rate['collision']:.2f}",
+            f"{rate['timeout']:.2f}",
+            f"{j:.3f}",
+            f"{t:.2f}",
+            f"{np.median(ms):.1f}",
+            f"{np.median(p99):.1f}",
+        ]
+        print("| " + " | ".join(cells) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
