@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from safezone.control.base import limit_velocity
@@ -43,6 +44,10 @@ class ZonePlannerBase:
     margin
         Clearance kept from walls, m: numeric safety only (a robot driven exactly onto a
         configuration-space vertex touches the wall, and rounding can make that overlap).
+    max_range
+        Candidate points lie within this distance of the robot, m (rays are cast to the
+        first wall or zone, at most this far). The robot moves one step and replans, so
+        this bounds the work on large maps without changing the direction it takes.
     """
 
     name = "zone-base"
@@ -58,6 +63,7 @@ class ZonePlannerBase:
         sigma_v_min: float = 0.1,
         sigma_d_min: float = 0.2,
         margin: float = 0.01,
+        max_range: float = 10.0,
     ):
         if not 0 < p < 1:
             raise SafezoneError(f"{self.name}: p must be in (0, 1), got {p}")
@@ -79,6 +85,9 @@ class ZonePlannerBase:
         if not np.isfinite(margin) or margin < 0:
             raise SafezoneError(f"{self.name}: margin must be >= 0 m, got {margin}")
         self.margin = float(margin)
+        if not max_range > 0:
+            raise SafezoneError(f"{self.name}: max_range must be > 0 m, got {max_range}")
+        self.max_range = float(max_range)
         if sigma_v_min < 0 or sigma_d_min < 0:
             raise SafezoneError(f"{self.name}: sigma floors must be >= 0")
         self.sigma_v_min = float(sigma_v_min)
@@ -103,6 +112,7 @@ class ZonePlannerBase:
             "sigma_v_min": self.sigma_v_min,
             "sigma_d_min": self.sigma_d_min,
             "margin": self.margin,
+            "max_range": self.max_range,
         }
 
     def reset(
@@ -122,7 +132,7 @@ class ZonePlannerBase:
         self._load_maps(static_map)
         self._builder = self._make_builder()
         b = static_map.bounds
-        self._ray_length = float(np.hypot(b[2] - b[0], b[3] - b[1]))
+        self._ray_length = min(float(np.hypot(b[2] - b[0], b[3] - b[1])), self.max_range)
 
     def _load_maps(self, static_map: StaticMap) -> None:
         self._geo_margin = geodesic_map(static_map, self.robot.shape, self.margin)
@@ -140,8 +150,26 @@ class ZonePlannerBase:
             self._load_maps(obs.static_map)
         inside = self._geo_margin.graph.contains(obs.robot.position)[0]
         self._geo = self._geo_margin if inside else self._geo_exact
-        self._static_boundary = self._geo.graph.free.boundary
+        self._static_boundary = self._local_walls(self._geo, np.asarray(obs.robot.position))
         return self._geo
+
+    def _local_walls(self, geo: GeodesicMap, at: FloatArray) -> shapely.Geometry:
+        """The free region's boundary edges within ray reach of ``at`` (an STRtree per map)."""
+        key = id(geo)
+        cache = getattr(self, "_edge_trees", {})
+        if key not in cache:
+            parts = shapely.get_parts(geo.graph.free.boundary)
+            edges = []
+            for line in parts:
+                c = shapely.get_coordinates(line)
+                edges.append(np.stack([c[:-1], c[1:]], axis=1))
+            segs = shapely.linestrings(np.concatenate(edges)) if edges else np.empty(0, object)
+            cache[key] = (segs, shapely.STRtree(segs))
+            self._edge_trees = cache
+        segs, tree = cache[key]
+        r = self._ray_length
+        idx = tree.query(shapely.box(at[0] - r, at[1] - r, at[0] + r, at[1] + r))
+        return shapely.multilinestrings(segs[idx]) if len(idx) else shapely.MultiLineString()
 
     def forecasts(self, obs: Observation, steps: int) -> list[Forecast | None]:
         """Forecast of each non-deterministic object (None for the others)."""

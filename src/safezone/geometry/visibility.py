@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import binary_erosion
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
@@ -54,7 +55,33 @@ class _Raster:
 
     origin: FloatArray
     cell: float
-    solid: BoolArray  # (ny, nx)
+    solid: BoolArray  # (ny, nx): wholly outside the free region
+    clear: BoolArray | None = None  # (ny, nx): the cell and its 8 neighbours wholly free
+
+    def __post_init__(self) -> None:
+        self._not_clear = ~self.clear if self.clear is not None else self.solid
+
+    def accepted(self, p: FloatArray, q: FloatArray) -> BoolArray:
+        """Whether each segment provably lies in the free region.
+
+        At the finest level, samples at most one cell apart: every point of the segment is
+        within half a cell of a sample, so inside the sample's cell or a neighbour; when
+        every sample's cell and all its neighbours are wholly free, so is the segment (exact
+        acceptance). Coarse to fine: one sample off the clear cells ends a segment's chance.
+        """
+        n = len(p)
+        if self.clear is None or n == 0:
+            return np.zeros(n, dtype=bool)
+        finest = np.ceil(np.linalg.norm(q - p, axis=1) / self.cell).astype(np.int64) + 1
+        ok = np.ones(n, dtype=bool)
+        alive = np.arange(n)
+        k = 5
+        while len(alive):
+            kk = np.minimum(finest[alive], k)
+            ok[alive] = ~self._hits(p[alive], q[alive], kk, self._not_clear)
+            alive = alive[ok[alive] & (finest[alive] > k)]
+            k *= 6
+        return ok
 
     def blocked(self, p: FloatArray, q: FloatArray) -> BoolArray:
         """Whether each segment p[i] -> q[i] provably meets the obstacle interior.
@@ -74,16 +101,19 @@ class _Raster:
         k = 5
         while len(alive):
             kk = np.minimum(finest[alive], k)
-            out[alive] = self._hits(p[alive], q[alive], kk)
+            out[alive] = self._hits(p[alive], q[alive], kk, self.solid)
             alive = alive[(~out[alive]) & (finest[alive] > k)]
             k *= 6
         return out
 
-    def _hits(self, p: FloatArray, q: FloatArray, k: NDArray[np.int64]) -> BoolArray:
-        """Whether any of k[i] evenly spaced samples of segment i lies in a solid cell."""
+    def _hits(
+        self, p: FloatArray, q: FloatArray, k: NDArray[np.int64], mask: BoolArray
+    ) -> BoolArray:
+        """Whether any of k[i] evenly spaced samples of segment i lies in a ``mask`` cell
+        (cells outside the raster count as in ``mask``)."""
         n = len(p)
         out = np.zeros(n, dtype=bool)
-        ny, nx = self.solid.shape
+        ny, nx = mask.shape
         start = 0
         while start < n:
             cum = np.cumsum(k[start : start + _SAMPLES_PER_CHUNK])
@@ -96,8 +126,8 @@ class _Raster:
             ix = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
             iy = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
             inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-            hit = np.zeros(len(seg), dtype=bool)
-            hit[inside] = self.solid[iy[inside], ix[inside]]
+            hit = ~inside if mask is self._not_clear else np.zeros(len(seg), dtype=bool)
+            hit[inside] = mask[iy[inside], ix[inside]]
             out[start:stop] = np.bincount(seg[hit] - start, minlength=stop - start) > 0
             start = stop
         return out
@@ -172,8 +202,12 @@ class VisibilityGraph:
         pa, qa = np.broadcast_arrays(pa, qa)
         out = np.zeros(len(pa), dtype=bool)
         todo = np.ones(len(pa), dtype=bool)
-        if self.raster is not None and len(pa) > 64:
+        if self.raster is not None:
             todo &= ~self.raster.blocked(pa, qa)
+            idx = np.flatnonzero(todo)
+            sure = self.raster.accepted(pa[idx], qa[idx])
+            out[idx[sure]] = True
+            todo[idx[sure]] = False
         idx = np.flatnonzero(todo)
         if len(idx):
             same = np.all(pa[idx] == qa[idx], axis=1)
@@ -276,11 +310,19 @@ def _build_raster(free: shapely.Geometry, bounds: tuple[float, float, float, flo
     boundary = shapely.segmentize(shapely.boundary(free), step)
     bpts = shapely.get_coordinates(boundary)
     solid = np.zeros(gx.size, dtype=bool)
-    idx = np.flatnonzero(outside)
-    if len(idx) and len(bpts):
-        d, _ = cKDTree(bpts).query(np.column_stack([gx.ravel()[idx], gy.ravel()[idx]]))
-        solid[idx[d > cell * np.sqrt(0.5) + step]] = True
-    return _Raster(origin=np.array([xmin, ymin]), cell=cell, solid=solid.reshape(ny, nx))
+    free_cell = np.zeros(gx.size, dtype=bool)
+    if len(bpts):
+        d, _ = cKDTree(bpts).query(np.column_stack([gx.ravel(), gy.ravel()]))
+        deep = d > cell * np.sqrt(0.5) + step
+        solid = outside & deep
+        free_cell = ~outside & deep
+    # A cell is "clear" when it and its 8 neighbours are wholly free (binary erosion).
+    clear = binary_erosion(
+        free_cell.reshape(ny, nx), structure=np.ones((3, 3), bool), border_value=0
+    )
+    return _Raster(
+        origin=np.array([xmin, ymin]), cell=cell, solid=solid.reshape(ny, nx), clear=clear
+    )
 
 
 @dataclass
