@@ -9,7 +9,7 @@ from safezone.cli import main
 def test_run_default_writes_all_four_files(tmp_path, capsys):
     assert main(["run", "--out", str(tmp_path), "--seed", "3"]) == 0
     out = capsys.readouterr().out
-    assert "default" in out and "shortest-path" in out
+    assert "default" in out and "safezone" in out
     for f in ("summary.json", "episode.json", "plot.png", "animation.gif"):
         assert (tmp_path / f).stat().st_size > 0, f
     s = json.loads((tmp_path / "summary.json").read_text())

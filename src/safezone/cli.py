@@ -42,7 +42,9 @@ def _parser() -> argparse.ArgumentParser:
         help="a YAML file or a built-in name (see 'safezone scenarios'); default: 'default'",
     )
     r.add_argument(
-        "--planner", default="shortest-path", help="planner name (see 'safezone planners')"
+        "--planner",
+        default="safezone",
+        help="planner name (see 'safezone planners'); default safezone",
     )
     r.add_argument(
         "--set",

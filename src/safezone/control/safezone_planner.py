@@ -118,19 +118,19 @@ class SafeZonePlanner(ZonePlannerBase):
         moving = [i for i, f in enumerate(out) if f is not None and not f.stopped]
         if not moving:
             return out
-        # The object swept along its predicted straight motion over the horizon.
-        sweeps = []
+        # Each object swept along its predicted straight motion over the horizon (one
+        # vectorised hull per object: its vertices now and at the end of the horizon).
+        verts = []
         for i in moving:
             o, f = obs.objects[i], out[i]
             assert f is not None
             reach = f.speed[0] * self.dt * self.horizon
             d = reach * np.array([np.cos(f.heading[0]), np.sin(f.heading[0])])
-            sweeps.append(
-                shapely.convex_hull(
-                    shapely.multipoints(np.vstack([o.shape + o.position, o.shape + o.position + d]))
-                )
-            )
-        blocked = shapely.relate_pattern(walls, np.array(sweeps, dtype=object), "T********")
+            verts.append(np.vstack([o.shape + o.position, o.shape + o.position + d]))
+        m = max(len(v) for v in verts)
+        pad = np.array([np.vstack([v, np.repeat(v[-1:], m - len(v), axis=0)]) for v in verts])
+        sweeps = shapely.convex_hull(shapely.multipoints(pad))
+        blocked = shapely.relate_pattern(walls, sweeps, "T********")
         for i, b in zip(moving, blocked, strict=True):
             f = out[i]
             if b and f is not None:

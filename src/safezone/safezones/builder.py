@@ -171,6 +171,35 @@ class SafeZoneBuilder:
         steps = k if not standing or self.standing_growth is None else min(k, self.standing_growth)
         return [q * steps for q in base]
 
+    def _unit_displacements(
+        self, objects: Sequence[TrackedObject], forecasts: Sequence[Forecast | None], dt: float
+    ) -> list[tuple[list[FloatArray], bool]]:
+        """:meth:`_unit_displacement` for all objects, with the error bounds of the
+        non-deterministic ones computed in one vectorised call."""
+        nd = [
+            i
+            for i, (o, f) in enumerate(zip(objects, forecasts, strict=True))
+            if o.kind == ObjectKind.NONDETERMINISTIC and f is not None
+        ]
+        out: list[tuple[list[FloatArray], bool] | None] = [None] * len(objects)
+        if nd:
+            fs = [forecasts[i] for i in nd]
+            stopped = np.array([f.stopped for f in fs])  # type: ignore[union-attr]
+            v = np.array([float(f.speed[0]) for f in fs])  # type: ignore[union-attr]
+            if self.wary_of_paused:
+                v = np.where(stopped, np.maximum(v, [objects[i].max_speed for i in nd]), v)
+            half = heading_bound([f.sigma_d for f in fs], self.p, stopped)  # type: ignore[union-attr]
+            v_hi = speed_bound(v, [f.sigma_v for f in fs], self.p)  # type: ignore[union-attr]
+            for j, i in enumerate(nd):
+                f = fs[j]
+                assert f is not None
+                pieces = sector_pieces(float(f.heading[0]), float(half[j]), float(v_hi[j]) * dt)
+                out[i] = (pieces, bool(stopped[j]))
+        for i, (o, f) in enumerate(zip(objects, forecasts, strict=True)):
+            if out[i] is None:
+                out[i] = self._unit_displacement(o, f, dt)
+        return out  # type: ignore[return-value]
+
     def _unit_displacement(
         self, obj: TrackedObject, forecast: Forecast | None, dt: float
     ) -> tuple[list[FloatArray], bool]:
@@ -199,8 +228,8 @@ class SafeZoneBuilder:
     ) -> ZoneSet:
         """Zones of every object for ``k = 1..horizon`` (configuration space, m)."""
         cs_all, base_all, still_all, own_base = [], [], [], []
-        for i, (o, f) in enumerate(zip(objects, forecasts, strict=True)):
-            base, standing = self._unit_displacement(o, f, dt)
+        units = self._unit_displacements(objects, forecasts, dt)
+        for i, (o, (base, standing)) in enumerate(zip(objects, units, strict=True)):
             for start, edges in self._prepared(o.shape):
                 for q in base:
                     cs_all.append((start + o.position, edges))
