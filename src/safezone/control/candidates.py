@@ -24,16 +24,59 @@ EPSILON = 1e-6
 MIN_DISTANCE = 1e-3
 
 
-def ray_lengths(
-    origin: FloatArray, directions: FloatArray, length: float, boundaries: list[shapely.Geometry]
+def ray_segment_lengths(
+    origin: FloatArray, directions: FloatArray, edges: FloatArray, length: float
 ) -> FloatArray:
-    """Distance (m) from ``origin`` along each unit direction to the first boundary hit."""
+    """Distance (m) along each unit direction from ``origin`` to the first of ``edges``
+    ``(E, 2, 2)`` it meets (at most ``length``): vectorised line intersection."""
+    best = np.full(len(directions), float(length))
+    if len(edges) == 0:
+        return best
+    a = edges[:, 0] - origin  # (E, 2)
+    e = edges[:, 1] - edges[:, 0]  # (E, 2)
+    u = directions  # (R, 2)
+    denom = u[:, None, 0] * e[None, :, 1] - u[:, None, 1] * e[None, :, 0]  # (R, E)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (a[None, :, 0] * e[None, :, 1] - a[None, :, 1] * e[None, :, 0]) / denom
+        s = (a[None, :, 0] * u[:, None, 1] - a[None, :, 1] * u[:, None, 0]) / denom
+    ok = (np.abs(denom) > 1e-15) & (t >= 0) & (s >= 0) & (s <= 1)
+    # Edges parallel to a ray: the nearer endpoint when it lies on the ray.
+    par = np.abs(denom) <= 1e-15
+    if par.any():
+        for end in (edges[:, 0], edges[:, 1]):
+            d = end - origin
+            along = u @ d.T  # (R, E)
+            off = np.abs(u[:, 0, None] * d[None, :, 1] - u[:, 1, None] * d[None, :, 0])
+            hit = par & (off <= 1e-12) & (along >= 0)
+            t = np.where(hit & (~ok | (along < t)), along, t)
+            ok |= hit
+    t = np.where(ok, t, np.inf)
+    return np.minimum(best, t.min(axis=1))
+
+
+def ray_lengths(
+    origin: FloatArray,
+    directions: FloatArray,
+    length: float,
+    boundaries: list[shapely.Geometry | FloatArray],
+) -> FloatArray:
+    """Distance (m) from ``origin`` along each unit direction to the first boundary hit.
+
+    Each boundary is a shapely geometry or an ``(E, 2, 2)`` array of segments.
+    """
     ends = origin + directions * length
-    rays = shapely.linestrings(np.stack([np.broadcast_to(origin, ends.shape), ends], axis=1))
+    rays = None
     best = np.full(len(directions), length)
     for b in boundaries:
+        if isinstance(b, np.ndarray):
+            best = np.minimum(best, ray_segment_lengths(origin, directions, b, length))
+            continue
         if b is None or b.is_empty:
             continue
+        if rays is None:
+            rays = shapely.linestrings(
+                np.stack([np.broadcast_to(origin, ends.shape), ends], axis=1)
+            )
         hits = shapely.intersection(rays, b)
         coords, idx = shapely.get_coordinates(hits, return_index=True)
         if len(idx):
@@ -47,7 +90,7 @@ def ray_candidates(
     n_directions: int,
     samples: int,
     length: float,
-    boundaries: list[shapely.Geometry],
+    boundaries: list[shapely.Geometry | FloatArray],
 ) -> FloatArray:
     """Candidate points ``(n, 2)`` along ``n_directions`` rays at ``samples`` fractions."""
     ang = np.arange(n_directions) * (2 * np.pi / n_directions)

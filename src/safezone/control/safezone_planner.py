@@ -28,6 +28,7 @@ from safezone.control.base import register
 from safezone.control.candidates import lazy_argmin, ray_candidates
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
+from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
 from safezone.types import Decision, DecisionMode, Observation
@@ -113,7 +114,11 @@ class SafeZonePlanner(ZonePlannerBase):
         """As the paper's, and *wall-aware*: a mover whose predicted straight motion runs into
         a wall (or off the map) within the horizon will stop there, and after a stop its
         heading is uniform (MODEL.md §2), so it gets the stopped (whole-disc) zone."""
-        out = super().forecasts(obs, steps)
+        return self._wall_aware(obs, super().forecasts(obs, steps))
+
+    def _wall_aware(self, obs: Observation, out: list[Forecast | None]) -> list[Forecast | None]:
+        """Mark forecasts whose straight motion meets a wall within the horizon as stopped."""
+        out = list(out)
         walls = self._walls(obs)
         moving = [i for i, f in enumerate(out) if f is not None and not f.stopped]
         if not moving:
@@ -136,6 +141,34 @@ class SafeZonePlanner(ZonePlannerBase):
             if b and f is not None:
                 out[i] = Forecast(f.speed, f.heading, f.sigma_v, f.sigma_d, stopped=True)
         return out
+
+    def _nearby(
+        self, obs: Observation, forecasts: list[Forecast | None]
+    ) -> tuple[Observation, list[Forecast | None]]:
+        """Drop the objects that cannot reach any robot motion of the horizon (exact).
+
+        Object ``i``'s zone at step ``k`` lies within ``r_i + r_R + k·v_hi,i·dt`` of its
+        position and the robot within ``k·v_max·dt`` of its own, so an object farther than
+        ``r_i + r_R + H·dt·(v_max + v_hi,i)`` can meet no trajectory the planner checks.
+        ``v_hi,i`` is bounded from above (the largest speed seen, the stopped rule).
+        """
+        objs = obs.objects
+        if not objs:
+            return obs, forecasts
+        pos = np.array([o.position for o in objs])
+        radius = np.array([float(np.sqrt((o.shape**2).sum(axis=1)).max()) for o in objs])
+        vmax = np.array([max(float(np.hypot(*o.velocity)), o.max_speed) for o in objs])
+        sig = np.array([f.sigma_v if f is not None else 0.0 for f in forecasts])
+        fv = np.array([float(f.speed[0]) if f is not None else 0.0 for f in forecasts])
+        v_hi = np.where(sig > 0, speed_bound(np.maximum(vmax, fv), sig, self.p), vmax)
+        r_robot = float(np.sqrt((self.robot.shape**2).sum(axis=1)).max())
+        reach = radius + r_robot + self.horizon * self.dt * (self.robot.v_max + v_hi) + 0.05
+        keep = np.linalg.norm(pos - obs.robot.position, axis=1) <= reach
+        if keep.all():
+            return obs, forecasts
+        idx = np.flatnonzero(keep)
+        sub = Observation(obs.time, obs.robot, tuple(objs[i] for i in idx), obs.static_map)
+        return sub, [forecasts[i] for i in idx]
 
     def _walls(self, obs: Observation) -> shapely.Geometry:
         if getattr(self, "_walls_version", None) != obs.static_map.version:
@@ -171,9 +204,15 @@ class SafeZonePlanner(ZonePlannerBase):
             pos[:, k] = pos[:, k - 1] + v * self.dt
         return pos
 
-    def _first_violation(self, traj: FloatArray, zs: ZoneSet, segments: bool) -> NDArray[np.int64]:
+    def _first_violation(
+        self, traj: FloatArray, zs: ZoneSet, segments: bool, clear_only: bool = False
+    ) -> NDArray[np.int64]:
         """First step ``k`` (1..H) at which each trajectory meets ``SZ_{t+k}``; H + 1 if none;
-        0 if it ever meets a wall (walls are hard constraints, zones are risks)."""
+        0 if it ever meets a wall (walls are hard constraints, zones are risks).
+
+        ``clear_only``: only whether a trajectory is wholly clear (> H) matters, so walls are
+        tested only for segments that already avoid the zones (cheaper, same verdict).
+        """
         assert self._geo is not None
         graph = self._geo.graph
         m = len(traj)
@@ -184,8 +223,11 @@ class SafeZonePlanner(ZonePlannerBase):
             if not open_.any():
                 break
             a, b = traj[open_, k - 1], traj[open_, k]
-            wall = ~graph.visible(a, b)  # walls: always the whole segment, exactly
-            hit = wall | (zs.meets_segments(a, b, k) if segments else zs.contains_points(b, k))
+            zone = zs.meets_segments(a, b, k) if segments else zs.contains_points(b, k)
+            wall = np.zeros(len(a), dtype=bool)
+            test = ~zone if clear_only else np.ones(len(a), dtype=bool)
+            wall[test] = ~graph.visible(a[test], b[test])  # walls: the whole segment, exactly
+            hit = wall | zone
             idx = np.flatnonzero(open_)
             first[idx[hit]] = k
             walled[idx[wall]] = True
@@ -209,7 +251,8 @@ class SafeZonePlanner(ZonePlannerBase):
         stuck = self.unreachable(act, v0)
         if stuck is not None:
             return stuck
-        forecasts = self.forecasts(obs, 1)
+        obs, raw = self._nearby(obs, ZonePlannerBase.forecasts(self, obs, 1))
+        forecasts = self._wall_aware(obs, raw)
         zs = self._builder.build(obs.objects, forecasts, self.dt, self.horizon)
         predicted = self.predicted(obs, forecasts, self.horizon)
         zones_out = [zs.geometry(k) for k in (1, self.horizon)]
@@ -240,11 +283,21 @@ class SafeZonePlanner(ZonePlannerBase):
                 known[need] = dist.distance(ux1[need])
             return known[g]
 
-        i, _ = lazy_argmin(
-            np.arange(len(q)),
-            np.linalg.norm(x1 - self.goal, axis=1) - tie,
-            lambda idx: sp_x1(idx) - tie[idx],
-            lambda idx: self._first_violation(traj[idx], zs, segments=True) > self.horizon,
+        # Standing inside a step-1 zone, every segment from here meets it: nothing can be
+        # admissible, so go straight to evasion.
+        inside_now = bool(zs.contains_points(act[None], 1)[0])
+        i, _ = (
+            (-1, np.inf)
+            if inside_now
+            else lazy_argmin(
+                np.arange(len(q)),
+                np.linalg.norm(x1 - self.goal, axis=1) - tie,
+                lambda idx: sp_x1(idx) - tie[idx],
+                lambda idx: (
+                    self._first_violation(traj[idx], zs, segments=True, clear_only=True)
+                    > self.horizon
+                ),
+            )
         )
         if i >= 0:
             v = (x1[i] - act) / self.dt
@@ -310,14 +363,21 @@ class SafeZonePlanner(ZonePlannerBase):
         traj = self.trajectories(act, v0, q_all, s_all)
         first_nominal = self._first_contact_nominal(traj, obs)
         first = self._first_violation(traj, zs, segments=False)
-        t = dist.distance(traj[:, -1])
         # Ties (e.g. the robot starts inside a zone, so every motion is "inside at step 1"):
-        # the fewest horizon steps spent inside the zones, i.e. leave them soonest.
+        # the fewest horizon steps spent inside the zones, i.e. leave them soonest; then the
+        # shortest way on (computed only for the best-ranked group).
         inside = np.zeros(len(traj), dtype=np.int64)
         for k in range(1, self.horizon + 1):
             inside += zs.contains_points(traj[:, k], k)
-        key = np.lexsort((np.where(np.isfinite(t), t, np.inf), inside, -first, -first_nominal))
-        j = int(key[0])
+        rank = np.lexsort((inside, -first, -first_nominal))
+        best = rank[0]
+        top = rank[
+            (first_nominal[rank] == first_nominal[best])
+            & (first[rank] == first[best])
+            & (inside[rank] == inside[best])
+        ]
+        t = dist.distance(traj[top, -1])
+        j = int(top[np.argmin(np.where(np.isfinite(t), t, np.inf))])
         v = (traj[j, 1] - act) / self.dt
         return Decision(
             v,

@@ -153,8 +153,8 @@ class ZonePlannerBase:
         self._static_boundary = self._local_walls(self._geo, np.asarray(obs.robot.position))
         return self._geo
 
-    def _local_walls(self, geo: GeodesicMap, at: FloatArray) -> shapely.Geometry:
-        """The free region's boundary edges within ray reach of ``at`` (an STRtree per map)."""
+    def _local_walls(self, geo: GeodesicMap, at: FloatArray) -> FloatArray:
+        """The free region's boundary edges ``(E, 2, 2)`` within ray reach of ``at`` (m)."""
         key = id(geo)
         cache = getattr(self, "_edge_trees", {})
         if key not in cache:
@@ -163,13 +163,13 @@ class ZonePlannerBase:
             for line in parts:
                 c = shapely.get_coordinates(line)
                 edges.append(np.stack([c[:-1], c[1:]], axis=1))
-            segs = shapely.linestrings(np.concatenate(edges)) if edges else np.empty(0, object)
-            cache[key] = (segs, shapely.STRtree(segs))
+            arr = np.concatenate(edges) if edges else np.zeros((0, 2, 2))
+            cache[key] = (arr, shapely.STRtree(shapely.linestrings(arr)))
             self._edge_trees = cache
-        segs, tree = cache[key]
+        arr, tree = cache[key]
         r = self._ray_length
         idx = tree.query(shapely.box(at[0] - r, at[1] - r, at[0] + r, at[1] + r))
-        return shapely.multilinestrings(segs[idx]) if len(idx) else shapely.MultiLineString()
+        return arr[idx]
 
     def forecasts(self, obs: Observation, steps: int) -> list[Forecast | None]:
         """Forecast of each non-deterministic object (None for the others)."""
@@ -191,7 +191,8 @@ class ZonePlannerBase:
     def unreachable(self, act: FloatArray, v0: FloatArray) -> Decision | None:
         """A braking NO_PATH decision when the goal cannot be reached on the static map."""
         assert self._geo is not None
-        if np.isfinite(self._geo.to_goal(self.goal).distance(act)[0]):
+        self._path = self._geo.path(act, self.goal)  # reused by fixed_candidates
+        if self._path is not None:
             return None
         if np.isfinite(self._geo_exact.to_goal(self.goal).distance(act)[0]):
             return None
@@ -203,7 +204,9 @@ class ZonePlannerBase:
         map vertex where the best route bends (MODEL.md §5 allows map vertices)."""
         assert self._geo is not None
         pts = [self.goal]
-        path = self._geo.path(act, self.goal)
+        path = getattr(self, "_path", None)
+        if path is None or not np.array_equal(path[0], act):
+            path = self._geo.path(act, self.goal)
         if path is not None:
             ahead = path[1:-1][np.linalg.norm(path[1:-1] - act, axis=1) > 1e-3]
             if len(ahead):

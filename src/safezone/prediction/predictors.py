@@ -160,6 +160,8 @@ class WindowPredictor:
         if len(speed) == 0:
             z = np.zeros(steps)
             return Forecast(z, z.copy(), self.sigma_v_min, self.sigma_d_min, stopped=True)
+        if self.window == 1 and self.noise == 0:
+            return self._forecast_last(speed, heading, steps)
         # One-step residuals of the same predictor over the history.
         rv, rd = [], []
         for i in range(1, len(speed)):
@@ -183,6 +185,21 @@ class WindowPredictor:
         return Forecast(
             np.array(out_v),
             np.array(out_d),
+            sigma_v,
+            sigma_d,
+            stopped=bool(speed[-1] <= STOPPED_SPEED),
+        )
+
+    def _forecast_last(self, speed: FloatArray, heading: FloatArray, steps: int) -> Forecast:
+        """Window 1 (the last observation), vectorised: the same result as the loop."""
+        rv = np.diff(speed)
+        moving = (speed[1:] > STOPPED_SPEED) & (speed[:-1] > STOPPED_SPEED)
+        rd = wrap(np.diff(heading))[moving]
+        sigma_v = max(self.sigma_v_min, float(np.sqrt(np.mean(rv**2))) if len(rv) else 0.0)
+        sigma_d = max(self.sigma_d_min, float(np.sqrt(np.mean(rd**2))) if len(rd) else 0.0)
+        return Forecast(
+            np.full(steps, float(speed[-1])),
+            np.full(steps, float(heading[-1]) % (2 * np.pi)),
             sigma_v,
             sigma_d,
             stopped=bool(speed[-1] <= STOPPED_SPEED),
