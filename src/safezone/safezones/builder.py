@@ -195,29 +195,26 @@ class SafeZoneBuilder:
                 assert f is not None
                 pieces = sector_pieces(float(f.heading[0]), float(half[j]), float(v_hi[j]) * dt)
                 out[i] = (pieces, bool(stopped[j]))
-        for i, (o, f) in enumerate(zip(objects, forecasts, strict=True)):
+        for i, o in enumerate(objects):
             if out[i] is None:
-                out[i] = self._unit_displacement(o, f, dt)
+                out[i] = (self._fixed_displacement(o, dt), False)
         return out  # type: ignore[return-value]
 
     def _unit_displacement(
         self, obj: TrackedObject, forecast: Forecast | None, dt: float
     ) -> tuple[list[FloatArray], bool]:
         """One step's displacement pieces and whether the object is standing."""
+        return self._unit_displacements([obj], [forecast], dt)[0]
+
+    def _fixed_displacement(self, obj: TrackedObject, dt: float) -> list[FloatArray]:
+        """Displacement pieces of a static or deterministic object over one step (m)."""
         if obj.kind == ObjectKind.STATIC:
-            return [np.zeros((1, 2))], False
-        if obj.kind == ObjectKind.DETERMINISTIC or forecast is None:
-            v = np.asarray(obj.velocity, dtype=float)
-            speed = float(np.hypot(v[0], v[1]))
-            if self.wary_of_paused and speed <= 1e-9 and obj.max_speed > 0:
-                return sector_pieces(0.0, np.pi, obj.max_speed * dt), False
-            return sector_pieces(float(np.arctan2(v[1], v[0])), 0.0, speed * dt), False
-        half = float(heading_bound(forecast.sigma_d, self.p, forecast.stopped))
-        v = float(forecast.speed[0])
-        if forecast.stopped and self.wary_of_paused:
-            v = max(v, obj.max_speed)  # a person who paused may set off again at full pace
-        v_hi = float(speed_bound(v, forecast.sigma_v, self.p))
-        return sector_pieces(float(forecast.heading[0]), half, v_hi * dt), forecast.stopped
+            return [np.zeros((1, 2))]
+        v = np.asarray(obj.velocity, dtype=float)
+        speed = float(np.hypot(v[0], v[1]))
+        if self.wary_of_paused and speed <= 1e-9 and obj.max_speed > 0:
+            return sector_pieces(0.0, np.pi, obj.max_speed * dt)
+        return sector_pieces(float(np.arctan2(v[1], v[0])), 0.0, speed * dt)
 
     def build(
         self,
