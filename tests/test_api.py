@@ -54,3 +54,41 @@ def test_navigator_refuses_bad_settings_and_step_before_reset():
         Navigator().step((0, 0), (0, 0))
     with pytest.raises(SafezoneError, match="planner"):
         Navigator("nope")
+
+
+def test_navigator_drives_from_lidar_scans() -> None:
+    """A control loop that hands the navigator raw scans: it maps and tracks by itself."""
+    import shapely
+
+    from safezone.api import Navigator
+    from safezone.sensing.lidar import Lidar, geometry_edges
+
+    wall = shapely.box(4.0, 0.0, 4.3, 4.0)  # unknown to the navigator: only the lidar sees it
+    lidar = Lidar(beams=360, max_range=8.0)
+    nav = Navigator(robot_radius=0.25, v_max=1.0, dt=0.25)
+    nav.reset(goal=[7.0, 1.0], bounds=(0.0, 0.0, 8.0, 6.0))
+    p, v = np.array([1.0, 1.0]), np.zeros(2)
+    tracked = 0
+    for k in range(120):
+        person = np.array([0.5 + 0.15 * k, 5.0])  # walks along the top at 0.6 m/s
+        edges = geometry_edges([wall, shapely.Point(person).buffer(0.25, 8)])
+        dec = nav.step_scan(p, v, lidar.angles(), lidar.scan(p, edges), lidar.max_range)
+        v = np.asarray(dec.velocity)
+        p = p + v * 0.25
+        tracked = max(tracked, dec.info["tracks"])
+        assert not wall.intersects(shapely.Point(p).buffer(0.24))
+        if np.linalg.norm(p - [7.0, 1.0]) < 0.1:
+            break
+    assert np.linalg.norm(p - [7.0, 1.0]) < 0.1  # around the wall it never was told about
+    assert tracked >= 1  # the person, tracked from the scans
+
+
+def test_navigator_scan_input_is_checked() -> None:
+    from safezone.api import Navigator
+
+    nav = Navigator()
+    nav.reset(goal=[1.0, 1.0], bounds=(0.0, 0.0, 5.0, 5.0))
+    with pytest.raises(SafezoneError, match="ranges: need one range per angle"):
+        nav.step_scan([0.5, 0.5], [0, 0], [0.0, 1.0], [1.0], 5.0)
+    with pytest.raises(SafezoneError, match="max_range"):
+        nav.step_scan([0.5, 0.5], [0, 0], [0.0], [1.0], 0.0)

@@ -31,6 +31,7 @@ def test_run_default_writes_all_four_files(tmp_path, capsys):
     ):
         assert key in s
     assert s["scenario"] == "default" and s["seed"] == 3
+    assert s["perception"] == "lidar"  # the default: the robot knows what it has seen
     ep = json.loads((tmp_path / "episode.json").read_text())
     assert len(ep["steps"]) == s["steps"] + 1
     # The PNG shows the scene: many distinct colours, not a blank canvas.
@@ -43,6 +44,12 @@ def test_run_default_writes_all_four_files(tmp_path, capsys):
 def test_no_animation_flag(tmp_path):
     assert main(["run", "default", "--out", str(tmp_path), "--no-animation", "--quiet"]) == 0
     assert not (tmp_path / "animation.gif").exists()
+
+
+def test_perfect_perception_switch(tmp_path):
+    args = ["run", "default", "--out", str(tmp_path), "--no-animation", "--quiet"]
+    assert main([*args, "--perception", "perfect"]) == 0
+    assert json.loads((tmp_path / "summary.json").read_text())["perception"] == "perfect"
 
 
 def test_bad_scenario_file_exits_2_without_traceback(tmp_path, capsys):

@@ -45,3 +45,15 @@ def test_bad_bench_and_view_arguments_exit_2(tmp_path, capsys):
     assert main(["view", str(tmp_path)]) == EXIT_INPUT
     err = capsys.readouterr().err
     assert "Traceback" not in err and "replay.html" in err
+
+
+def test_bench_records_the_perception(tmp_path):
+    from safezone.bench.store import ResultStore
+
+    db = tmp_path / "r.sqlite"
+    args = ["bench", "runaway", "--planners", "shortest-path", "--episodes", "1"]
+    args += ["--db", str(db), "--out", str(tmp_path / "a"), "--quiet"]
+    assert main([*args, "--perception", "lidar"]) == 0
+    assert main(args) == 0  # perfect: another row, not a resumed one
+    with ResultStore(db) as store:
+        assert sorted(r["perception"] for r in store.rows()) == ["lidar", "perfect"]

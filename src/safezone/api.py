@@ -305,6 +305,8 @@ class Navigator:
                 raise SafezoneError("bounds: give the map's bounds or some walls")
             smap = static_map(walls, bounds=bounds)
         self._map = smap
+        self._given = smap
+        self._estimator: Any = None
         self._t = 0.0
         self._hist: dict[int, deque[FloatArray]] = {}
         self._planner.reset(g, smap, self.robot, self.dt, np.random.default_rng(seed))
@@ -312,6 +314,73 @@ class Navigator:
     def update_map(self, new_map: StaticMap) -> None:
         """Replace the static map (give it a higher ``version``)."""
         self._map = new_map
+
+    def step_scan(
+        self,
+        position: ArrayLike,
+        velocity: ArrayLike,
+        angles: ArrayLike,
+        ranges: ArrayLike,
+        max_range: float,
+    ) -> Decision:
+        """One decision from a lidar scan instead of a list of obstacles.
+
+        The scan goes through safezone's own mapping and tracking
+        (:class:`~safezone.tracking.estimator.LidarEstimator`, created at the first call
+        over the bounds given to :meth:`reset`): walls seen are added to the static map,
+        everything else becomes tracked obstacles with velocities and classes.
+
+        Parameters
+        ----------
+        position, velocity
+            The robot's position (m) and velocity (m/s), world frame.
+        angles, ranges
+            ``(B,)`` world-frame beam directions (rad) and measured ranges (m); a range of
+            ``max_range`` or more means no return.
+        max_range
+            The sensor's range, m.
+        """
+        if self._map is None:
+            raise SafezoneError("call reset(goal, ...) before step_scan()")
+        a = np.asarray(angles, dtype=float).reshape(-1)
+        r = np.asarray(ranges, dtype=float).reshape(-1)
+        if a.shape != r.shape or len(a) == 0:
+            raise SafezoneError(
+                f"ranges: need one range per angle, got {len(r)} ranges for {len(a)} angles"
+            )
+        if not np.all(np.isfinite(a)) or np.any(np.isnan(r)) or np.any(r < 0):
+            raise SafezoneError("ranges: angles must be finite and ranges >= 0 m (inf: none)")
+        if not max_range > 0:
+            raise SafezoneError(f"max_range: must be > 0 m, got {max_range}")
+        if self._estimator is None:
+            from safezone.sensing.lidar_perception import default_cell
+            from safezone.tracking.estimator import EstimatorParams, LidarEstimator
+
+            self._estimator = LidarEstimator(
+                self._map.bounds, EstimatorParams(cell=default_cell(self._map.bounds))
+            )
+        p = _point(position, "position")
+        self._estimator.update(self._t, p, a, np.minimum(r, max_range), float(max_range))
+        sensed = self._estimator.static_map
+        # Walls given at reset stay known; the grid adds what the scans showed.
+        smap = StaticMap(
+            obstacles=shapely.union(self._given.obstacles, sensed.obstacles),
+            bounds=self._map.bounds,
+            version=sensed.version,
+            grid=sensed.grid if self._given.obstacles.is_empty else None,
+        )
+        obs = Observation(
+            time=self._t,
+            robot=RobotState(p, _point(velocity, "velocity")),
+            objects=tuple(self._estimator.objects(self._t)),
+            static_map=smap,
+        )
+        t0 = time.perf_counter()
+        dec = self._planner.plan(obs)
+        dec.info["plan_ms"] = (time.perf_counter() - t0) * 1e3
+        dec.info["tracks"] = len(obs.objects)
+        self._t += self.dt
+        return dec
 
     def step(
         self, position: ArrayLike, velocity: ArrayLike, obstacles: Sequence[Obstacle] = ()

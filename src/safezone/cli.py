@@ -1,5 +1,5 @@
-"""The ``safezone`` command line: ``run``, ``bench``, ``plot``, ``scenarios``, ``suites``,
-``planners``.
+"""The ``safezone`` command line: ``run``, ``explore``, ``bench``, ``plot``, ``view``,
+``scenarios``, ``suites``, ``planners``.
 
 Any error caused by input (a scenario file, a name, a parameter) is printed as one line
 naming the field and the value, and the command exits with status 2, never a traceback.
@@ -64,8 +64,42 @@ def _parser() -> argparse.ArgumentParser:
         metavar="N",
         help="for movingai/<map>: the 0-based problem index in the map's .scen file",
     )
+    r.add_argument(
+        "--perception",
+        default="lidar",
+        choices=["lidar", "perfect"],
+        help="lidar: the robot knows only what its lidar has shown it (map and tracks built "
+        "as it goes); perfect: true shapes and states (default lidar)",
+    )
     r.add_argument("--no-animation", action="store_true", help="skip animation.gif")
     r.add_argument("--quiet", action="store_true", help="print only the summary line")
+
+    e = sub.add_parser(
+        "explore",
+        help="explore an unknown place with the lidar, then go to the goal; write "
+        "summary.json and map.png",
+        description="Frontier-based exploration under lidar perception (always to the "
+        "reachable frontier with the shortest path, until none is left), then the best route "
+        "to the goal on the built map. Writes summary.json (coverage, path_length_m, time_s, "
+        "collision, ...) and map.png (the built map next to the true one).",
+    )
+    e.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        help="a YAML file or a built-in name; default: 'movingai/arena'",
+    )
+    e.add_argument("--planner", default="safezone", help="planner that drives (default safezone)")
+    e.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    e.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="seconds (default: the scenario's, but at least 1 s per 2 m² of the map)",
+    )
+    e.add_argument("--scen-line", type=int, default=None, metavar="N", help="movingai problem")
+    e.add_argument("--out", type=Path, default=Path("safezone-explore"), help="output folder")
+    e.add_argument("--quiet", action="store_true", help="print only the summary line")
 
     b = sub.add_parser(
         "bench",
@@ -89,6 +123,13 @@ def _parser() -> argparse.ArgumentParser:
         "--db", type=Path, default=None, help="results database (default OUT/results.sqlite)"
     )
     b.add_argument("--out", type=Path, default=Path("safezone-bench"), help="report folder")
+    b.add_argument(
+        "--perception",
+        default="perfect",
+        choices=["perfect", "lidar"],
+        help="perception of every episode (default perfect: planning measured apart from "
+        "perception); recorded with each row",
+    )
     b.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = sub.add_parser(
@@ -159,7 +200,9 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     t0 = time.perf_counter()
     with _progress(console) as prog:
         task = prog.add_task(f"simulating {scenario.name}", total=scenario.max_steps)
-        sim = Simulator(scenario, planner, seed=args.seed, keep_decisions=True)
+        sim = Simulator(
+            scenario, planner, seed=args.seed, keep_decisions=True, perception=args.perception
+        )
         ep = sim.run(progress=lambda k, n: prog.update(task, completed=k))
         summary = summarize(ep)
         write_json_atomic(out / "summary.json", summary)
@@ -185,7 +228,8 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     hit = f" with {summary['collided_with']}" if summary["collided_with"] else ""
     j = summary["cost_J"]
     line = (
-        f"{summary['scenario']} · {summary['planner']} · seed {summary['seed']}: {outcome}{hit} "
+        f"{summary['scenario']} · {summary['planner']} · {summary['perception']} · "
+        f"seed {summary['seed']}: {outcome}{hit} "
         f"at {summary['time_s']:.2f} s, path {summary['path_length_m']:.2f} m "
         f"(shortest {summary['shortest_path_m'] or float('nan'):.2f} m), "
         f"J {'n/a' if j is None else f'{j:.3f}'}, clearance {summary['min_clearance_m']:.3f} m, "
@@ -198,6 +242,49 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         )
         console.print(
             f"wrote {', '.join(str(out / f) for f in files)} in {wall:.1f} s", highlight=False
+        )
+    return 0
+
+
+def cmd_explore(args: argparse.Namespace, console: Console) -> int:
+    """``safezone explore``."""
+    from safezone.io import write_json_atomic
+    from safezone.missions.run import run_explore
+    from safezone.scenario import load_scenario
+    from safezone.viz.maps import plot_built_map
+
+    if args.seed < 0:
+        raise SafezoneError(f"--seed: must be >= 0, got {args.seed}")
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise SafezoneError(f"--time-limit: must be > 0 s, got {args.time_limit}")
+    scenario = load_scenario(args.scenario or "movingai/arena", scen_line=args.scen_line)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    with _progress(console) as prog:
+        task = prog.add_task(f"exploring {scenario.name}", total=None)
+        result = run_explore(
+            scenario,
+            args.planner,
+            seed=args.seed,
+            time_limit=args.time_limit,
+            progress=lambda k, n: prog.update(task, completed=k, total=n),
+        )
+        write_json_atomic(out / "summary.json", result.summary)
+        plot_built_map(result, out / "map.png")
+    s = result.summary
+    outcome = "collision" if s["collision"] else ("reached the goal" if s["success"] else "timeout")
+    console.print(
+        f"{s['scenario']} · explore+{s['planner']} · seed {s['seed']}: coverage "
+        f"{s['coverage']:.3f}, {outcome}, path {s['path_length_m']:.1f} m in {s['time_s']:.1f} s "
+        f"(explored in {s['explore_time_s']:.1f} s)",
+        highlight=False,
+        soft_wrap=True,
+    )
+    if not args.quiet:
+        console.print(
+            f"wrote {out / 'summary.json'}, {out / 'map.png'} in {time.perf_counter() - t0:.1f} s",
+            highlight=False,
         )
     return 0
 
@@ -218,7 +305,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     if not planners:
         raise SafezoneError("--planners: give at least one planner name")
-    tasks = make_tasks(suite.name, planners, episodes, seed=args.seed)
+    tasks = make_tasks(suite.name, planners, episodes, seed=args.seed, perception=args.perception)
     out: Path = args.out
     db = args.db or out / "results.sqlite"
     t0 = time.perf_counter()
@@ -289,6 +376,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "run":
             return cmd_run(args, console)
+        if args.command == "explore":
+            return cmd_explore(args, console)
         if args.command == "bench":
             return cmd_bench(args, console)
         if args.command == "plot":

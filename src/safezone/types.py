@@ -14,6 +14,8 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from safezone.mapping.occupancy import GridSnapshot
+
 FloatArray = NDArray[np.float64]
 
 
@@ -109,11 +111,15 @@ class StaticMap:
         ``(xmin, ymin, xmax, ymax)``, m; outside is treated as a wall.
     version
         Increases whenever the map changes, so that planners can cache on it.
+    grid
+        The occupancy grid the map was built from, when it was built from sensing
+        (``obstacles`` are then its occupied cells); planners use grid distance fields on it.
     """
 
     obstacles: shapely.Geometry
     bounds: tuple[float, float, float, float]
     version: int = 0
+    grid: GridSnapshot | None = None
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import binary_erosion
+from scipy.ndimage import binary_erosion, distance_transform_edt
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
@@ -159,6 +159,28 @@ class VisibilityGraph:
     raster: _Raster | None = field(default=None, repr=False)
 
     @classmethod
+    def region(
+        cls,
+        obstacles: shapely.Geometry,
+        bounds: tuple[float, float, float, float],
+        raster: _Raster | None = None,
+    ) -> VisibilityGraph:
+        """Only the free region of ``box(bounds) \\ obstacles`` and its exact ``contains`` and
+        ``visible`` tests: no nodes, no edges, so it is cheap to build when another method
+        supplies the distances. ``raster`` (see :func:`grid_raster`) speeds the tests up."""
+        free = _free_region(obstacles, bounds)
+        shapely.prepare(free)
+        empty = np.zeros((0, 2))
+        return cls(
+            free=free,
+            nodes=empty,
+            prev=empty,
+            next=empty,
+            edges=np.empty((0, 2), np.int64),
+            raster=raster,
+        )
+
+    @classmethod
     def from_obstacles(
         cls, obstacles: shapely.Geometry, bounds: tuple[float, float, float, float]
     ) -> VisibilityGraph:
@@ -171,12 +193,7 @@ class VisibilityGraph:
         bounds
             ``(xmin, ymin, xmax, ymax)`` of the region the reference point may use, m.
         """
-        free = shapely.box(*bounds)
-        if not obstacles.is_empty:
-            free = shapely.difference(free, obstacles)
-        free = shapely.orient_polygons(shapely.make_valid(free))
-        free = shapely.simplify(free, 0.0)  # drop collinear vertices, keep the set
-        free = shapely.orient_polygons(free)
+        free = _free_region(obstacles, bounds)
         nodes, prev, nxt = _reflex_vertices(free)
         shapely.prepare(free)
         g = cls(free=free, nodes=nodes, prev=prev, next=nxt, edges=np.empty((0, 2), np.int64))
@@ -268,6 +285,18 @@ class VisibilityGraph:
         return np.column_stack([ii[ok], jj[ok]])
 
 
+def _free_region(
+    obstacles: shapely.Geometry, bounds: tuple[float, float, float, float]
+) -> shapely.Geometry:
+    """``box(bounds) \\ obstacles``, valid, oriented, without collinear vertices."""
+    free = shapely.box(*bounds)
+    if not obstacles.is_empty:
+        free = shapely.difference(free, obstacles)
+    free = shapely.orient_polygons(shapely.make_valid(free))
+    free = shapely.simplify(free, 0.0)  # drop collinear vertices, keep the set
+    return shapely.orient_polygons(free)
+
+
 def _reflex_vertices(free: shapely.Geometry) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Reflex vertices of an oriented free region and their ring neighbours."""
     nodes, prevs, nexts = [], [], []
@@ -323,6 +352,31 @@ def _build_raster(free: shapely.Geometry, bounds: tuple[float, float, float, flo
     return _Raster(
         origin=np.array([xmin, ymin]), cell=cell, solid=solid.reshape(ny, nx), clear=clear
     )
+
+
+def grid_raster(
+    occupied: BoolArray,
+    origin: tuple[float, float],
+    cell: float,
+    bounds: tuple[float, float, float, float],
+    radius: float,
+) -> _Raster:
+    """The rejection raster of occupied grid cells grown by a disc of ``radius`` (m).
+
+    Occupied cells are wholly inside the grown obstacles. A cell is wholly free when the
+    distance between its centre and every occupied centre (or the map's edge, a ring of
+    occupied cells around the grid) exceeds ``radius + cell·√2`` (two boxes are at least
+    their centres' distance minus ``cell·√2`` apart), and it lies inside ``bounds``.
+    """
+    pad = np.pad(occupied, 1, constant_values=True)
+    d = distance_transform_edt(~pad)[1:-1, 1:-1] * cell
+    free_cell = d - cell * np.sqrt(2.0) > radius + 1e-9
+    ny, nx = occupied.shape
+    inside_x = origin[0] + (np.arange(nx) + 1) * cell <= bounds[2] + 1e-12
+    inside_y = origin[1] + (np.arange(ny) + 1) * cell <= bounds[3] + 1e-12
+    free_cell &= inside_y[:, None] & inside_x[None, :]
+    clear = binary_erosion(free_cell, structure=np.ones((3, 3), bool), border_value=0)
+    return _Raster(origin=np.array(origin, float), cell=cell, solid=occupied.copy(), clear=clear)
 
 
 @dataclass

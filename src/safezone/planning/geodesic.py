@@ -19,12 +19,13 @@ from numpy.typing import ArrayLike, NDArray
 from safezone.geometry.minkowski import configuration_space, convex_pieces
 from safezone.geometry.shapes import disc_vertices
 from safezone.geometry.visibility import GoalDistances, VisibilityGraph
+from safezone.planning.grid_geodesic import GridGeodesicMap
 from safezone.types import StaticMap
 from safezone.world.world import bound_walls
 
 FloatArray = NDArray[np.float64]
 
-_CACHE: OrderedDict[str, GeodesicMap] = OrderedDict()
+_CACHE: OrderedDict[str, GeodesicMap | GridGeodesicMap] = OrderedDict()
 _CACHE_SIZE = 8
 
 
@@ -67,7 +68,11 @@ class GeodesicMap:
 
 def _key(static_map: StaticMap, robot_shape: FloatArray, margin: float) -> str:
     h = hashlib.sha1()
-    h.update(shapely.to_wkb(static_map.obstacles))
+    if static_map.grid is not None:
+        h.update(b"grid")
+        h.update(static_map.grid.digest())
+    else:
+        h.update(shapely.to_wkb(static_map.obstacles))
     h.update(np.asarray(static_map.bounds, dtype=float).tobytes())
     h.update(np.ascontiguousarray(robot_shape, dtype=float).tobytes())
     h.update(np.float64(margin).tobytes())
@@ -76,8 +81,12 @@ def _key(static_map: StaticMap, robot_shape: FloatArray, margin: float) -> str:
 
 def geodesic_map(
     static_map: StaticMap, robot_shape: FloatArray, margin: float = 0.0
-) -> GeodesicMap:
+) -> GeodesicMap | GridGeodesicMap:
     """The (cached) geodesic map of a static map for a robot shape.
+
+    A map built from sensing (``static_map.grid`` set) gets a grid distance field
+    (:class:`~safezone.planning.grid_geodesic.GridGeodesicMap`, the robot as its circumscribed
+    disc); a given polygonal map gets the exact visibility graph.
 
     Parameters
     ----------
@@ -95,6 +104,11 @@ def geodesic_map(
         _CACHE.move_to_end(key)
         return hit
     shape = np.asarray(robot_shape, dtype=float)
+    if static_map.grid is not None:
+        radius = float(np.sqrt((shape**2).sum(axis=1)).max()) + margin
+        grid_map = GridGeodesicMap.build(static_map.grid, static_map.bounds, radius)
+        _remember(key, grid_map)
+        return grid_map
     pieces = convex_pieces(shapely.union(static_map.obstacles, bound_walls(static_map.bounds)))
     if margin > 0:
         robot_pieces = convex_pieces(shape)
@@ -115,7 +129,11 @@ def geodesic_map(
         cspace = configuration_space(pieces, shape)
     graph = VisibilityGraph.from_obstacles(cspace, static_map.bounds)
     gm = GeodesicMap(cspace=cspace, graph=graph, _goals=OrderedDict())
-    _CACHE[key] = gm
+    _remember(key, gm)
+    return gm
+
+
+def _remember(key: str, value: GeodesicMap | GridGeodesicMap) -> None:
+    _CACHE[key] = value
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
-    return gm

@@ -16,6 +16,7 @@ import shapely
 from numpy.typing import NDArray
 
 from safezone.errors import ScenarioError
+from safezone.mapping.occupancy import cell_runs
 
 #: Characters of passable cells (the format's ``.``, ``G`` and swamp ``S``).
 PASSABLE = frozenset(".GS")
@@ -52,16 +53,8 @@ class GridMap:
 
     def rectangles(self, cell: float) -> NDArray[np.float64]:
         """Occupied cells merged along rows: ``(k, 4)`` boxes ``xmin, ymin, xmax, ymax`` (m)."""
-        occ = self.occupied.astype(np.int8)
-        pad = np.pad(occ, ((0, 0), (1, 1)))
-        d = np.diff(pad, axis=1)
-        rs, cs = np.nonzero(d == 1)
-        re, ce = np.nonzero(d == -1)
-        order_s = np.lexsort((cs, rs))
-        order_e = np.lexsort((ce, re))
-        rs, cs, ce = rs[order_s], cs[order_s], ce[order_e]
-        y0 = (self.height - 1 - rs) * cell
-        return np.column_stack([cs * cell, y0, ce * cell, y0 + cell]).astype(float)
+        # Row 0 of the file is the top: flip so that row i lies at y = i·cell.
+        return cell_runs(self.occupied[::-1], (0.0, 0.0), cell)
 
     def polygons(self, cell: float) -> shapely.Geometry:
         """The occupied cells as one (multi)polygon, merged, m."""

@@ -51,6 +51,19 @@ def cast_rays(
 ) -> FloatArray:
     """Distance (m) along each ray to the nearest edge, ``max_range`` when none is hit.
 
+    See :func:`cast_rays_indexed` for the parameters.
+    """
+    return cast_rays_indexed(origin, angles, max_range, edges)[0]
+
+
+def cast_rays_indexed(
+    origin: FloatArray,
+    angles: FloatArray,
+    max_range: float,
+    edges: FloatArray,
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Distance (m) along each ray to the nearest edge, and that edge's index (−1: none).
+
     Parameters
     ----------
     origin
@@ -66,17 +79,23 @@ def cast_rays(
     angles = np.asarray(angles, dtype=float)
     nb = len(angles)
     out = np.full(nb, float(max_range))
+    which = np.full(nb, -1, dtype=np.int64)
     if len(edges) == 0 or nb == 0:
-        return out
+        return out, which
     # Edges out of range cannot be hit.
     a, b = edges[:, :2] - origin, edges[:, 2:] - edges[:, :2]
     t = np.clip(-(a * b).sum(axis=1) / np.maximum((b * b).sum(axis=1), 1e-18), 0.0, 1.0)
-    near = np.hypot(*(a + t[:, None] * b).T) <= max_range
-    edges = edges[near]
+    near_idx = np.flatnonzero(np.hypot(*(a + t[:, None] * b).T) <= max_range)
+    edges = edges[near_idx]
     if len(edges) == 0:
-        return out
+        return out, which
     if nb < 3:  # too few beams to index by angle: test every pair
-        return np.minimum(_hits(origin, angles[:, None], edges[None]).min(axis=1), max_range)
+        tt = _hits(origin, angles[:, None], edges[None])
+        j = tt.argmin(axis=1)
+        best = tt[np.arange(nb), j]
+        hit = best < max_range
+        which[hit] = near_idx[j[hit]]
+        return np.minimum(best, max_range), which
     # The beams each edge can meet: those within the angle its end points subtend.
     th0 = float(angles[0])
     step = float(angles[1] - angles[0]) if nb > 1 else 2 * np.pi
@@ -107,14 +126,18 @@ def cast_rays(
         keep = (beam >= 0) & (beam < nb)
         beam, edge_idx = beam[keep], edge_idx[keep]
         if len(beam) == 0:
-            return out
+            return out, which
     t = _hits(origin, angles[beam], edges[edge_idx])
-    # Nearest hit per beam: sort the pairs by beam, then one reduction per run of a beam.
-    order = np.argsort(beam, kind="stable")
-    beam, t = beam[order], t[order]
+    # Nearest hit per beam: sort the pairs by beam, then by distance; the first pair of
+    # each run of a beam is its nearest hit.
+    order = np.lexsort((t, beam))
+    beam, t, edge_idx = beam[order], t[order], edge_idx[order]
     starts = np.flatnonzero(np.r_[True, beam[1:] != beam[:-1]])
-    out[beam[starts]] = np.minimum(np.minimum.reduceat(t, starts), max_range)
-    return out
+    b0, t0 = beam[starts], t[starts]
+    hit = t0 < max_range
+    out[b0] = np.minimum(t0, max_range)
+    which[b0[hit]] = near_idx[edge_idx[starts][hit]]
+    return out, which
 
 
 @dataclass(frozen=True)
@@ -164,8 +187,20 @@ class Lidar:
         rng: np.random.Generator | None = None,
     ) -> FloatArray:
         """Ranges (m) of one scan from ``origin`` against ``edges`` (see :func:`cast_rays`)."""
-        r = cast_rays(np.asarray(origin, float), self.angles(heading), self.max_range, edges)
+        return self.scan_indexed(origin, edges, heading, rng)[0]
+
+    def scan_indexed(
+        self,
+        origin: FloatArray,
+        edges: FloatArray,
+        heading: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ) -> tuple[FloatArray, NDArray[np.int64]]:
+        """Ranges (m) of one scan and the index of the edge each beam hit (−1: none)."""
+        r, which = cast_rays_indexed(
+            np.asarray(origin, float), self.angles(heading), self.max_range, edges
+        )
         if self.noise > 0 and rng is not None:
             hit = r < self.max_range
             r[hit] = np.clip(r[hit] + rng.normal(0.0, self.noise, hit.sum()), 0.0, self.max_range)
-        return r
+        return r, which

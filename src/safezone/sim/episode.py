@@ -36,6 +36,11 @@ class Episode:
         last step, or the time limit.
     collided_with
         Name of what the robot hit (an object's name or ``"wall"``), if anything.
+    perception_log
+        Under lidar perception with decisions kept: each step's
+        :class:`~safezone.sensing.lidar_perception.StepPerception` (scan, map, tracks).
+    lidar_angles
+        The beam directions of those scans, rad.
     """
 
     scenario: Scenario
@@ -56,6 +61,8 @@ class Episode:
     collided_with: str | None = None
     infos: list[dict[str, Any]] = field(default_factory=list)
     decisions: list[Any] = field(default_factory=list, repr=False)
+    perception_log: list[Any] = field(default_factory=list, repr=False)
+    lidar_angles: FloatArray | None = field(default=None, repr=False)
 
     @property
     def steps(self) -> int:

@@ -15,12 +15,17 @@ import numpy as np
 from safezone.control.base import Planner, limit_velocity
 from safezone.geometry.minkowski import convex_pieces
 from safezone.scenario.scenario import Scenario
+from safezone.sensing.lidar import Lidar
+from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sensing.perfect import PerfectPerception
 from safezone.sim.collision import goal_reached_fraction, step_contact
 from safezone.sim.episode import Episode, Outcome
 from safezone.types import RobotState
 
 ProgressCallback = Callable[[int, int], None]
+
+#: Valid values of ``perception``.
+PERCEPTIONS = ("perfect", "lidar")
 
 
 class Simulator:
@@ -36,9 +41,13 @@ class Simulator:
         Seed of the episode: the world and the planner draw from independent streams
         spawned from it, so the same seed gives the same episode bit for bit.
     perception
-        ``"perfect"`` (true shapes and states).
+        ``"perfect"`` (true shapes and states: planning measured apart from perception) or
+        ``"lidar"`` (a simulated lidar, occupancy mapping and tracking; the planner then
+        knows only what it has seen).
     keep_decisions
         Keep every :class:`~safezone.types.Decision` (zones, paths) for plots.
+    lidar
+        The sensor under ``"lidar"`` perception (default :class:`~safezone.sensing.Lidar`).
     """
 
     def __init__(
@@ -48,27 +57,41 @@ class Simulator:
         seed: int = 0,
         perception: str = "perfect",
         keep_decisions: bool = False,
+        lidar: Lidar | None = None,
     ):
-        if perception != "perfect":
+        if perception not in PERCEPTIONS:
             from safezone.errors import SafezoneError
 
-            raise SafezoneError(f"unknown perception {perception!r}; valid: perfect")
+            raise SafezoneError(
+                f"perception: unknown {perception!r}; valid: {', '.join(PERCEPTIONS)}"
+            )
         self.scenario = scenario
         self.planner = planner
         self.seed = int(seed)
         self.perception = perception
         self.keep_decisions = keep_decisions
+        self.lidar = lidar
+        self.sensor: PerfectPerception | LidarPerception | None = None
         self._robot_pieces = convex_pieces(scenario.robot.shape)
+
+    def _make_sensor(self, rng: np.random.Generator) -> PerfectPerception | LidarPerception:
+        if self.perception == "lidar":
+            return LidarPerception(
+                self.scenario.world, self.lidar, rng=rng, keep=self.keep_decisions
+            )
+        return PerfectPerception(self.scenario.world)
 
     def run(self, progress: ProgressCallback | None = None) -> Episode:
         """Simulate until success, collision or the time limit."""
         sc = self.scenario
         world = sc.world
         dt = sc.dt
-        world_ss, planner_ss = np.random.SeedSequence(self.seed).spawn(2)
+        # Independent streams; the sensor's is the third child, so adding it left the
+        # world's and the planner's streams (and every earlier result) unchanged.
+        world_ss, planner_ss, sensor_ss = np.random.SeedSequence(self.seed).spawn(3)
         world_rng = np.random.default_rng(world_ss)
         planner_rng = np.random.default_rng(planner_ss)
-        sensor = PerfectPerception(world)
+        sensor = self.sensor = self._make_sensor(np.random.default_rng(sensor_ss))
         states = world.initial_states(sc.initial_positions)
         self.planner.reset(sc.goal, sensor.static_map, sc.robot, dt, planner_rng)
 
@@ -90,10 +113,11 @@ class Simulator:
 
         for k in range(n_steps):
             t = k * dt
-            obs = sensor.observe(t, RobotState(position=p.copy(), velocity=v.copy()), states, dt)
             t0 = time.perf_counter()
+            obs = sensor.observe(t, RobotState(position=p.copy(), velocity=v.copy()), states, dt)
+            t1 = time.perf_counter()
             dec = self.planner.plan(obs)
-            ms = (time.perf_counter() - t0) * 1e3
+            ms = (time.perf_counter() - t1) * 1e3
             cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
             if not np.all(np.isfinite(cmd)):
                 cmd = np.zeros(2)
@@ -102,7 +126,13 @@ class Simulator:
             new_states = world.step(states, t, dt, world_rng)
 
             f_hit, hit = step_contact(world, self._robot_pieces, p, p_new - p, states, new_states)
-            f_goal = goal_reached_fraction(p, p_new, sc.goal, sc.goal_tolerance)
+            # A planner on a mission that is not yet heading for the goal (exploring) may
+            # pass through it without ending the episode.
+            f_goal = (
+                None
+                if getattr(self.planner, "exploring", False)
+                else goal_reached_fraction(p, p_new, sc.goal, sc.goal_tolerance)
+            )
 
             cmds.append(cmd)
             targets.append(
@@ -110,7 +140,11 @@ class Simulator:
             )
             modes.append(str(dec.mode))
             plan_ms.append(ms)
-            infos.append(dict(dec.info))
+            info = dict(dec.info)
+            if self.perception == "lidar":
+                info["perception_ms"] = round((t1 - t0) * 1e3, 3)
+                info["map_version"] = obs.static_map.version
+            infos.append(info)
             if self.keep_decisions:
                 decisions.append(dec)
             p, v, states = p_new, v_new, new_states
@@ -147,6 +181,10 @@ class Simulator:
             collided_with=hit,
             infos=infos,
             decisions=decisions,
+            perception_log=list(getattr(sensor, "steps", [])),
+            lidar_angles=(
+                sensor.lidar.angles(0.0) if isinstance(sensor, LidarPerception) else None
+            ),
         )
 
 
@@ -163,6 +201,9 @@ def run_episode(
     seed: int = 0,
     keep_decisions: bool = False,
     progress: ProgressCallback | None = None,
+    perception: str = "perfect",
 ) -> Episode:
     """Run one episode (see :class:`Simulator`)."""
-    return Simulator(scenario, planner, seed=seed, keep_decisions=keep_decisions).run(progress)
+    return Simulator(
+        scenario, planner, seed=seed, keep_decisions=keep_decisions, perception=perception
+    ).run(progress)

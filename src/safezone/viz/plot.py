@@ -68,6 +68,41 @@ def _draw_decision(ax: Axes, dec: object, step_target: np.ndarray | None) -> lis
     return artists
 
 
+def _draw_perception(ax: Axes, step: object) -> list[object]:
+    """What the robot perceived at one step (lidar perception): the known map (hatched),
+    the scan's returns and each track's shape, outlined in its class's colour."""
+    from matplotlib.collections import PolyCollection
+
+    artists: list[object] = []
+    smap = getattr(step, "static_map", None)
+    if smap is not None and not smap.obstacles.is_empty:
+        rings = _zone_paths(smap.obstacles)
+        pc = PolyCollection(
+            rings, facecolors="#c7c7e8", edgecolors="#5b5ba8", lw=0.4, alpha=0.6, zorder=1
+        )
+        ax.add_collection(pc)
+        artists.append(pc)
+    res = getattr(step, "result", None)
+    if res is not None and len(res.points):
+        moving = res.moving
+        artists.append(ax.scatter(*res.points[~moving].T, s=1.5, c="#1f9bcf", lw=0, zorder=3))
+        if moving.any():
+            artists.append(ax.scatter(*res.points[moving].T, s=2.5, c="#d62728", lw=0, zorder=3))
+    for o in getattr(step, "objects", ()):
+        patch = MplPolygon(
+            o.shape + o.position,
+            closed=True,
+            fill=False,
+            ec=KIND_COLOURS[str(o.kind)],
+            lw=1.2,
+            ls="--",
+            zorder=4,
+        )
+        ax.add_patch(patch)
+        artists.append(patch)
+    return artists
+
+
 def _draw_geometry(ax: Axes, geom: shapely.Geometry, **kw: object) -> None:
     for part in shapely.get_parts(geom):
         if isinstance(part, shapely.Polygon) and not part.is_empty:
@@ -100,7 +135,8 @@ def plot_episode(
     ep: Episode, path: str | Path | None = None, title: str | None = None
 ) -> plt.Figure:
     """Map, objects (where they ended, with their tracks), the robot's path and the
-    shortest path on the true static map.
+    shortest path on the true static map; under lidar perception also what the robot knew
+    at the last step (its map, scan and tracks).
 
     Parameters
     ----------
@@ -137,6 +173,11 @@ def plot_episode(
     for kind, col in KIND_COLOURS.items():
         if any(str(o.kind) == kind for o in sc.world.objects):
             ax.plot([], [], "s", color=col, label=kind)
+    if ep.perception_log:
+        _draw_perception(ax, ep.perception_log[-1])
+        ax.fill([], [], fc="#c7c7e8", ec="#5b5ba8", label="known map (last step)")
+        ax.plot([], [], ".", color="#1f9bcf", label="lidar returns (red: moving)")
+        ax.plot([], [], "--", color="black", label="tracks (colour: class)")
     if ep.decisions:
         k = len(ep.decisions) - 1
         _draw_decision(ax, ep.decisions[k], ep.targets[k])
@@ -225,12 +266,14 @@ def animate_episode(
         for a in transient:
             a.remove()  # type: ignore[attr-defined]
         transient = []
+        if k < len(ep.perception_log):
+            transient.extend(_draw_perception(ax, ep.perception_log[k]))
         if k < ep.steps:
             dec = ep.decisions[k] if k < len(ep.decisions) else None
             if dec is not None:
-                transient = _draw_decision(ax, dec, ep.targets[k])
+                transient.extend(_draw_decision(ax, dec, ep.targets[k]))
             elif not np.isnan(ep.targets[k]).any():
-                transient = _draw_decision(ax, object(), ep.targets[k])
+                transient.extend(_draw_decision(ax, object(), ep.targets[k]))
         mode = ep.modes[k] if k < ep.steps else str(ep.outcome)
         title.set_color(MODE_COLOURS.get(mode, "black"))
         title.set_text(f"{sc.name} · {ep.planner} · t = {ep.times[k]:.2f} s · {mode}")

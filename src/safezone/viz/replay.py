@@ -38,19 +38,36 @@ def _rings(geom: shapely.Geometry) -> list[list[list[float]]]:
 
 
 def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
-    """The JSON-able content of the replay (one entry per step boundary)."""
+    """The JSON-able content of the replay (one entry per step boundary).
+
+    Under lidar perception (with the perception log kept) the lidar layer is the scan the
+    robot had, the known map is the map it had at each step (``maps`` by version), and each
+    frame lists its tracks with their classes; otherwise the lidar is a scan recomputed from
+    the true scene and the known map is the true one.
+    """
     sc = ep.scenario
     w = sc.world
+    log = ep.perception_log
+    sensed = bool(log) and ep.lidar_angles is not None
     lidar = lidar or Lidar(beams=180, max_range=10.0)
+    stride = max(1, len(ep.lidar_angles) // 180) if sensed else 1  # type: ignore[arg-type]
+    angles = np.asarray(ep.lidar_angles)[::stride] if sensed else lidar.angles()
     wall_edges = geometry_edges([w.walls])
+    maps: dict[str, Any] = {}
     frames = []
     for k in range(len(ep.times)):
         objs = ep.object_positions[k]
-        polys = [
-            w.shape_at(o, q) for o, q in zip(w.objects, objs, strict=True) if np.isfinite(q).all()
-        ]
-        edges = np.vstack([wall_edges, geometry_edges(polys)]) if polys else wall_edges
-        scan = lidar.scan(ep.robot_positions[k], edges)
+        step = log[min(k, len(log) - 1)] if sensed else None
+        if step is not None:
+            scan = np.asarray(step.ranges)[::stride]
+        else:
+            polys = [
+                w.shape_at(o, q)
+                for o, q in zip(w.objects, objs, strict=True)
+                if np.isfinite(q).all()
+            ]
+            edges = np.vstack([wall_edges, geometry_edges(polys)]) if polys else wall_edges
+            scan = lidar.scan(ep.robot_positions[k], edges)
         f: dict[str, Any] = {
             "t": round(float(ep.times[k]), 4),
             "robot": np.round(ep.robot_positions[k], _DECIMALS).tolist(),
@@ -59,6 +76,18 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
             ],
             "lidar": np.round(scan, 2).tolist(),
         }
+        if step is not None and step.static_map is not None:
+            v = str(step.static_map.version)
+            if v not in maps:
+                maps[v] = _rings(step.static_map.obstacles)
+            f["map_v"] = v
+            f["tracks"] = [
+                {
+                    "kind": str(o.kind),
+                    "ring": np.round(o.shape + o.position, _DECIMALS).tolist(),
+                }
+                for o in step.objects
+            ]
         if k < ep.steps:
             f["mode"] = ep.modes[k]
             f["speed"] = round(float(np.hypot(*ep.robot_velocities[k + 1])), 3)
@@ -90,7 +119,8 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
             {"name": o.name, "kind": str(o.kind), "shape": np.round(o.shape, _DECIMALS).tolist()}
             for o in w.objects
         ],
-        "lidar_angles": np.round(lidar.angles(), 5).tolist(),
+        "lidar_angles": np.round(angles, 5).tolist(),
+        "maps": maps,
         "frames": frames,
     }
 

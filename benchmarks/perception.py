@@ -1,0 +1,108 @@
+"""Benchmark: one planner under lidar and under perfect perception on the same seeds, and
+the tracker's classification against the simulator's ground truth (issue 4).
+
+For each perception: success, collision and timeout counts, mean time of successes, and the
+per-step planning and perception times. For lidar: classification accuracy over
+(step, track) pairs of tracks seen at least W scans, for several W, and the confusions.
+
+Run:  python benchmarks/perception.py [--scenario default] [--seeds 100] [--planner safezone]
+      [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+WARMUPS = (4, 8, 12, 16, 20)
+
+
+def _one(job: tuple[str, str, int, str]) -> dict[str, object]:
+    from safezone.control import make_planner
+    from safezone.scenario import load_scenario
+    from safezone.sensing.lidar_perception import WALL, expected_kinds
+    from safezone.sim import Simulator
+    from safezone.types import ObjectKind
+
+    scenario, planner, seed, perception = job
+    sc = load_scenario(scenario)
+    lidar = perception == "lidar"
+    sim = Simulator(
+        sc, make_planner(planner), seed=seed, perception=perception, keep_decisions=lidar
+    )
+    ep = sim.run()
+    pairs: Counter[tuple[object, ...]] = Counter()
+    if lidar:
+        seen: Counter[int] = Counter()
+        for st in sim.sensor.steps:  # type: ignore[union-attr]
+            for tid, kind, owner in st.tracks:
+                seen[tid] += 1
+                ok = ObjectKind(kind) in expected_kinds(sc.world, owner)
+                name = "wall" if owner == WALL else sc.world.objects[owner].name
+                for w in WARMUPS:
+                    if seen[tid] >= w:
+                        pairs[("warmup", w, ok)] += 1
+                if seen[tid] >= 12 and not ok:
+                    pairs[("wrong", name, kind)] += 1
+    return {
+        "seed": seed,
+        "outcome": str(ep.outcome),
+        "hit": ep.collided_with,
+        "time": ep.end_time,
+        "plan_ms": ep.plan_ms.tolist(),
+        "perception_ms": [float(i.get("perception_ms", 0.0)) for i in ep.infos],
+        "pairs": pairs,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="default")
+    ap.add_argument("--seeds", type=int, default=100)
+    ap.add_argument("--planner", default="safezone")
+    ap.add_argument("--perceptions", default="perfect,lidar")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    print(f"{args.scenario}, {args.planner}, seeds 0..{args.seeds - 1}\n")
+    print(
+        "| perception | success | collision | timeout | mean time of successes (s) "
+        "| plan ms median / p99 | perception ms median / p99 |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    confusions: Counter[tuple[object, ...]] = Counter()
+    for perception in args.perceptions.split(","):
+        jobs = [(args.scenario, args.planner, s, perception) for s in range(args.seeds)]
+        with ProcessPoolExecutor(args.workers) as ex:
+            rows = list(ex.map(_one, jobs))
+        out = Counter(str(r["outcome"]) for r in rows)
+        ok = [float(r["time"]) for r in rows if r["outcome"] == "success"]  # type: ignore[arg-type]
+        plan = np.concatenate([r["plan_ms"] for r in rows])  # type: ignore[misc]
+        perc = np.concatenate([r["perception_ms"] for r in rows])  # type: ignore[misc]
+        print(
+            f"| {perception} | {out['success']} | {out['collision']} | {out['timeout']} | "
+            f"{np.mean(ok) if ok else float('nan'):.2f} | "
+            f"{np.median(plan):.1f} / {np.percentile(plan, 99):.1f} | "
+            f"{np.median(perc):.1f} / {np.percentile(perc, 99):.1f} |"
+        )
+        for r in rows:
+            if r["outcome"] == "collision":
+                print(
+                    f"|   collision: seed {r['seed']} with {r['hit']} at {r['time']:.2f} s |||||||"
+                )
+            confusions.update(r["pairs"])  # type: ignore[arg-type]
+    if confusions:
+        print("\nclassification (per step and track, tracks seen at least W scans):")
+        for w in WARMUPS:
+            good, bad = confusions[("warmup", w, True)], confusions[("warmup", w, False)]
+            print(f"  W = {w:2d}: {good / max(good + bad, 1):.3f} of {good + bad}")
+        print("wrong (W = 12):")
+        for key, n in sorted(confusions.items(), key=lambda kv: -kv[1]):
+            if key[0] == "wrong":
+                print(f"  {key[1]} as {key[2]}: {n}")
+
+
+if __name__ == "__main__":
+    main()

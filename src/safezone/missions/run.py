@@ -1,0 +1,97 @@
+"""Running the explore mission and summarising it (``safezone explore``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from safezone.control import make_planner
+from safezone.mapping.occupancy import GridSnapshot
+from safezone.metrics.summary import summarize
+from safezone.missions.coverage import coverage
+from safezone.missions.explore import ExplorePlanner
+from safezone.scenario.scenario import Scenario
+from safezone.sensing.lidar_perception import LidarPerception
+from safezone.sim.episode import Episode
+from safezone.sim.simulator import ProgressCallback, Simulator
+
+#: Default time budget of an exploration: at least this many seconds per m² of free area.
+SECONDS_PER_M2 = 0.5
+
+
+@dataclass
+class ExploreResult:
+    """An explore run: its summary, the episode and the map the robot built.
+
+    Attributes
+    ----------
+    summary
+        ``summary.json``: coverage (fraction of the reachable free area observed),
+        ``path_length_m``, ``time_s``, ``explore_time_s`` (when no reachable frontier was
+        left; None if that never happened), ``collision``, ``success`` (reached the goal
+        after exploring), and the usual episode metrics.
+    episode
+        The episode.
+    built
+        The robot's grid at the end.
+    """
+
+    summary: dict[str, Any]
+    episode: Episode
+    built: GridSnapshot
+
+
+def default_time_limit(scenario: Scenario) -> float:
+    """The scenario's time limit, but at least :data:`SECONDS_PER_M2` per m² of free area."""
+    xmin, ymin, xmax, ymax = scenario.world.bounds
+    free = (xmax - xmin) * (ymax - ymin) - float(scenario.world.static.area)
+    return max(scenario.time_limit, SECONDS_PER_M2 * free)
+
+
+def run_explore(
+    scenario: Scenario,
+    planner: str = "safezone",
+    seed: int = 0,
+    time_limit: float | None = None,
+    progress: ProgressCallback | None = None,
+    **planner_args: Any,
+) -> ExploreResult:
+    """Explore ``scenario`` under lidar perception with ``planner`` driving, then go to B."""
+    limit = default_time_limit(scenario) if time_limit is None else float(time_limit)
+    sc = dataclasses.replace(scenario, time_limit=limit)
+    mission = ExplorePlanner(make_planner(planner, **planner_args))
+    sim = Simulator(sc, mission, seed=seed, perception="lidar")  # type: ignore[arg-type]
+    ep = sim.run(progress)
+    sensor = sim.sensor
+    assert isinstance(sensor, LidarPerception)
+    built = sensor.estimator.grid.snapshot()
+    base = summarize(ep)
+    done = [i for i, info in enumerate(ep.infos) if not info.get("exploring", True)]
+    summary = {
+        "scenario": sc.name,
+        "planner": planner,
+        "mission": "explore",
+        "seed": int(seed),
+        "perception": "lidar",
+        "coverage": round(coverage(sc, built), 4),
+        "path_length_m": base["path_length_m"],
+        "time_s": base["time_s"],
+        "explore_time_s": None if not done else round(float(ep.times[done[0]]), 3),
+        "collision": base["collision"],
+        "collided_with": base["collided_with"],
+        "success": base["success"],
+        "timeout": base["timeout"],
+        "time_limit_s": limit,
+        "steps": ep.steps,
+        "grid_cell_m": built.cell,
+        "map_versions": int(ep.infos[-1].get("map_version", 0)) if ep.infos else 0,
+        "plan_ms_median": base["plan_ms_median"],
+        "plan_ms_p99": base["plan_ms_p99"],
+        "perception_ms_median": float(
+            np.median([i.get("perception_ms", 0.0) for i in ep.infos]) if ep.infos else 0.0
+        ),
+    }
+    return ExploreResult(summary=summary, episode=ep, built=built)

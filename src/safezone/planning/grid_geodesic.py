@@ -1,0 +1,285 @@
+"""Shortest paths on a map the robot is building: a distance field on its occupancy grid.
+
+The exact visibility graph (:mod:`safezone.geometry.visibility`) takes seconds to build on a
+large map, and a map built from lidar changes every few steps, so on such maps the distances
+come from a grid instead (MODEL.md §7 allows distance fields):
+
+* The configuration-space obstacles are the occupied cells grown by the robot's
+  circumscribed disc (conservative for any robot shape); unknown cells count as free.
+* A cell is free when its centre lies in the free region. One Dijkstra (scipy.sparse.csgraph)
+  from the goal over the 16-neighbour grid (the 8 neighbours and the knight's moves, each
+  allowed only when every cell it crosses is free) gives the distance of every cell; a
+  16-neighbour metric overestimates Euclidean lengths by at most 2.7 %.
+* Arbitrary points interpolate the field bilinearly between the four surrounding cells.
+* Paths follow the Dijkstra tree and are then pulled tight with the exact visibility test of
+  the free region, so they bend only at obstacle corners, as exact geodesics do.
+
+The exact ``contains`` and ``visible`` tests are those of the polygonal free region, so a
+planner's wall checks stay exact; only the ranking of candidate points by their remaining
+length uses the field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from safezone.geometry.visibility import VisibilityGraph, grid_raster
+from safezone.mapping.occupancy import GridSnapshot
+from safezone.world.world import bound_walls
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Half of the 16-neighbourhood: (row, column) offsets; the others are their opposites.
+_OFFSETS = ((0, 1), (1, -1), (1, 0), (1, 1), (1, -2), (1, 2), (2, -1), (2, 1))
+#: Quadrant segments of the buffer that grows the walls by the robot's disc (the buffer's
+#: polygon is circumscribed, 0.5 % wider than the disc).
+_QUAD_SEGS = 8
+
+
+def grown_walls(
+    snapshot: GridSnapshot, bounds: tuple[float, float, float, float], radius: float
+) -> shapely.Geometry:
+    """Occupied cells and the map's edge grown by a disc of ``radius`` (m), the disc
+    circumscribed by the buffer's polygon so that the growth is never smaller."""
+    walls = shapely.union(snapshot.polygons(), bound_walls(bounds))
+    if radius <= 0:
+        return walls
+    r = radius / np.cos(np.pi / (4 * _QUAD_SEGS))
+    return shapely.buffer(walls, r, quad_segs=_QUAD_SEGS)
+
+
+@dataclass
+class GridGeodesicMap:
+    """Free region and 16-neighbour distance fields of one built map for one robot.
+
+    Attributes
+    ----------
+    cspace
+        Configuration-space obstacles (grown cells and the map's edge), m.
+    graph
+        The free region with exact ``contains`` and ``visible`` tests (no graph edges).
+    free_cells
+        ``(ny, nx)`` cells whose centre is in the free region.
+    origin, cell
+        Grid geometry, m.
+    """
+
+    cspace: shapely.Geometry
+    graph: VisibilityGraph
+    free_cells: BoolArray
+    origin: tuple[float, float]
+    cell: float
+    _goals: dict[tuple[float, float], GridGoalDistances] = field(default_factory=dict)
+    _adjacency: object = None
+
+    @classmethod
+    def build(
+        cls,
+        snapshot: GridSnapshot,
+        bounds: tuple[float, float, float, float],
+        radius: float,
+    ) -> GridGeodesicMap:
+        """The map of ``snapshot`` for a robot of circumradius ``radius`` (m)."""
+        cspace = grown_walls(snapshot, bounds, radius)
+        r = radius / np.cos(np.pi / (4 * _QUAD_SEGS))
+        raster = grid_raster(snapshot.occupied, snapshot.origin, snapshot.cell, bounds, r)
+        graph = VisibilityGraph.region(cspace, bounds, raster)
+        xs, ys = snapshot.centres()
+        gx, gy = np.meshgrid(xs, ys)
+        free = shapely.intersects_xy(graph.free, gx.ravel(), gy.ravel()).reshape(gx.shape)
+        return cls(
+            cspace=cspace, graph=graph, free_cells=free, origin=snapshot.origin, cell=snapshot.cell
+        )
+
+    # ----------------------------------------------------------------------------- graph
+    def _edges(self) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray]:
+        free = self.free_cells
+        ny, nx = free.shape
+        ii, jj, ww = [], [], []
+        for dr, dc in _OFFSETS:
+            # Every cell of the move's bounding box must be free.
+            c0, c1 = min(0, dc), max(0, dc)
+            ok = np.ones((ny - dr, nx - (c1 - c0)), dtype=bool)
+            for r in range(dr + 1):
+                for c in range(c0, c1 + 1):
+                    ok &= free[r : r + ny - dr, c - c0 : c - c0 + nx - (c1 - c0)]
+            rs, cs = np.nonzero(ok)
+            # ``ok`` is indexed by the box's lower-left corner; the move's ends:
+            a_r, a_c = rs, cs - c0
+            b_r, b_c = rs + dr, cs - c0 + dc
+            ii.append(a_r * nx + a_c)
+            jj.append(b_r * nx + b_c)
+            ww.append(np.full(len(rs), self.cell * np.hypot(dr, dc)))
+        return np.concatenate(ii), np.concatenate(jj), np.concatenate(ww)
+
+    def to_goal(self, goal: ArrayLike) -> GridGoalDistances:
+        """Distances to ``goal`` (cached per goal), m."""
+        g = np.asarray(goal, dtype=float).reshape(2)
+        key = (float(g[0]), float(g[1]))
+        hit = self._goals.get(key)
+        if hit is not None:
+            return hit
+        if self._adjacency is None:
+            self._adjacency = self._edges()
+        i, j, w = self._adjacency  # type: ignore[misc]
+        ny, nx = self.free_cells.shape
+        n = ny * nx
+        # The goal is one more node, joined to the free cells around it that it sees; a goal
+        # just inside the grown walls (placed for the exact robot shape) is joined to the
+        # free cells next to it, so that the robot can still get as close as it fits.
+        near = self._around(g, 2)
+        if len(near) and self.graph.contains(g)[0]:
+            near = near[self.graph.visible(g, self._centre(near))]
+        gi = np.full(len(near), n)
+        gw = np.maximum(np.linalg.norm(self._centre(near) - g, axis=1), 1e-12)
+        mat = coo_matrix(
+            (np.concatenate([w, gw]), (np.concatenate([i, gi]), np.concatenate([j, near]))),
+            shape=(n + 1, n + 1),
+        ).tocsr()
+        dist, pred = dijkstra(mat, directed=False, indices=n, return_predecessors=True)
+        hit = GridGoalDistances(self, g, dist[:n].reshape(ny, nx), pred[:n].astype(np.int64))
+        self._goals[key] = hit
+        while len(self._goals) > 16:
+            self._goals.pop(next(iter(self._goals)))
+        return hit
+
+    def length(self, start: ArrayLike, goal: ArrayLike) -> float:
+        """Shortest-path length from ``start`` to ``goal``, m (inf when there is none)."""
+        return float(self.to_goal(goal).distance(start)[0])
+
+    def path(self, start: ArrayLike, goal: ArrayLike) -> FloatArray | None:
+        """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None."""
+        return self.to_goal(goal).path(start)
+
+    # ---------------------------------------------------------------------------- helpers
+    def _centre(self, flat: NDArray[np.int64]) -> FloatArray:
+        nx = self.free_cells.shape[1]
+        r, c = np.divmod(flat, nx)
+        return np.column_stack(
+            [self.origin[0] + (c + 0.5) * self.cell, self.origin[1] + (r + 0.5) * self.cell]
+        )
+
+    def _around(self, p: FloatArray, k: int) -> NDArray[np.int64]:
+        """Flat indices of the free cells within ``k`` cells of the cell of ``p``."""
+        ny, nx = self.free_cells.shape
+        c = int(np.floor((p[0] - self.origin[0]) / self.cell))
+        r = int(np.floor((p[1] - self.origin[1]) / self.cell))
+        rr, cc = np.mgrid[r - k : r + k + 1, c - k : c + k + 1]
+        rr, cc = rr.ravel(), cc.ravel()
+        ok = (rr >= 0) & (rr < ny) & (cc >= 0) & (cc < nx)
+        rr, cc = rr[ok], cc[ok]
+        ok = self.free_cells[rr, cc]
+        return (rr[ok] * nx + cc[ok]).astype(np.int64)
+
+
+@dataclass
+class GridGoalDistances:
+    """Distances to one goal on a :class:`GridGeodesicMap`.
+
+    Attributes
+    ----------
+    geo
+        The map.
+    goal
+        The goal, m.
+    cell_dist
+        ``(ny, nx)`` distance of each cell centre to the goal, m (inf: unreachable).
+    pred
+        Next cell towards the goal of each cell (the goal node is ``ny·nx``; −9999: none).
+    """
+
+    geo: GridGeodesicMap
+    goal: FloatArray
+    cell_dist: FloatArray
+    pred: NDArray[np.int64]
+
+    def distance(self, points: ArrayLike) -> FloatArray:
+        """Length of the shortest path from each point to the goal, m (inf if none or not free).
+
+        Bilinear between the four surrounding cell centres when all four are reachable;
+        otherwise the best of ``D(c) + |x − c|`` over those that are.
+        """
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        geo = self.geo
+        out = np.full(len(p), np.inf)
+        inside = geo.graph.contains(p)
+        if not inside.any():
+            return out
+        q = p[inside]
+        ny, nx = self.cell_dist.shape
+        fx = (q[:, 0] - geo.origin[0]) / geo.cell - 0.5
+        fy = (q[:, 1] - geo.origin[1]) / geo.cell - 0.5
+        c0 = np.clip(np.floor(fx).astype(np.int64), 0, nx - 2)
+        r0 = np.clip(np.floor(fy).astype(np.int64), 0, ny - 2)
+        tx = np.clip(fx - c0, 0.0, 1.0)
+        ty = np.clip(fy - r0, 0.0, 1.0)
+        d = self.cell_dist
+        corners = np.stack([d[r0, c0], d[r0, c0 + 1], d[r0 + 1, c0], d[r0 + 1, c0 + 1]], axis=1)
+        w = np.stack([(1 - tx) * (1 - ty), tx * (1 - ty), (1 - tx) * ty, tx * ty], axis=1)
+        finite = np.isfinite(corners)
+        with np.errstate(invalid="ignore"):
+            bil = (np.where(finite, corners, 0.0) * w).sum(axis=1)
+        cx = geo.origin[0] + (np.stack([c0, c0 + 1, c0, c0 + 1], axis=1) + 0.5) * geo.cell
+        cy = geo.origin[1] + (np.stack([r0, r0, r0 + 1, r0 + 1], axis=1) + 0.5) * geo.cell
+        via = np.where(finite, corners + np.hypot(cx - q[:, :1], cy - q[:, 1:]), np.inf)
+        res = np.where(finite.all(axis=1), bil, via.min(axis=1))
+        # Right next to the goal, the straight line is the answer.
+        close = np.linalg.norm(q - self.goal, axis=1) <= 1.5 * geo.cell
+        if close.any():
+            idx = np.flatnonzero(close)
+            vis = geo.graph.visible(q[idx], self.goal)
+            res[idx[vis]] = np.linalg.norm(q[idx[vis]] - self.goal, axis=1)
+        out[inside] = res
+        return out
+
+    def path(self, start: ArrayLike) -> FloatArray | None:
+        """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None."""
+        x = np.asarray(start, dtype=float).reshape(2)
+        geo = self.geo
+        if not geo.graph.contains(x)[0]:
+            return None
+        if geo.graph.visible(x, self.goal)[0]:
+            return np.array([x, self.goal])
+        near = geo._around(x, 2)
+        if len(near) == 0:
+            return None
+        cen = geo._centre(near)
+        total = self.cell_dist.reshape(-1)[near] + np.linalg.norm(cen - x, axis=1)
+        order = np.argsort(total)
+        order = order[np.isfinite(total[order])]
+        if len(order) == 0:
+            return None
+        vis = geo.graph.visible(x, cen[order])
+        if not vis.any():
+            return None
+        cur = int(near[order[int(np.argmax(vis))]])
+        n_goal = self.cell_dist.size
+        chain = [cur]
+        while True:
+            cur = int(self.pred[cur])
+            if cur < 0 or cur == n_goal:
+                break
+            chain.append(cur)
+        pts = np.vstack([x[None], geo._centre(np.array(chain, np.int64)), self.goal[None]])
+        return _pull_tight(geo.graph, pts)
+
+
+def _pull_tight(graph: VisibilityGraph, pts: FloatArray, window: int = 64) -> FloatArray:
+    """Shortcut a polyline: from each kept point, jump to the farthest point it sees."""
+    out = [pts[0]]
+    i, m = 0, len(pts) - 1
+    while i < m:
+        hi = min(i + window, m)
+        cand = np.arange(i + 1, hi + 1)
+        vis = graph.visible(pts[i], pts[cand])
+        j = int(cand[np.flatnonzero(vis)[-1]]) if vis.any() else i + 1
+        out.append(pts[j])
+        i = j
+    return np.array(out)

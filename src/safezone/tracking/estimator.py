@@ -1,0 +1,224 @@
+"""From scans to what a planner sees: the static map and the tracked objects.
+
+One :meth:`LidarEstimator.update` per scan, in this order:
+
+1. Returns that fall in or next to a confirmed cell of the static map as last published are
+   explained by it (as are those beyond the map's bounds, its edge).
+2. The others are clustered and tracked (:class:`~safezone.tracking.tracker.Tracker`).
+3. A cluster is *moving* when its track has recently had most of its returns in cells the
+   grid knew to be free (something is where nothing was). Moving returns are not written into
+   the grid; all others are, and every beam clears the cells it crosses. (A track's
+   centroid speed is no test: the centroid of a wall's visible part moves as the robot
+   does.)
+4. The grid's occupied and observed cells are published as the new static map when they
+   have changed and ``publish_period`` has passed since the last publication (planners
+   rebuild their distance fields when the occupied cells differ); until then, new walls
+   reach the planner as tracks.
+
+The estimator sees only scans and the robot's pose: it works as well on a real robot's
+scans as on the simulator's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import binary_dilation
+
+from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
+from safezone.tracking.tracker import Tracker, TrackerParams
+from safezone.types import StaticMap, TrackedObject
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+#: A return in a cell next to a mapped one is explained by the map (the same surface, seen
+#: at another angle).
+_NEIGHBOURS = np.ones((3, 3), dtype=bool)
+#: Clustering distance: this many beam spacings at the return's range, at least _EPS_MIN m.
+_SPACINGS, _EPS_MIN = 4.0, 0.12
+#: A return is next to an occluder when a neighbouring beam's range is shorter by this, m.
+_OCCLUDER_GAP = 0.15
+#: Grids of up to this many cells republish the static map at every scan.
+_SMALL_GRID = 50_000
+
+
+@dataclass
+class EstimatorParams:
+    """Parameters of :class:`LidarEstimator`.
+
+    Attributes
+    ----------
+    cell
+        Grid cell size, m.
+    publish_period
+        Shortest time between two publications of the static map, s (``None``: every scan
+        on grids of up to 50,000 cells, where rebuilding the planner's distance fields
+        takes a few milliseconds, and every second on larger ones).
+    confirmed_above
+        Log-odds above which a mapped cell explains the returns in and next to it. A cell
+        is in the map after one return, but explains returns only once it has had more:
+        a person who walked through unseen space leaves cells hit once, and returns there
+        must still be tracked.
+    history
+        Past positions handed to the planner per object.
+    tracker
+        Tracking parameters.
+    """
+
+    cell: float = 0.1
+    publish_period: float | None = None
+    confirmed_above: float = 1.5
+    history: int = 8
+    tracker: TrackerParams = field(default_factory=TrackerParams)
+
+
+@dataclass
+class ScanResult:
+    """What one update found (for plots and evaluation).
+
+    Attributes
+    ----------
+    points
+        ``(P, 2)`` returns of the scan, m.
+    beam
+        ``(P,)`` beam index of each return.
+    track
+        ``(P,)`` track id of each return (−1: explained by the static map).
+    moving
+        ``(P,)`` whether each return was judged to come from a moving thing.
+    """
+
+    points: FloatArray
+    beam: IntArray
+    track: IntArray
+    moving: NDArray[np.bool_]
+
+
+class LidarEstimator:
+    """Occupancy mapping and tracking from scans (see the module docstring).
+
+    Parameters
+    ----------
+    bounds
+        ``(xmin, ymin, xmax, ymax)`` of the area, m.
+    params
+        Estimator parameters.
+    """
+
+    def __init__(
+        self, bounds: tuple[float, float, float, float], params: EstimatorParams | None = None
+    ):
+        self.params = params or EstimatorParams()
+        self.bounds = tuple(float(b) for b in bounds)
+        self.grid = OccupancyGrid(self.bounds, self.params.cell)  # type: ignore[arg-type]
+        period = self.params.publish_period
+        if period is None:
+            period = 0.0 if self.grid.nx * self.grid.ny <= _SMALL_GRID else 1.0
+        self.publish_period = float(period)
+        self.tracker = Tracker(self.params.tracker)
+        self._published: GridSnapshot = self.grid.snapshot()
+        self._near_map = self._published.occupied.copy()
+        self._published_at = -np.inf
+        self._version = 0
+        self.static_map = self._make_map()
+
+    def _make_map(self) -> StaticMap:
+        snap = self._published
+        return StaticMap(
+            obstacles=snap.polygons(),
+            bounds=self.bounds,  # type: ignore[arg-type]
+            version=self._version,
+            grid=snap,
+        )
+
+    def update(
+        self,
+        t: float,
+        origin: FloatArray,
+        angles: FloatArray,
+        ranges: FloatArray,
+        max_range: float,
+    ) -> ScanResult:
+        """Integrate one scan taken at time ``t`` (s) from ``origin`` (m).
+
+        Parameters
+        ----------
+        angles, ranges
+            ``(B,)`` world-frame beam directions (rad) and ranges (m; ``max_range``: none).
+        max_range
+            The sensor's range, m.
+        """
+        o = np.asarray(origin, dtype=float).reshape(2)
+        ang = np.asarray(angles, dtype=float)
+        rng = np.asarray(ranges, dtype=float)
+        hit = np.flatnonzero(rng < max_range)
+        d = np.stack([np.cos(ang[hit]), np.sin(ang[hit])], axis=1)
+        pts = o + d * rng[hit, None]
+        probe = o + d * (rng[hit, None] + min(0.02, 0.25 * self.grid.cell))
+        r, c, ok = self.grid.index(probe)
+        # Returns beyond the map's bounds are its edge, which the planner knows as a wall.
+        explained = ~ok
+        explained[ok] = self._near_map[r[ok], c[ok]]
+        track = np.full(len(pts), -1, dtype=np.int64)
+        # Neighbouring returns on one surface are about range × beam spacing apart: join
+        # points up to a few spacings apart, so that two people side by side stay apart.
+        spacing = float(np.median(np.abs(np.diff(ang)))) if len(ang) > 1 else 0.0
+        eps = np.clip(_SPACINGS * rng[hit] * spacing, _EPS_MIN, self.tracker.params.eps)
+        # A return whose neighbouring beam met something nearer is the edge of a partly
+        # hidden thing.
+        near_l = np.roll(rng, 1)[hit] < rng[hit] - _OCCLUDER_GAP
+        near_r = np.roll(rng, -1)[hit] < rng[hit] - _OCCLUDER_GAP
+        hidden = near_l | near_r
+        track[~explained] = self.tracker.update(
+            t, pts[~explained], eps[~explained], o, hidden[~explained]
+        )
+        moving = np.zeros(len(pts), dtype=bool)
+        lo = np.zeros(len(pts))
+        lo[ok] = self.grid.logodds[r[ok], c[ok]]
+        was_free = lo < self.grid.free_below
+        was_hit = np.zeros(len(pts), dtype=bool)
+        was_hit[ok] = binary_dilation(self.grid.logodds > 0, _NEIGHBOURS)[r[ok], c[ok]]
+        by_wall = np.zeros(len(pts), dtype=bool)
+        by_wall[ok] = binary_dilation(self.grid.occupied(), _NEIGHBOURS, iterations=2)[r[ok], c[ok]]
+        for tid in np.unique(track[track >= 0]):
+            mine = track == tid
+            tr = self.tracker.tracks[int(tid)]
+            tr.note_evidence(
+                static=was_hit[mine].mean() >= 0.5,
+                dynamic=was_free[mine].mean() > 0.5,
+                params=self.tracker.params,
+                by_wall=bool(by_wall[mine].any()),
+            )
+            if tr.is_moving:
+                moving[mine] = True
+        # A return where space was known free is not written either, whatever its track:
+        # the leading edge of a face sliding along itself (a cart seen side-on) lands there,
+        # while the rest of the face lands where the face was a scan ago.
+        moving |= was_free & (track >= 0)
+        burn = np.ones(len(ang), dtype=bool)
+        burn[hit[moving]] = False
+        self.grid.update(o, ang, rng, max_range, burn)
+        self._maybe_publish(t)
+        return ScanResult(points=pts, beam=hit, track=track, moving=moving)
+
+    def _maybe_publish(self, t: float) -> None:
+        if t - self._published_at < self.publish_period - 1e-9:
+            return
+        occ = self.grid.occupied()
+        same = np.array_equal(occ, self._published.occupied)
+        if same and np.array_equal(self.grid.observed, self._published.observed):
+            return
+        self._published = self.grid.snapshot()
+        self._near_map = binary_dilation(
+            self.grid.logodds > self.params.confirmed_above, _NEIGHBOURS
+        )
+        self._published_at = t
+        self._version += 1
+        self.static_map = self._make_map()
+
+    def objects(self, t: float) -> list[TrackedObject]:
+        """The tracked objects a planner sees at time ``t`` (s)."""
+        return self.tracker.objects(t, self.params.history)

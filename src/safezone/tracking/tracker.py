@@ -1,0 +1,424 @@
+"""Tracking of the things the static map does not explain (MODEL.md §9).
+
+Each scan's unexplained returns are clustered (points closer than ``eps`` are joined, via
+``scipy.spatial.cKDTree`` and connected components), clusters are associated with tracks by
+the Hungarian method (``scipy.optimize.linear_sum_assignment``) on the distance between a
+track's predicted position and where the cluster puts the centre of an object of the
+track's size, within a gate; velocities are least-squares slopes over the last
+observations; each track is classified from its history:
+
+* **static**: it has not been seen in space known to be free in its last scans, and its
+  returns keep falling where earlier returns fell (a wall, whose visible part changes as the
+  robot moves so that its centre seems to move), or it has never moved faster than
+  ``v_static``;
+* **deterministic**: a good part of its fits by two constant-velocity pieces over sliding
+  windows have tiny residuals (straight runs at steady speed, with turns between them, or
+  standing still: doors, patrolling robots);
+* **non-deterministic**: otherwise (people, the paper's random movers), and also while a
+  track is too young to tell (the cautious choice).
+
+A track's position is the centre of its cluster's bounding box, corrected on each axis
+where the sensor lies beyond the seen points by the object's size learned from earlier
+views (:func:`extent_centre`): it depends only on the extreme returns, not on how densely
+the beams sample each part (the centroid does, and drifts as the robot moves). Registering
+clusters on earlier ones (ICP) was tried and dropped: a face seen edge-on slides along
+itself, and the estimate lagged the motion by 10 %. A track's shape is the convex hull of
+its points from the last few observations, each taken relative to the track's position at
+the time (so it grows as more of the object is seen), grown by ``shape_margin``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy.optimize import linear_sum_assignment
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from safezone.types import ObjectKind, TrackedObject
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+def cluster_points(points: FloatArray, eps: float | FloatArray) -> IntArray:
+    """Cluster label of each point: points closer than ``eps`` (m) share a cluster.
+
+    ``eps`` may be given per point (e.g. from the beam spacing at its range); a pair is then
+    joined when it is closer than the smaller of its two values.
+    """
+    n = len(points)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    e = np.broadcast_to(np.asarray(eps, dtype=float), (n,))
+    pairs = cKDTree(points).query_pairs(float(e.max()), output_type="ndarray")
+    if len(pairs):
+        gap = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
+        pairs = pairs[gap < np.minimum(e[pairs[:, 0]], e[pairs[:, 1]])]
+    mat = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(mat, directed=False)
+    return labels.astype(np.int64)
+
+
+@dataclass
+class TrackerParams:
+    """Parameters of :class:`Tracker` (m, s, m/s).
+
+    Attributes
+    ----------
+    eps
+        Clustering distance, m (the largest, when the estimator gives one per point).
+    gate
+        Largest distance between a track's predicted position and a cluster, m.
+    max_age
+        A track not seen for longer than this is dropped, s.
+    coast
+        A track not seen for at most this long is still reported (extrapolated), s.
+    velocity_window
+        Observations in the least-squares velocity fit.
+    fit_window
+        Observations in each two-piece fit of the classification.
+    v_static
+        Speed below which a track counts as not moving, m/s.
+    straight_tau, straight_fraction, min_windows
+        A moving track is deterministic when at least ``straight_fraction`` of its last
+        two-piece fits (at least ``min_windows`` of them) have an RMS residual below
+        ``straight_tau`` (m): it moves in straight runs at steady speed with turns between
+        them, or stands still, for a good part of the time. A random mover's heading
+        changes every step, so its fits are seldom that good.
+    min_observations
+        Observations before a track may be classified as anything but non-deterministic.
+    shape_margin
+        Growth of the hull of the seen points, m.
+    shape_memory
+        Observations whose points make up the shape.
+    prior_speed
+        Speed a newcomer (see :meth:`Track.unexplained_newcomer`) or a mover seen fewer
+        than two velocity windows may have, whatever its few positions say, m/s: a brisk
+        walk.
+    """
+
+    eps: float = 0.3
+    gate: float = 0.8
+    max_age: float = 1.0
+    coast: float = 0.5
+    velocity_window: int = 6
+    fit_window: int = 10
+    v_static: float = 0.25
+    straight_tau: float = 0.01
+    straight_fraction: float = 0.25
+    min_windows: int = 3
+    min_observations: int = 4
+    shape_margin: float = 0.1
+    shape_memory: int = 8
+    prior_speed: float = 1.5
+
+
+@dataclass
+class Track:
+    """One tracked thing (see :class:`Tracker`)."""
+
+    id: int
+    times: deque[float]
+    positions: deque[FloatArray]
+    #: Per kept observation: the box of its points, where the sensor was (m), and the
+    #: predicted position used instead when the cluster was partly hidden (else None).
+    boxes: deque[tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None]]
+    #: The points of the last observations (the shape is made of them), m.
+    clouds: deque[FloatArray]
+    residuals: deque[float] = field(default_factory=lambda: deque(maxlen=40))
+    velocity: FloatArray = field(default_factory=lambda: np.zeros(2))
+    max_speed: float = 0.0
+    observations: int = 0
+    kind: ObjectKind = ObjectKind.NONDETERMINISTIC
+    shape: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+    #: Per recent scan: ``"S"`` when its returns mostly fell where earlier scans had returns
+    #: (walls do that), ``"D"`` when they mostly fell in space known to be free (only
+    #: movers do that), ``"U"`` otherwise (space not seen before).
+    evidence: deque[str] = field(default_factory=lambda: deque(maxlen=8))
+    #: Bounding-box sizes of the last clusters, m (the object's size is learned from them).
+    extents: deque[FloatArray] = field(default_factory=lambda: deque(maxlen=40))
+    #: Whether the last scan's returns touched a mapped wall.
+    by_wall: bool = False
+
+    @property
+    def is_moving(self) -> bool:
+        """Whether the track was seen in space known to be free in at least two of its
+        last scans (one could be a beam grazing a wall)."""
+        return self.evidence.count("D") >= 2 or (
+            len(self.evidence) > 0 and self.evidence[-1] == "D" and self.observations <= 2
+        )
+
+    def note_evidence(
+        self, static: bool, dynamic: bool, params: TrackerParams, by_wall: bool = False
+    ) -> None:
+        """Record where this scan's returns fell (see :class:`LidarEstimator`) and whether
+        they touch a mapped wall, and reclassify."""
+        self.evidence.append("D" if dynamic else ("S" if static else "U"))
+        self.by_wall = bool(by_wall)
+        self.kind = classify(self, params)
+
+    def unexplained_newcomer(self, params: TrackerParams) -> bool:
+        """Too young for a velocity, never seen where returns were before, and not touching
+        a mapped wall (so not a newly seen face of one): it may be anything moving."""
+        return (
+            self.observations < params.min_observations
+            and "S" not in self.evidence
+            and not self.by_wall
+        )
+
+    @property
+    def position(self) -> FloatArray:
+        """Last observed position, m."""
+        return self.positions[-1]
+
+    @property
+    def last_seen(self) -> float:
+        """Time of the last observation, s."""
+        return self.times[-1]
+
+    def size(self) -> FloatArray:
+        """The object's size along x and y learned from its clusters, m."""
+        if not self.extents:
+            return np.zeros(2)
+        return np.quantile(np.array(self.extents), 0.9, axis=0)
+
+    def predict(self, t: float) -> FloatArray:
+        """Position extrapolated to time ``t`` at the estimated velocity, m."""
+        return self.position + self.velocity * (t - self.last_seen)
+
+
+def extent_centre(
+    lo: FloatArray, hi: FloatArray, size: FloatArray, sensor: FloatArray | None
+) -> FloatArray:
+    """Centre of an object (m) from the box ``lo..hi`` of its seen points and its size.
+
+    On each axis where the sensor lies beyond the seen points, the near side is the one
+    seen in full (for a convex object the hidden part lies away from the sensor), so the
+    centre is half the object's size beyond it. Where the sensor lies between them, both
+    extremes are seen and the centre is their middle.
+    """
+    c = 0.5 * (lo + hi)
+    if sensor is None:
+        return c
+    s = np.asarray(sensor, dtype=float)
+    c = np.where(s < lo, lo + 0.5 * size, c)
+    return np.where(s > hi, hi - 0.5 * size, c)
+
+
+def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
+    """The class of a track from its history (see the module docstring)."""
+    if tr.observations < prm.min_observations:
+        return ObjectKind.NONDETERMINISTIC
+    ev = tr.evidence
+    if "D" not in ev and 2 * ev.count("S") >= len(ev) > 0:
+        return ObjectKind.STATIC  # seen again and again where it was: a wall or a parked thing
+    if tr.max_speed < prm.v_static:
+        return ObjectKind.STATIC
+    if (
+        len(tr.residuals) >= prm.min_windows
+        and float(np.quantile(tr.residuals, prm.straight_fraction)) < prm.straight_tau
+    ):
+        return ObjectKind.DETERMINISTIC
+    return ObjectKind.NONDETERMINISTIC
+
+
+def _smooth_residual(times: FloatArray, pts: FloatArray) -> float:
+    """RMS residual (m) of the best fit by two constant-velocity pieces (one break anywhere,
+    shared end point) through the positions.
+
+    Two pieces, so that a turn between two straight runs (a patrolling robot at a corner) is
+    not taken for wandering; a random mover's heading changes every step, which two
+    straight pieces do not follow.
+    """
+    n = len(times)
+    best = np.inf
+    for j in range(3, n - 3):
+        a = _fit(times[: j + 1], pts[: j + 1])[1] ** 2 * (j + 1)
+        b = _fit(times[j:], pts[j:])[1] ** 2 * (n - j)
+        best = min(best, a + b)
+    if not np.isfinite(best):
+        best = _fit(times, pts)[1] ** 2 * n
+    return float(np.sqrt(best / (n + 1)))
+
+
+def _fit(times: FloatArray, pts: FloatArray) -> tuple[FloatArray, float]:
+    """Least-squares constant-velocity fit: slope (m/s) and RMS residual (m)."""
+    tc = times - times.mean()
+    den = float((tc**2).sum())
+    if den <= 0:
+        return np.zeros(2), 0.0
+    slope = (tc[:, None] * (pts - pts.mean(axis=0))).sum(axis=0) / den
+    res = pts - pts.mean(axis=0) - tc[:, None] * slope
+    return slope, float(np.sqrt((res**2).sum(axis=1).mean()))
+
+
+class Tracker:
+    """Associates clusters of returns over time (see the module docstring).
+
+    Parameters
+    ----------
+    params
+        Tracking parameters.
+    """
+
+    def __init__(self, params: TrackerParams | None = None):
+        self.params = params or TrackerParams()
+        self.tracks: dict[int, Track] = {}
+        self._next_id = 0
+
+    def update(
+        self,
+        t: float,
+        points: FloatArray,
+        eps: FloatArray | None = None,
+        sensor: FloatArray | None = None,
+        hidden: NDArray[np.bool_] | None = None,
+    ) -> IntArray:
+        """Integrate the unexplained returns of one scan at time ``t`` (s).
+
+        ``eps`` (m, per point) overrides the clustering distance (see :func:`cluster_points`);
+        ``sensor`` is where the scan was taken (m), which tells the seen side of an object
+        from the hidden one (see :func:`extent_centre`). ``hidden`` flags the returns next
+        to a nearer one (the edge of something partly hidden behind something else): a
+        cluster with such a return gives no position of its own, as its box is cut.
+
+        Returns
+        -------
+        The track id of each point.
+        """
+        prm = self.params
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        labels = cluster_points(pts, prm.eps if eps is None else eps)
+        n_cl = int(labels.max()) + 1 if len(labels) else 0
+        groups = [pts[labels == k] for k in range(n_cl)]
+        lo = np.array([g.min(axis=0) for g in groups]).reshape(-1, 2)
+        hi = np.array([g.max(axis=0) for g in groups]).reshape(-1, 2)
+        ids = list(self.tracks)
+        assigned: dict[int, int] = {}
+        if ids and n_cl:
+            # Distance from each track's predicted position to where each cluster puts the
+            # centre of an object of that track's size.
+            cost = np.empty((len(ids), n_cl))
+            for i, tid in enumerate(ids):
+                tr = self.tracks[tid]
+                size = tr.size()
+                cen = np.array(
+                    [extent_centre(a, b, size, sensor) for a, b in zip(lo, hi, strict=True)]
+                )
+                cost[i] = np.linalg.norm(cen - tr.predict(t), axis=1)
+            big = 1e6
+            rows, cols = linear_sum_assignment(np.where(cost <= prm.gate, cost, big))
+            for r, c in zip(rows, cols, strict=True):
+                if cost[r, c] <= prm.gate:
+                    assigned[int(c)] = ids[int(r)]
+        point_track = np.empty(len(pts), dtype=np.int64)
+        for k in range(n_cl):
+            tid = assigned.get(k)
+            mine = pts[labels == k]
+            cut = hidden is not None and bool(hidden[labels == k].any())
+            if tid is None:
+                tid = self._new_track(t, mine, sensor)
+            else:
+                self._observe(self.tracks[tid], t, mine, sensor, cut)
+            point_track[labels == k] = tid
+        for tid in [i for i, tr in self.tracks.items() if t - tr.last_seen > prm.max_age]:
+            del self.tracks[tid]
+        return point_track
+
+    def _new_track(self, t: float, pts: FloatArray, sensor: FloatArray | None) -> int:
+        tid = self._next_id
+        self._next_id += 1
+        m = self.params.shape_memory
+        keep = max(self.params.fit_window, self.params.velocity_window, m, 12)
+        tr = Track(
+            id=tid,
+            times=deque(maxlen=keep),
+            positions=deque(maxlen=keep),
+            boxes=deque(maxlen=keep),
+            clouds=deque(maxlen=m),
+        )
+        self.tracks[tid] = tr
+        self._observe(tr, t, pts, sensor)
+        return tid
+
+    def _observe(
+        self,
+        tr: Track,
+        t: float,
+        pts: FloatArray,
+        sensor: FloatArray | None,
+        cut: bool = False,
+    ) -> None:
+        prm = self.params
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        # A partly hidden cluster keeps the track where it was predicted to be (once it
+        # has a velocity) and does not teach the object's size.
+        held = tr.predict(t) if cut and tr.observations >= 3 else None
+        if held is None:
+            tr.extents.append(hi - lo)
+        tr.times.append(float(t))
+        tr.boxes.append((lo, hi, None if sensor is None else np.asarray(sensor, float), held))
+        tr.clouds.append(pts)
+        # Every kept position again, from the size as now known, so that a window never
+        # mixes positions computed from different sizes (a step that is no motion).
+        size = tr.size()
+        tr.positions.clear()
+        tr.positions.extend(
+            extent_centre(a, b, size, o) if h is None else h for a, b, o, h in tr.boxes
+        )
+        tr.observations += 1
+        times = np.array(tr.times)
+        pos = np.array(tr.positions)
+        w = min(len(times), prm.velocity_window)
+        tr.velocity, _ = _fit(times[-w:], pos[-w:]) if w >= 2 else (np.zeros(2), 0.0)
+        if w >= 4:  # short fits are too noisy to say that something moved
+            tr.max_speed = max(tr.max_speed, float(np.linalg.norm(tr.velocity)))
+        if len(times) >= prm.fit_window:
+            tr.residuals.append(_smooth_residual(times[-prm.fit_window :], pos[-prm.fit_window :]))
+        tr.kind = classify(tr, prm)
+        tr.shape = self._shape(tr)
+
+    def _shape(self, tr: Track) -> FloatArray:
+        pos = list(tr.positions)[-len(tr.clouds) :]
+        body = np.vstack([c - p for c, p in zip(tr.clouds, pos, strict=True)])
+        hull = shapely.convex_hull(shapely.multipoints(body))
+        poly = shapely.buffer(hull, self.params.shape_margin, quad_segs=2)
+        poly = shapely.simplify(poly, 0.01)
+        c = shapely.get_coordinates(shapely.orient_polygons(poly))[:-1]
+        return np.asarray(c, dtype=float)
+
+    def objects(self, t: float, history: int = 8) -> list[TrackedObject]:
+        """The tracks seen within the coasting time, as the planner sees them."""
+        out = []
+        for tr in self.tracks.values():
+            age = t - tr.last_seen
+            if age > self.params.coast + 1e-9:
+                continue
+            hist = np.array(tr.positions)[-history:]
+            pos = tr.predict(t)
+            if age > 0:
+                hist = np.vstack([hist, pos])[-history:]
+            # A newcomer may be anything moving any way, and a mover seen for a short while
+            # may be faster than its first positions said (its velocity fit lags a start):
+            # both are handed over with the prior speed as the most they have moved.
+            young = tr.unexplained_newcomer(self.params) or (
+                tr.is_moving and tr.observations < 2 * self.params.velocity_window
+            )
+            out.append(
+                TrackedObject(
+                    id=tr.id,
+                    shape=tr.shape,
+                    position=pos,
+                    velocity=tr.velocity.copy(),
+                    kind=tr.kind,
+                    history=hist,
+                    max_speed=max(tr.max_speed, self.params.prior_speed if young else 0.0),
+                )
+            )
+        return out

@@ -1,0 +1,76 @@
+"""The occupancy grid: walls seen from several poses appear, walkers do not, unknown ≠ free."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from safezone.mapping.occupancy import OccupancyGrid, cells_to_geometry
+from safezone.sensing.lidar import Lidar, geometry_edges
+from safezone.tracking.estimator import EstimatorParams, LidarEstimator
+
+BOUNDS = (0.0, 0.0, 12.0, 8.0)
+WALL = shapely.box(2.0, 6.0, 10.0, 6.2)  # a wall along y = 6
+LIDAR = Lidar(beams=720, max_range=10.0)
+
+
+def _scene(person: np.ndarray | None) -> np.ndarray:
+    polys = [WALL] + ([shapely.Point(person).buffer(0.25, 8)] if person is not None else [])
+    return geometry_edges(polys)
+
+
+def _run(steps: int = 40) -> tuple[LidarEstimator, list[np.ndarray]]:
+    est = LidarEstimator(BOUNDS, EstimatorParams(cell=0.1))
+    walker = []
+    for k in range(steps):
+        robot = np.array([2.0 + 0.2 * k, 1.0])  # several poses along the room
+        person = np.array([1.0 + 0.25 * k, 4.0])  # walks across, between robot and wall
+        walker.append(person)
+        ranges = LIDAR.scan(robot, _scene(person))
+        est.update(0.25 * k, robot, LIDAR.angles(), ranges, LIDAR.max_range)
+    return est, walker
+
+
+def test_wall_seen_from_several_poses_is_in_the_grid() -> None:
+    est, _ = _run()
+    occ = cells_to_geometry(est.grid.occupied(), est.grid.origin, est.grid.cell)
+    # The wall's face towards the robot is covered along its length (its first row of cells).
+    face = shapely.LineString([(2.3, 6.05), (9.7, 6.05)]).buffer(0.01)
+    assert shapely.intersection(face, occ).area / face.area > 0.95
+    # And published as the planner's static map.
+    assert est.static_map.version > 0
+    assert est.static_map.obstacles.intersects(shapely.Point(6.0, 6.05))
+
+
+def test_person_walking_through_is_not_burned_in() -> None:
+    est, walker = _run()
+    occ = cells_to_geometry(est.grid.occupied(), est.grid.origin, est.grid.cell)
+    corridor = shapely.LineString(walker).buffer(0.35)
+    assert shapely.intersection(corridor, occ).area < 0.02  # at most two cells, m²
+    # ... though it was seen: it is a track with its velocity.
+    objs = est.objects(0.25 * (len(walker) - 1))
+    near = [o for o in objs if np.linalg.norm(o.position - walker[-1]) < 0.4]
+    assert near and abs(float(near[0].velocity[0]) - 1.0) < 0.05
+
+
+def test_unknown_is_not_free() -> None:
+    grid = OccupancyGrid(BOUNDS, 0.1)
+    robot = np.array([6.0, 1.0])
+    for _ in range(2):  # one scan makes a cell less likely occupied; two make it free
+        grid.update(robot, LIDAR.angles(), LIDAR.scan(robot, _scene(None)), LIDAR.max_range)
+    # Behind the wall nothing was seen: unknown, neither free nor occupied.
+    behind = np.array([[6.0, 7.5]])
+    assert not grid.free_at(behind)[0] and not grid.occupied_at(behind)[0]
+    r, c, _ = grid.index(behind)
+    assert not grid.observed[r[0], c[0]]
+    # In front of it: free and observed.
+    front = np.array([[6.0, 3.0]])
+    assert grid.free_at(front)[0]
+
+
+def test_bad_grid_parameters_name_the_field() -> None:
+    with pytest.raises(ValueError, match="cell"):
+        OccupancyGrid(BOUNDS, 0.0)
+    with pytest.raises(ValueError, match="bounds"):
+        OccupancyGrid((0, 0, 0, 1), 0.1)

@@ -1,0 +1,61 @@
+"""The explore mission: every reachable frontier visited, then the goal; and the CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from safezone.cli import main
+from safezone.missions.coverage import coverage, reachable_area
+from safezone.missions.run import run_explore
+from safezone.scenario.loader import load_scenario_text
+
+TWO_ROOMS = """
+name: two-rooms
+dt: 0.25
+time_limit: 120
+bounds: [0, 0, 10, 6]
+robot: {shape: {type: disc, radius: 0.25}, start: [1.5, 1.5], goal: [1.5, 4.5], v_max: 1.0}
+objects:
+  - name: wall
+    shape: {type: polygon, vertices: [[4.9, 0], [5.1, 0], [5.1, 4], [4.9, 4]]}
+  - name: shelf
+    shape: {type: polygon, vertices: [[7, 2.5], [9, 2.5], [9, 2.8], [7, 2.8]]}
+"""
+
+
+def test_explore_covers_the_reachable_area_then_reaches_the_goal() -> None:
+    sc = load_scenario_text(TWO_ROOMS, "two-rooms")
+    res = run_explore(sc, "safezone", seed=0)
+    s = res.summary
+    assert not s["collision"]
+    assert s["coverage"] >= 0.95
+    assert s["explore_time_s"] is not None and s["success"]
+    # The goal is in the first room, yet the robot went through the gap into the second.
+    assert res.episode.robot_positions[:, 0].max() > 6.0
+    assert s["path_length_m"] > 10.0
+    # Coverage is measured on the reachable free area only (not inside walls).
+    area = reachable_area(sc, res.built)
+    assert area.sum() > 0 and coverage(sc, res.built) == s["coverage"]
+
+
+def test_explore_command_writes_summary_and_map(tmp_path: Path) -> None:
+    f = tmp_path / "rooms.yaml"
+    f.write_text(TWO_ROOMS)
+    out = tmp_path / "out"
+    assert main(["explore", str(f), "--out", str(out), "--time-limit", "20", "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("coverage", "path_length_m", "time_s", "collision"):
+        assert key in s
+    assert 0.0 < s["coverage"] <= 1.0 and s["time_s"] <= 20.0 + 1e-9
+    from PIL import Image
+
+    img = np.asarray(Image.open(out / "map.png").convert("L"), dtype=float)
+    assert img.std() > 5  # not blank
+
+
+def test_explore_command_rejects_bad_input(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["explore", "default", "--time-limit", "-1"]) == 2
+    assert "--time-limit" in capsys.readouterr().err

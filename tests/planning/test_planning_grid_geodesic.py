@@ -1,0 +1,54 @@
+"""Grid distance fields on built maps: close to the exact geodesic, exact wall tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
+from safezone.planning.geodesic import geodesic_map
+from safezone.planning.grid_geodesic import GridGeodesicMap
+from safezone.scenario import load_scenario
+from safezone.types import StaticMap
+
+
+def _truth(sc, cell=0.25):  # type: ignore[no-untyped-def]
+    g = OccupancyGrid(sc.world.bounds, cell)
+    xs = g.origin[0] + (np.arange(g.nx) + 0.5) * cell
+    ys = g.origin[1] + (np.arange(g.ny) + 0.5) * cell
+    gx, gy = np.meshgrid(xs, ys)
+    occ = shapely.intersects_xy(sc.world.static, gx.ravel(), gy.ravel()).reshape(gx.shape)
+    return GridSnapshot(g.origin, cell, occ, np.ones_like(occ))
+
+
+def test_field_is_close_to_the_exact_geodesic_and_paths_are_free() -> None:
+    sc = load_scenario("movingai/arena")
+    snap = _truth(sc)
+    grid_map = geodesic_map(StaticMap(snap.polygons(), sc.world.bounds, grid=snap), sc.robot.shape)
+    assert isinstance(grid_map, GridGeodesicMap)
+    exact = geodesic_map(StaticMap(sc.world.static, sc.world.bounds), sc.robot.shape)
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(sc.world.bounds[:2], sc.world.bounds[2:], (200, 2))
+    pts = pts[grid_map.graph.contains(pts)]
+    d_grid = grid_map.to_goal(sc.goal).distance(pts)
+    d_exact = exact.to_goal(sc.goal).distance(pts)
+    ok = np.isfinite(d_exact)
+    ratio = d_grid[ok] / d_exact[ok]
+    # 16-neighbour metric (≤ 2.7 % long) on a c-space grown by the circumscribed disc.
+    assert np.median(ratio) < 1.03 and ratio.min() > 0.99 and ratio.max() < 1.08
+    for p in pts[:20]:
+        path = grid_map.path(p, sc.goal)
+        assert path is not None
+        assert grid_map.graph.visible(path[:-1], path[1:]).all()  # exact test, every leg
+        length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        assert length <= 1.05 * exact.length(p, sc.goal) + 1e-6  # pulled tight
+
+
+def test_unknown_space_counts_as_free() -> None:
+    sc = load_scenario("movingai/arena")
+    snap = _truth(sc)
+    empty = GridSnapshot(snap.origin, snap.cell, np.zeros_like(snap.occupied), snap.observed)
+    geo = geodesic_map(StaticMap(shapely.Polygon(), sc.world.bounds, grid=empty), sc.robot.shape)
+    d = geo.to_goal(sc.goal).distance(sc.start)[0]
+    straight = np.linalg.norm(sc.goal - sc.start)
+    assert straight - 1e-6 <= d <= 1.027 * straight  # the 16-neighbour metric's bound

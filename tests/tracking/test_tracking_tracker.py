@@ -1,0 +1,119 @@
+"""Tracking: clustering, velocity estimates and classification against the ground truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from safezone.scenario.loader import load_scenario_text
+from safezone.sensing.lidar_perception import LidarPerception, classification_accuracy
+from safezone.tracking.tracker import cluster_points
+from safezone.types import ObjectKind, RobotState
+
+OPEN_FLOOR = """
+name: open-floor
+dt: 0.25
+time_limit: 20
+bounds: [0, 0, 20, 12]
+robot: {shape: {type: disc, radius: 0.3}, start: [10, 1], goal: [10, 11], v_max: 1.0}
+objects:
+  - name: cart
+    shape: {type: rectangle, width: 0.8, height: 0.5}
+    position: [2, 7]
+    motion: {type: constant_velocity, velocity: [0.8, 0.0]}
+  - name: walker
+    shape: {type: disc, radius: 0.25}
+    position: [18, 3]
+    motion: {type: constant_velocity, velocity: [-0.6, 0.15]}
+  - name: patrol
+    shape: {type: rectangle, width: 0.6, height: 0.4}
+    motion: {type: waypoints, points: [[2, 10], [18, 10], [18, 11], [2, 11]], speed: 0.6}
+  - name: person
+    shape: {type: disc, radius: 0.25}
+    position: [14, 6]
+    motion: {type: random, speed: 0.8, heading: 2.0, sigma_v: 0.1, sigma_d: 0.3}
+"""
+
+
+def _watch(steps: int = 60):  # type: ignore[no-untyped-def]
+    sc = load_scenario_text(OPEN_FLOOR, "open-floor")
+    per = LidarPerception(sc.world, keep=True)
+    states = sc.world.initial_states(sc.initial_positions)
+    rng = np.random.default_rng(3)
+    log = []
+    for k in range(steps):
+        t = k * sc.dt
+        robot = RobotState(np.array([10.0, 1.0 + 0.05 * k]), np.zeros(2))  # the robot moves too
+        obs = per.observe(t, robot, states, sc.dt)
+        log.append((obs, states))
+        states = sc.world.step(states, t, sc.dt, rng)
+    return sc, per, log
+
+
+def test_clusters_join_points_closer_than_eps() -> None:
+    pts = np.array([[0, 0], [0.1, 0], [0.2, 0], [1.0, 0], [1.05, 0.05]], float)
+    lab = cluster_points(pts, 0.15)
+    assert lab[0] == lab[1] == lab[2] and lab[3] == lab[4] and lab[0] != lab[3]
+    # Per-point distances: a pair joins only when closer than both of its points' values.
+    lab = cluster_points(pts, np.array([0.15, 0.15, 0.05, 0.15, 0.15]))
+    assert lab[0] == lab[1] and lab[2] != lab[1]
+
+
+def test_constant_velocity_objects_are_estimated_within_5_percent() -> None:
+    _sc, per, log = _watch()
+    truth = {0: np.array([0.8, 0.0]), 1: np.array([-0.6, 0.15])}
+    checked = {0: 0, 1: 0}
+    seen: dict[int, int] = {}
+    for (obs, _), step in zip(log, per.steps, strict=True):
+        for tid, _, owner in step.tracks:
+            seen[tid] = seen.get(tid, 0) + 1
+            # From the 10th scan on (2.5 s): the first few extreme returns of a far object
+            # seen near its silhouette are a beam spacing apart.
+            if owner not in truth or seen[tid] < 10:
+                continue
+            # Within 2 m the seen outline of a disc shifts with the viewing angle (by about
+            # r²/d): estimates there are within 6 %, as the note on the issue says.
+            me = next(o for o in obs.objects if o.id == tid)
+            if np.linalg.norm(me.position - obs.robot.position) < 2.0:
+                continue
+            est = next(o for o in obs.objects if o.id == tid).velocity
+            rel = np.linalg.norm(est - truth[owner]) / np.linalg.norm(truth[owner])
+            assert rel <= 0.05, (owner, tid, est)
+            checked[owner] += 1
+    assert min(checked.values()) >= 30
+
+
+def test_classes_match_the_ground_truth() -> None:
+    sc, per, _ = _watch(80)
+    acc, n = classification_accuracy(sc.world, per.steps)
+    assert n >= 100
+    assert acc >= 0.95
+    kinds = {(owner, kind) for st in per.steps for _, kind, owner in st.tracks if owner in (2, 3)}
+    assert (2, ObjectKind.DETERMINISTIC.value) in kinds  # the patrol
+    assert (3, ObjectKind.NONDETERMINISTIC.value) in kinds  # the random mover
+
+
+def test_the_planner_gets_tracks_not_the_truth(default_scenario) -> None:  # type: ignore[no-untyped-def]
+    per = LidarPerception(default_scenario.world)
+    states = default_scenario.world.initial_states(default_scenario.initial_positions)
+    robot = RobotState(default_scenario.start.copy(), np.zeros(2))
+    obs = per.observe(0.0, robot, states, default_scenario.dt)
+    # Shapes are what the beams showed (partial), not the scenario's polygons.
+    true_shapes = {o.shape.tobytes() for o in default_scenario.world.objects}
+    assert obs.objects and all(o.shape.tobytes() not in true_shapes for o in obs.objects)
+    # The static map starts from nothing but the first scan.
+    assert obs.static_map.grid is not None and obs.static_map.version == 1
+    assert obs.static_map.obstacles.area < default_scenario.world.static.area
+
+
+@pytest.mark.parametrize("name", ["default", "runaway-skip"])
+def test_classification_on_builtin_scenarios(name: str) -> None:
+    from safezone.control import make_planner
+    from safezone.scenario import load_scenario
+    from safezone.sim import Simulator
+
+    sc = load_scenario(name)
+    sim = Simulator(sc, make_planner("safezone"), seed=1, perception="lidar", keep_decisions=True)
+    sim.run()
+    acc, n = classification_accuracy(sc.world, sim.sensor.steps)  # type: ignore[union-attr]
+    assert n > 0 and acc >= 0.9
