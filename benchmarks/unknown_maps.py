@@ -29,10 +29,23 @@ from safezone.scenario.builtin import MOVINGAI_CELL, _movingai_free, load_builti
 
 
 def _lines(map_name: str, n: int, max_length: float) -> list[int]:
+    """``n`` lines spread evenly over those of at most ``max_length`` m, each replaced by the
+    next one when the disc robot cannot solve it (start or goal too close to a wall)."""
     _, lines, _ = _movingai_free(map_name)
     ok = [i for i, ln in enumerate(lines) if ln.optimal_length * MOVINGAI_CELL <= max_length]
     picks = np.unique(np.linspace(0, len(ok) - 1, min(n, len(ok))).round().astype(int))
-    return [ok[i] for i in picks]
+    out: list[int] = []
+    for j in picks:
+        for i in ok[j:]:
+            if i in out:
+                continue
+            try:
+                load_builtin_scenario(f"movingai/{map_name}", scen_line=i)
+            except Exception:  # unsolvable for the disc robot: try the next line
+                continue
+            out.append(i)
+            break
+    return out
 
 
 def _navigate(job: tuple[str, int, str]) -> dict[str, object]:

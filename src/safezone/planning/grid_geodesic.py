@@ -5,7 +5,8 @@ large map, and a map built from lidar changes every few steps, so on such maps t
 come from a grid instead (MODEL.md §7 allows distance fields):
 
 * The configuration-space obstacles are the occupied cells grown by the robot's
-  circumscribed disc (conservative for any robot shape); unknown cells count as free.
+  circumradius (a 32-gon buffer: never too small for the built-in disc robots, at most
+  0.5 % of the radius too small for other shapes); unknown cells count as free.
 * A cell is free when its centre lies in the free region. One Dijkstra (scipy.sparse.csgraph)
   from the goal over the 16-neighbour grid (the 8 neighbours and the knight's moves, each
   allowed only when every cell it crosses is free) gives the distance of every cell; a
@@ -38,21 +39,22 @@ BoolArray = NDArray[np.bool_]
 
 #: Half of the 16-neighbourhood: (row, column) offsets; the others are their opposites.
 _OFFSETS = ((0, 1), (1, -1), (1, 0), (1, 1), (1, -2), (1, 2), (2, -1), (2, 1))
-#: Quadrant segments of the buffer that grows the walls by the robot's disc (the buffer's
-#: polygon is circumscribed, 0.5 % wider than the disc).
+#: Quadrant segments of the buffer that grows the walls by the robot's disc: a 32-gon with
+#: its vertices on the circle, which contains a disc robot given as a polygon of at most 32
+#: vertices on the same circle (the built-in discs are 16-gons), so the growth is never too
+#: small for it; for other shapes it can be smaller by at most 0.5 % of the radius.
 _QUAD_SEGS = 8
 
 
 def grown_walls(
     snapshot: GridSnapshot, bounds: tuple[float, float, float, float], radius: float
 ) -> shapely.Geometry:
-    """Occupied cells and the map's edge grown by a disc of ``radius`` (m), the disc
-    circumscribed by the buffer's polygon so that the growth is never smaller."""
+    """Occupied cells and the map's edge grown by a disc of ``radius`` (m) (a 32-gon on the
+    circle, see :data:`_QUAD_SEGS`)."""
     walls = shapely.union(snapshot.polygons(), bound_walls(bounds))
     if radius <= 0:
         return walls
-    r = radius / np.cos(np.pi / (4 * _QUAD_SEGS))
-    return shapely.buffer(walls, r, quad_segs=_QUAD_SEGS)
+    return shapely.buffer(walls, radius, quad_segs=_QUAD_SEGS)
 
 
 @dataclass
@@ -88,8 +90,7 @@ class GridGeodesicMap:
     ) -> GridGeodesicMap:
         """The map of ``snapshot`` for a robot of circumradius ``radius`` (m)."""
         cspace = grown_walls(snapshot, bounds, radius)
-        r = radius / np.cos(np.pi / (4 * _QUAD_SEGS))
-        raster = grid_raster(snapshot.occupied, snapshot.origin, snapshot.cell, bounds, r)
+        raster = grid_raster(snapshot.occupied, snapshot.origin, snapshot.cell, bounds, radius)
         graph = VisibilityGraph.region(cspace, bounds, raster)
         xs, ys = snapshot.centres()
         gx, gy = np.meshgrid(xs, ys)
@@ -100,24 +101,35 @@ class GridGeodesicMap:
 
     # ----------------------------------------------------------------------------- graph
     def _edges(self) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray]:
+        """Grid edges: a move is allowed when every cell of its bounding box is free, or,
+        failing that, when both ends are free and the exact test finds the segment between
+        the two centres free (a corridor narrower than two cells, e.g. a diagonal one)."""
         free = self.free_cells
         ny, nx = free.shape
         ii, jj, ww = [], [], []
+        ci, cj = [], []
         for dr, dc in _OFFSETS:
-            # Every cell of the move's bounding box must be free.
             c0, c1 = min(0, dc), max(0, dc)
-            ok = np.ones((ny - dr, nx - (c1 - c0)), dtype=bool)
+            h, w = ny - dr, nx - (c1 - c0)
+            box = np.ones((h, w), dtype=bool)
             for r in range(dr + 1):
                 for c in range(c0, c1 + 1):
-                    ok &= free[r : r + ny - dr, c - c0 : c - c0 + nx - (c1 - c0)]
-            rs, cs = np.nonzero(ok)
-            # ``ok`` is indexed by the box's lower-left corner; the move's ends:
-            a_r, a_c = rs, cs - c0
-            b_r, b_c = rs + dr, cs - c0 + dc
-            ii.append(a_r * nx + a_c)
-            jj.append(b_r * nx + b_c)
-            ww.append(np.full(len(rs), self.cell * np.hypot(dr, dc)))
-        return np.concatenate(ii), np.concatenate(jj), np.concatenate(ww)
+                    box &= free[r : r + h, c - c0 : c - c0 + w]
+            # ``box`` is indexed by the lower-left corner of the move's bounding box.
+            ends = free[0:h, -c0 : -c0 + w] & free[dr : dr + h, dc - c0 : dc - c0 + w]
+            for mask, out_i, out_j in ((box, ii, jj), (ends & ~box, ci, cj)):
+                rs, cs = np.nonzero(mask)
+                out_i.append(rs * nx + cs - c0)
+                out_j.append((rs + dr) * nx + cs - c0 + dc)
+            ww.append(np.full(int(box.sum()), self.cell * np.hypot(dr, dc)))
+        i, j, wt = np.concatenate(ii), np.concatenate(jj), np.concatenate(ww)
+        a, b = np.concatenate(ci), np.concatenate(cj)
+        if len(a):
+            ok = self.graph.visible(self._centre(a), self._centre(b))
+            a, b = a[ok], b[ok]
+            wb = np.linalg.norm(self._centre(a) - self._centre(b), axis=1)
+            i, j, wt = np.concatenate([i, a]), np.concatenate([j, b]), np.concatenate([wt, wb])
+        return i, j, wt
 
     def to_goal(self, goal: ArrayLike) -> GridGoalDistances:
         """Distances to ``goal`` (cached per goal), m."""
@@ -210,6 +222,15 @@ class GridGoalDistances:
         geo = self.geo
         out = np.full(len(p), np.inf)
         inside = geo.graph.contains(p)
+        for i in np.flatnonzero(~inside):
+            # Just inside the grown walls (a robot that touches them within rounding): the
+            # way out through the free cells next to it.
+            near = geo._around(p[i], 1)
+            if len(near):
+                d = self.cell_dist.reshape(-1)[near] + np.linalg.norm(
+                    geo._centre(near) - p[i], axis=1
+                )
+                out[i] = float(d.min())
         if not inside.any():
             return out
         q = p[inside]
@@ -243,11 +264,10 @@ class GridGoalDistances:
         """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None."""
         x = np.asarray(start, dtype=float).reshape(2)
         geo = self.geo
-        if not geo.graph.contains(x)[0]:
-            return None
-        if geo.graph.visible(x, self.goal)[0]:
+        inside = bool(geo.graph.contains(x)[0])
+        if inside and geo.graph.visible(x, self.goal)[0]:
             return np.array([x, self.goal])
-        near = geo._around(x, 2)
+        near = geo._around(x, 2 if inside else 1)
         if len(near) == 0:
             return None
         cen = geo._centre(near)
@@ -256,7 +276,8 @@ class GridGoalDistances:
         order = order[np.isfinite(total[order])]
         if len(order) == 0:
             return None
-        vis = geo.graph.visible(x, cen[order])
+        # From just inside the grown walls, straight to the best free cell next to it.
+        vis = geo.graph.visible(x, cen[order]) if inside else np.ones(len(order), bool)
         if not vis.any():
             return None
         cur = int(near[order[int(np.argmax(vis))]])

@@ -120,7 +120,6 @@ class LidarEstimator:
         self.publish_period = float(period)
         self.tracker = Tracker(self.params.tracker)
         self._published: GridSnapshot = self.grid.snapshot()
-        self._near_map = self._published.occupied.copy()
         self._published_at = -np.inf
         self._version = 0
         self.static_map = self._make_map()
@@ -160,8 +159,15 @@ class LidarEstimator:
         probe = o + d * (rng[hit, None] + min(0.02, 0.25 * self.grid.cell))
         r, c, ok = self.grid.index(probe)
         # Returns beyond the map's bounds are its edge, which the planner knows as a wall.
+        # Explained: in or next to a cell that is in the published map and has had at
+        # least two returns by now (so a wall the published map holds explains its returns
+        # from the next scan on, and a cell a walker hit once explains nothing).
+        near_map = binary_dilation(
+            self._published.occupied & (self.grid.logodds > self.params.confirmed_above),
+            _NEIGHBOURS,
+        )
         explained = ~ok
-        explained[ok] = self._near_map[r[ok], c[ok]]
+        explained[ok] = near_map[r[ok], c[ok]]
         track = np.full(len(pts), -1, dtype=np.int64)
         # Neighbouring returns on one surface are about range × beam spacing apart: join
         # points up to a few spacings apart, so that two people side by side stay apart.
@@ -212,9 +218,6 @@ class LidarEstimator:
         if same and np.array_equal(self.grid.observed, self._published.observed):
             return
         self._published = self.grid.snapshot()
-        self._near_map = binary_dilation(
-            self.grid.logodds > self.params.confirmed_above, _NEIGHBOURS
-        )
         self._published_at = t
         self._version += 1
         self.static_map = self._make_map()
