@@ -11,9 +11,10 @@ One :meth:`LidarEstimator.update` per scan, in this order:
    centroid speed is no test: the centroid of a wall's visible part moves as the robot
    does.)
 4. The grid's occupied and observed cells are published as the new static map when they
-   have changed and ``publish_period`` has passed since the last publication (planners
-   rebuild their distance fields when the occupied cells differ); until then, new walls
-   reach the planner as tracks.
+   have changed and ``publish_period`` has passed since the last publication, or at once
+   when a newly occupied cell lies within ``urgent_radius`` of the robot (planners rebuild
+   their distance fields when the occupied cells differ); until then, far new walls reach
+   the planner as tracks.
 
 The estimator sees only scans and the robot's pose: it works as well on a real robot's
 scans as on the simulator's.
@@ -62,6 +63,9 @@ class EstimatorParams:
         is in the map after one return, but explains returns only once it has had more:
         a person who walked through unseen space leaves cells hit once, and returns there
         must still be tracked.
+    urgent_radius
+        A newly occupied cell this close to the robot (m) is published at once, whatever
+        ``publish_period`` says.
     history
         Past positions handed to the planner per object.
     tracker
@@ -71,6 +75,7 @@ class EstimatorParams:
     cell: float = 0.1
     publish_period: float | None = None
     confirmed_above: float = 1.5
+    urgent_radius: float = 1.5
     history: int = 8
     tracker: TrackerParams = field(default_factory=TrackerParams)
 
@@ -207,13 +212,23 @@ class LidarEstimator:
         burn = np.ones(len(ang), dtype=bool)
         burn[hit[moving]] = False
         self.grid.update(o, ang, rng, max_range, burn)
-        self._maybe_publish(t)
+        self._maybe_publish(t, o)
         return ScanResult(points=pts, beam=hit, track=track, moving=moving)
 
-    def _maybe_publish(self, t: float) -> None:
-        if t - self._published_at < self.publish_period - 1e-9:
-            return
+    def _maybe_publish(self, t: float, at: FloatArray) -> None:
         occ = self.grid.occupied()
+        if t - self._published_at < self.publish_period - 1e-9:
+            # Between periodic publications, a wall newly seen near the robot is published
+            # at once: returns next to a mapped wall count as explained by it, so until then
+            # a wall seen round a corner would be neither in the map nor tracked.
+            new = occ & ~self._published.occupied
+            if not new.any():
+                return
+            rows, cols = np.nonzero(new)
+            xs, ys = self._published.centres()
+            near = np.hypot(xs[cols] - at[0], ys[rows] - at[1]) <= self.params.urgent_radius
+            if not near.any():
+                return
         same = np.array_equal(occ, self._published.occupied)
         if same and np.array_equal(self.grid.observed, self._published.observed):
             return
