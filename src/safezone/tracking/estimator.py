@@ -22,11 +22,11 @@ scans as on the simulator's.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import binary_dilation
 
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.tracking.tracker import Tracker, TrackerParams
@@ -35,9 +35,6 @@ from safezone.types import StaticMap, TrackedObject
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-#: A return in a cell next to a mapped one is explained by the map (the same surface, seen
-#: at another angle).
-_NEIGHBOURS = np.ones((3, 3), dtype=bool)
 #: Clustering distance: this many beam spacings at the return's range, at least _EPS_MIN m.
 _SPACINGS, _EPS_MIN = 4.0, 0.12
 #: A return is next to an occluder when a neighbouring beam's range is shorter by this, m.
@@ -100,6 +97,25 @@ class ScanResult:
     beam: IntArray
     track: IntArray
     moving: NDArray[np.bool_]
+
+
+def _any_near(
+    test: Callable[[IntArray, IntArray], NDArray[np.bool_]],
+    rows: IntArray,
+    cols: IntArray,
+    k: int,
+    shape: tuple[int, ...],
+) -> NDArray[np.bool_]:
+    """Whether ``test`` holds for a cell within ``k`` cells (rows and columns) of each given
+    cell, cells off the grid excluded: a dilation read only where the returns fell, so a
+    scan costs its returns, not the grid's size."""
+    out = np.zeros(len(rows), dtype=bool)
+    for dr in range(-k, k + 1):
+        for dc in range(-k, k + 1):
+            i, j = rows + dr, cols + dc
+            on = (i >= 0) & (i < shape[0]) & (j >= 0) & (j < shape[1])
+            out[on] |= test(i[on], j[on])
+    return out
 
 
 class LidarEstimator:
@@ -167,12 +183,12 @@ class LidarEstimator:
         # Explained: in or next to a cell that is in the published map and has had at
         # least two returns by now (so a wall the published map holds explains its returns
         # from the next scan on, and a cell a walker hit once explains nothing).
-        near_map = binary_dilation(
-            self._published.occupied & (self.grid.logodds > self.params.confirmed_above),
-            _NEIGHBOURS,
-        )
+        lodds, pub = self.grid.logodds, self._published.occupied
+        confirmed = self.params.confirmed_above
         explained = ~ok
-        explained[ok] = near_map[r[ok], c[ok]]
+        explained[ok] = _any_near(
+            lambda i, j: pub[i, j] & (lodds[i, j] > confirmed), r[ok], c[ok], 1, pub.shape
+        )
         track = np.full(len(pts), -1, dtype=np.int64)
         # Neighbouring returns on one surface are about range × beam spacing apart: join
         # points up to a few spacings apart, so that two people side by side stay apart.
@@ -191,9 +207,10 @@ class LidarEstimator:
         lo[ok] = self.grid.logodds[r[ok], c[ok]]
         was_free = lo < self.grid.free_below
         was_hit = np.zeros(len(pts), dtype=bool)
-        was_hit[ok] = binary_dilation(self.grid.logodds > 0, _NEIGHBOURS)[r[ok], c[ok]]
+        was_hit[ok] = _any_near(lambda i, j: lodds[i, j] > 0, r[ok], c[ok], 1, pub.shape)
         by_wall = np.zeros(len(pts), dtype=bool)
-        by_wall[ok] = binary_dilation(self.grid.occupied(), _NEIGHBOURS, iterations=2)[r[ok], c[ok]]
+        above = self.grid.occupied_above
+        by_wall[ok] = _any_near(lambda i, j: lodds[i, j] > above, r[ok], c[ok], 2, pub.shape)
         for tid in np.unique(track[track >= 0]):
             mine = track == tid
             tr = self.tracker.tracks[int(tid)]
