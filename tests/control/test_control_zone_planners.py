@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from safezone.control import make_planner
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
+from safezone.mapping.occupancy import GridSnapshot
 from safezone.metrics import summarize
 from safezone.planning.geodesic import geodesic_map
 from safezone.scenario import load_scenario, load_scenario_text
@@ -127,3 +128,24 @@ def test_planners_run_on_builtin_scenarios(planner, scenario):
     ep = run_episode(sc, make_planner(planner), seed=0)
     assert ep.steps > 0 and np.all(np.isfinite(ep.commands))
     assert np.linalg.norm(ep.robot_velocities, axis=1).max() <= sc.robot.v_max + 1e-9
+
+
+@pytest.mark.parametrize("heading", [np.pi / 2, -np.pi / 2, 0.0])
+def test_safezone_steps_out_of_a_wall_mapped_onto_it(heading: float) -> None:
+    """A map built from lidar can grow onto the robot (cells stick out of a curved surface,
+    more of them as more of it is seen): the robot, 5 cm inside the grown wall and moving
+    along it, gets out of it at once instead of going deeper, though its way to the goal
+    hugs that wall."""
+    occupied = np.zeros((80, 100), dtype=bool)
+    occupied[0:40, 40:46] = True  # a wall at 4.0 <= x <= 4.6, 0 <= y <= 4
+    snap = GridSnapshot((0.0, 0.0), 0.1, occupied, np.ones_like(occupied))
+    wall = snap.polygons()
+    static = StaticMap(wall, (0.0, 0.0, 10.0, 8.0), version=2, grid=snap)
+    robot = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0, a_max=2.0)
+    planner = make_planner("safezone")
+    planner.reset(np.array([4.3, 4.8]), static, robot, DT)  # round the wall's top end
+    act = np.array([4.85, 3.0])  # 5 cm inside the grown wall
+    vel = 0.8 * np.array([np.cos(heading), np.sin(heading)])
+    dec = planner.plan(Observation(0.0, RobotState(act, vel), (), static))
+    nxt = act + dec.velocity * DT
+    assert wall.distance(shapely.Point(nxt)) > wall.distance(shapely.Point(act))

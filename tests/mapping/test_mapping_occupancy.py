@@ -7,7 +7,7 @@ import pytest
 import shapely
 
 from safezone.mapping.occupancy import OccupancyGrid, cells_to_geometry
-from safezone.sensing.lidar import Lidar, geometry_edges
+from safezone.sensing.lidar import Lidar, cast_rays, geometry_edges
 from safezone.tracking.estimator import EstimatorParams, LidarEstimator
 
 BOUNDS = (0.0, 0.0, 12.0, 8.0)
@@ -74,3 +74,21 @@ def test_bad_grid_parameters_name_the_field() -> None:
         OccupancyGrid(BOUNDS, 0.0)
     with pytest.raises(ValueError, match="bounds"):
         OccupancyGrid((0, 0, 0, 1), 0.1)
+
+
+def test_returns_next_to_a_corner_land_in_the_walls_cell() -> None:
+    """A wall on cell boundaries: a slanting beam that hits its face a few millimetres from
+    the corner is written into the wall's cell, not into the free cell past the corner."""
+    grid = OccupancyGrid(BOUNDS, cell=0.25)
+    wall = shapely.box(5.0, 3.0, 5.25, 5.0)  # one column of cells, bottom end at y = 3
+    sensor = np.array([3.0, 6.0])
+    hit = np.array([5.0, 3.004])  # on its left face, 4 mm above the corner
+    ang = np.arctan2(*(hit - sensor)[::-1])
+    rng = float(np.linalg.norm(hit - sensor))
+    cast = cast_rays(sensor, np.array([ang]), 10.0, geometry_edges([wall]))
+    assert cast[0] == pytest.approx(rng)
+    for _ in range(5):
+        grid.update(sensor, np.array([ang]), np.array([rng]), 10.0)
+    r, c, _ = grid.index(np.array([[5.1, 3.1], [5.1, 2.9]]))
+    assert grid.occupied()[r[0], c[0]]
+    assert not grid.occupied()[r[1], c[1]]

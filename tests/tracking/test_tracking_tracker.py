@@ -7,7 +7,7 @@ import pytest
 
 from safezone.scenario.loader import load_scenario_text
 from safezone.sensing.lidar_perception import LidarPerception, classification_accuracy
-from safezone.tracking.tracker import cluster_points
+from safezone.tracking.tracker import Tracker, cluster_points, hold_pauses
 from safezone.types import ObjectKind, RobotState
 
 OPEN_FLOOR = """
@@ -117,3 +117,43 @@ def test_classification_on_builtin_scenarios(name: str) -> None:
     sim.run()
     acc, n = classification_accuracy(sc.world, sim.sensor.steps)  # type: ignore[union-attr]
     assert n > 0 and acc >= 0.9
+
+
+def _ring(centre: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Returns from a disc of radius 0.25 m seen all round, a centimetre of jitter."""
+    a = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    return centre + 0.25 * np.column_stack([np.cos(a), np.sin(a)]) + rng.normal(0, 0.01, (24, 2))
+
+
+def test_a_standing_track_is_published_standing_and_its_restart_at_once() -> None:
+    """A walker stops: its jittering outline is published as standing still (velocity zero,
+    history without motion, as a planner's stopped rule needs), and it moves again in the
+    first scan after it restarts."""
+    rng = np.random.default_rng(0)
+    tracker = Tracker()
+    path = [np.array([1.0 + 0.25 * k, 2.0]) for k in range(8)]  # 1 m/s for 2 s
+    path += [path[-1]] * 6  # stands 1.5 s
+    path += [path[-1] + [0.0, 0.25 * (k + 1)] for k in range(3)]  # restarts, turned 90°
+    published = []
+    for k, c in enumerate(path):
+        tracker.update(0.25 * k, _ring(c, rng))
+        (obj,) = tracker.objects(0.25 * k)
+        published.append(obj)
+    standing = published[10:14]
+    for obj in standing:
+        assert np.all(obj.velocity == 0.0)
+        assert np.all(np.diff(obj.history[-3:], axis=0) == 0.0)
+        assert np.linalg.norm(obj.position - path[10]) < 0.03
+    first = published[14]
+    assert np.linalg.norm(first.velocity) > 0.3
+    # The restart's heading (90°) within 20° after two scans, where the 6-scan fit of the
+    # standing positions would still point nowhere.
+    v = published[15].velocity
+    assert abs(np.degrees(np.arctan2(v[1], v[0])) - 90.0) < 20.0
+
+
+def test_hold_pauses_leaves_motion_alone() -> None:
+    t = 0.25 * np.arange(10)
+    walk = np.column_stack([0.5 * t, 0.1 * t])  # 0.51 m/s, slow but walking
+    held, paused = hold_pauses(t, walk, 0.15)
+    assert not paused and np.array_equal(held, walk)

@@ -28,6 +28,7 @@ from safezone.control.base import register
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
+from safezone.geometry.visibility import VisibilityGraph
 from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
@@ -35,6 +36,7 @@ from safezone.types import Decision, DecisionMode, Observation
 from safezone.world.world import bound_walls
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 
 
 def limit_velocities(
@@ -238,7 +240,7 @@ class SafeZonePlanner(ZonePlannerBase):
             zone = zs.meets_segments(a, b, k) if segments else zs.contains_points(b, k)
             wall = np.zeros(len(a), dtype=bool)
             test = ~zone if clear_only else np.ones(len(a), dtype=bool)
-            wall[test] = ~graph.visible(a[test], b[test])  # walls: the whole segment, exactly
+            wall[test] = _blocked_by_walls(graph, a[test], b[test])
             hit = wall | zone
             idx = np.flatnonzero(open_)
             first[idx[hit]] = k
@@ -249,7 +251,7 @@ class SafeZonePlanner(ZonePlannerBase):
             for k in range(1, self.horizon + 1):
                 sel = rest & (first < k)
                 if sel.any():
-                    walled[sel] |= ~graph.visible(traj[sel, k - 1], traj[sel, k])
+                    walled[sel] |= _blocked_by_walls(graph, traj[sel, k - 1], traj[sel, k])
         first[walled] = 0
         return first
 
@@ -401,3 +403,27 @@ class SafeZonePlanner(ZonePlannerBase):
             zones=zones_out,
             info={"steps_clear": int(first[j]) - 1},
         )
+
+
+def _blocked_by_walls(graph: VisibilityGraph, a: FloatArray, b: FloatArray) -> BoolArray:
+    """Whether each step ``a[i] → b[i]`` meets a wall: the whole segment, exactly.
+
+    A step that starts inside the grown walls is blocked only when it does not get out of
+    them: its end, and its middle, must be nearer the free region than its start. A robot
+    finds itself there when a map built from lidar grows onto it (occupied cells stick out
+    of a curved or slanting surface by up to a cell, and more of them appear as more of the
+    surface is seen); without this rule every step would count as blocked, deeper ones
+    included.
+    """
+    blocked = ~graph.visible(a, b)
+    idx = np.flatnonzero(blocked)
+    if len(idx) == 0:
+        return blocked
+    idx = idx[~graph.contains(a[idx])]
+    if len(idx) == 0:
+        return blocked
+    depth_a = shapely.distance(graph.free, shapely.points(a[idx]))
+    depth_m = shapely.distance(graph.free, shapely.points(0.5 * (a[idx] + b[idx])))
+    depth_b = shapely.distance(graph.free, shapely.points(b[idx]))
+    blocked[idx] = ~((depth_b < depth_a - 1e-6) & (depth_m <= depth_a + 1e-9))
+    return blocked

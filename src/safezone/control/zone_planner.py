@@ -188,9 +188,23 @@ class ZonePlannerBase:
 
     def _load_maps(self, static_map: StaticMap) -> None:
         self._geo_margin = geodesic_map(static_map, self.robot.shape, self.margin)
-        self._geo_exact = geodesic_map(static_map, self.robot.shape, 0.0)
+        self._exact_of: GeodesicMap | None = None
+        self._map = static_map
         self._geo = self._geo_margin
         self._version = static_map.version
+
+    @property
+    def _geo_exact(self) -> GeodesicMap:
+        """The map without the margin, built when first needed (the robot within the
+        margin of a wall, or no way to the goal with it): on a map built from lidar, which
+        changes every few steps, most versions never need it."""
+        if self._exact_of is None:
+            self._exact_of = (
+                self._geo_margin
+                if self.margin == 0
+                else geodesic_map(self._map, self.robot.shape, 0.0)
+            )
+        return self._exact_of
 
     def _make_builder(self) -> SafeZoneBuilder:
         return SafeZoneBuilder(self.robot.shape, self.p)

@@ -148,6 +148,22 @@ class OccupancyGrid:
         ok = (c >= 0) & (c < self.nx) & (r >= 0) & (r < self.ny)
         return r, c, ok
 
+    def index_returns(
+        self, origin: FloatArray, directions: FloatArray, ranges: FloatArray
+    ) -> tuple[IntArray, IntArray, BoolArray]:
+        """:meth:`index` of the cells the returns hit, from the sensor ``origin`` (m), unit
+        beam ``directions`` ``(P, 2)`` and ``ranges`` (m).
+
+        Each return is taken a hair (a thousandth of a cell) beyond the surface, so that a
+        wall lying on a cell boundary lands in the wall's cell. Not more: a return next to a
+        wall's corner, pushed farther along a slanting beam, would pass the corner into the
+        free cell beside it (seen on Moving AI maps, whose walls lie on cell boundaries,
+        with a push of 2 cm: false wall cells that closed passages).
+        """
+        o = np.asarray(origin, dtype=float).reshape(2)
+        r = np.asarray(ranges, dtype=float)
+        return self.index(o + np.asarray(directions, dtype=float) * (r + 1e-3 * self.cell)[:, None])
+
     def occupied(self) -> BoolArray:
         """``(ny, nx)`` cells believed occupied."""
         return self.logodds > self.occupied_above
@@ -218,11 +234,7 @@ class OccupancyGrid:
         pts = o + d[beam] * s[:, None]
         fr, fc, fok = self.index(pts)
         free_flat = np.unique(fr[fok] * self.nx + fc[fok])
-        # Returns: a point just beyond the surface, so that a wall lying on a cell boundary
-        # lands in the wall's cell.
-        eps = min(0.02, 0.25 * self.cell)
-        hp = o + d[hit] * (rng[hit] + eps)[:, None]
-        hr, hc, hok = self.index(hp)
+        hr, hc, hok = self.index_returns(o, d[hit], rng[hit])
         flat = hr * self.nx + hc
         hit_flat = np.unique(flat[hok & burn[hit]])
         skip_flat = np.unique(flat[hok & ~burn[hit]])  # moving objects: left as they are

@@ -65,6 +65,13 @@ class EstimatorParams:
         ``publish_period`` says.
     history
         Past positions handed to the planner per object.
+    breakpoint_incidence
+        Returns of neighbouring beams are taken as one surface when they are no farther
+        apart than a straight surface seen at this angle would put them, rad (see
+        :func:`surface_links`). 5°: Borges & Aldon suggest 10°, which still split the top
+        of the patrolling robot of ``default`` seen at 7°; over 30 seeds of ``default``,
+        classification at 12 scans was 0.936 without the test, 0.941 with 10° and 0.948
+        with 5° (``benchmarks/perception.py``).
     tracker
         Tracking parameters.
     """
@@ -74,6 +81,7 @@ class EstimatorParams:
     confirmed_above: float = 1.5
     urgent_radius: float = 1.5
     history: int = 8
+    breakpoint_incidence: float = float(np.radians(5.0))
     tracker: TrackerParams = field(default_factory=TrackerParams)
 
 
@@ -97,6 +105,40 @@ class ScanResult:
     beam: IntArray
     track: IntArray
     moving: NDArray[np.bool_]
+
+
+def surface_links(
+    beams: IntArray,
+    points: FloatArray,
+    ranges: FloatArray,
+    spacing: float,
+    incidence: float,
+) -> tuple[IntArray, NDArray[np.bool_]]:
+    """Which returns of neighbouring beams lie on one surface: the adaptive breakpoint
+    detector (Borges & Aldon 2004).
+
+    Two returns of neighbouring beams (``spacing`` rad apart) on one straight surface seen
+    at an incidence of at least ``incidence`` (rad, from the surface) are at most
+    ``r·sin(Δφ) / sin(incidence − Δφ)`` apart, ``r`` the nearer range (m). Returns that far
+    apart are a surface seen at a grazing angle (the top of a patrolling robot seen nearly
+    edge-on gives returns 10–30 cm apart at 3 m, each of which would otherwise be a track
+    of its own); farther, a break between two things.
+
+    Returns
+    -------
+    first
+        ``(P − 1,)`` index of the first return of each pair of consecutive returns.
+    same
+        Whether the pair are neighbouring beams on one surface.
+    """
+    first = np.arange(max(len(beams) - 1, 0))
+    if len(first) == 0 or spacing <= 0 or incidence <= spacing:
+        return first, np.zeros(len(first), dtype=bool)
+    adjacent = np.diff(beams) == 1
+    gap = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    r = np.minimum(ranges[:-1], ranges[1:])
+    limit = r * np.sin(spacing) / np.sin(incidence - spacing)
+    return first, adjacent & (gap <= limit)
 
 
 def _any_near(
@@ -177,8 +219,7 @@ class LidarEstimator:
         hit = np.flatnonzero(rng < max_range)
         d = np.stack([np.cos(ang[hit]), np.sin(ang[hit])], axis=1)
         pts = o + d * rng[hit, None]
-        probe = o + d * (rng[hit, None] + min(0.02, 0.25 * self.grid.cell))
-        r, c, ok = self.grid.index(probe)
+        r, c, ok = self.grid.index_returns(o, d, rng[hit])
         # Returns beyond the map's bounds are its edge, which the planner knows as a wall.
         # Explained: in or next to a cell that is in the published map and has had at
         # least two returns by now (so a wall the published map holds explains its returns
@@ -194,13 +235,22 @@ class LidarEstimator:
         # points up to a few spacings apart, so that two people side by side stay apart.
         spacing = float(np.median(np.abs(np.diff(ang)))) if len(ang) > 1 else 0.0
         eps = np.clip(_SPACINGS * rng[hit] * spacing, _EPS_MIN, self.tracker.params.eps)
-        # A return whose neighbouring beam met something nearer is the edge of a partly
-        # hidden thing.
+        # Neighbouring returns on one surface seen at a grazing angle are farther apart
+        # than that: they are joined when the breakpoint test finds them on one surface.
+        first, same = surface_links(hit, pts, rng[hit], spacing, self.params.breakpoint_incidence)
+        # A return whose neighbouring beam met something nearer, not on its own surface,
+        # is the edge of a partly hidden thing.
         near_l = np.roll(rng, 1)[hit] < rng[hit] - _OCCLUDER_GAP
         near_r = np.roll(rng, -1)[hit] < rng[hit] - _OCCLUDER_GAP
+        near_l[first[same] + 1] = False
+        near_r[first[same]] = False
         hidden = near_l | near_r
+        # The links between unexplained returns, in the numbering of those returns.
+        pos = np.cumsum(~explained) - 1
+        both = same & ~explained[first] & ~explained[first + 1]
+        links = np.column_stack([pos[first[both]], pos[first[both] + 1]])
         track[~explained] = self.tracker.update(
-            t, pts[~explained], eps[~explained], o, hidden[~explained]
+            t, pts[~explained], eps[~explained], o, hidden[~explained], links
         )
         moving = np.zeros(len(pts), dtype=bool)
         lo = np.zeros(len(pts))

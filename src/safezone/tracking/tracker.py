@@ -17,6 +17,13 @@ observations; each track is classified from its history:
 * **non-deterministic**: otherwise (people, the paper's random movers), and also while a
   track is too young to tell (the cautious choice).
 
+What planners get of a track (:meth:`Tracker.objects`) is its velocity from the longest
+recent window that a constant velocity fits to within the positions' noise (so a start,
+stop or turn shows within a scan or two, where a fixed six-scan fit lags by more than half
+a second), and, while it stands, a held position and a history without motion (so a
+planner's stop rule, the paper's uniform heading after a stop, sees a stop and not the
+centimetre jitter of the seen outline).
+
 A track's position is the centre of its cluster's bounding box, corrected on each axis
 where the sensor lies beyond the seen points by the object's size learned from earlier
 views (:func:`extent_centre`): it depends only on the extreme returns, not on how densely
@@ -46,11 +53,15 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
-def cluster_points(points: FloatArray, eps: float | FloatArray) -> IntArray:
+def cluster_points(
+    points: FloatArray, eps: float | FloatArray, links: IntArray | None = None
+) -> IntArray:
     """Cluster label of each point: points closer than ``eps`` (m) share a cluster.
 
     ``eps`` may be given per point (e.g. from the beam spacing at its range); a pair is then
-    joined when it is closer than the smaller of its two values.
+    joined when it is closer than the smaller of its two values. ``links`` ``(k, 2)`` are
+    index pairs joined whatever their distance (neighbouring returns on one surface, see
+    :func:`~safezone.tracking.estimator.surface_links`).
     """
     n = len(points)
     if n == 0:
@@ -60,6 +71,8 @@ def cluster_points(points: FloatArray, eps: float | FloatArray) -> IntArray:
     if len(pairs):
         gap = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
         pairs = pairs[gap < np.minimum(e[pairs[:, 0]], e[pairs[:, 1]])]
+    if links is not None and len(links):
+        pairs = np.vstack([pairs.reshape(-1, 2), np.asarray(links, dtype=np.int64)])
     mat = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, labels = connected_components(mat, directed=False)
     return labels.astype(np.int64)
@@ -101,6 +114,16 @@ class TrackerParams:
         Speed a newcomer (see :meth:`Track.unexplained_newcomer`) or a mover seen fewer
         than two velocity windows may have, whatever its few positions say, m/s: a brisk
         walk.
+    velocity_tolerance
+        The velocity fit uses the longest window, from ``velocity_window`` observations
+        down to 3, whose constant-velocity fit has an RMS residual within this, m (the
+        positions' own noise): a straight run keeps the long, quiet fit, a start, a stop or
+        a turn gets a short one instead of lagging it.
+    pause_speed
+        A track whose speed fitted over its last 3 observations is below this is
+        published as standing still (held at the mean of those positions, velocity zero,
+        its history still), m/s: the noise of a standing person's seen outline is not a
+        heading, and a planner that is told it stands can be wary of its restart.
     """
 
     eps: float = 0.3
@@ -117,6 +140,8 @@ class TrackerParams:
     shape_margin: float = 0.1
     shape_memory: int = 8
     prior_speed: float = 1.5
+    velocity_tolerance: float = 0.02
+    pause_speed: float = 0.15
 
 
 @dataclass
@@ -133,6 +158,9 @@ class Track:
     clouds: deque[FloatArray]
     residuals: deque[float] = field(default_factory=lambda: deque(maxlen=40))
     velocity: FloatArray = field(default_factory=lambda: np.zeros(2))
+    #: The velocity handed to planners: the longest quiet fit (see
+    #: :attr:`TrackerParams.velocity_tolerance`), m/s.
+    quick_velocity: FloatArray = field(default_factory=lambda: np.zeros(2))
     max_speed: float = 0.0
     observations: int = 0
     kind: ObjectKind = ObjectKind.NONDETERMINISTIC
@@ -222,7 +250,10 @@ def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
         return ObjectKind.STATIC
     if (
         len(tr.residuals) >= prm.min_windows
-        and float(np.quantile(tr.residuals, prm.straight_fraction)) < prm.straight_tau
+        # "At least a fraction of the fits": counted, not interpolated (with three fits,
+        # one good one is a third of them).
+        and float(np.quantile(tr.residuals, prm.straight_fraction, method="lower"))
+        < prm.straight_tau
     ):
         return ObjectKind.DETERMINISTIC
     return ObjectKind.NONDETERMINISTIC
@@ -245,6 +276,44 @@ def _smooth_residual(times: FloatArray, pts: FloatArray) -> float:
     if not np.isfinite(best):
         best = _fit(times, pts)[1] ** 2 * n
     return float(np.sqrt(best / (n + 1)))
+
+
+def _adaptive_velocity(
+    times: FloatArray, pos: FloatArray, window: int, tolerance: float
+) -> FloatArray:
+    """Least-squares velocity (m/s) over the longest window of at most ``window`` last
+    observations (at least 3) whose constant-velocity fit is within ``tolerance`` (m)."""
+    n = min(len(times), window)
+    if n < 2:
+        return np.zeros(2)
+    for w in range(n, 2, -1):
+        slope, rms = _fit(times[-w:], pos[-w:])
+        if rms <= tolerance:
+            return slope
+    return _fit(times[-min(n, 3) :], pos[-min(n, 3) :])[0]
+
+
+def hold_pauses(times: FloatArray, pos: FloatArray, pause_speed: float) -> tuple[FloatArray, bool]:
+    """Positions (m) with each pause held still, and whether the last one is in a pause.
+
+    Observation ``i`` is in a pause when the constant-velocity fit over observations
+    ``i − 2 .. i`` is slower than ``pause_speed`` (m/s); the observations of one pause all
+    take the mean of the first window's positions, so that a standing object's history
+    shows no motion (the seen outline of a standing person still jitters by a centimetre
+    or two from scan to scan).
+    """
+    out = np.array(pos, dtype=float, copy=True)
+    held: FloatArray | None = None
+    for i in range(2, len(out)):
+        slope, _ = _fit(times[i - 2 : i + 1], pos[i - 2 : i + 1])
+        if float(np.hypot(slope[0], slope[1])) < pause_speed:
+            if held is None:
+                held = pos[i - 2 : i + 1].mean(axis=0)
+                out[i - 2 : i] = held
+            out[i] = held
+        else:
+            held = None
+    return out, held is not None
 
 
 def _fit(times: FloatArray, pts: FloatArray) -> tuple[FloatArray, float]:
@@ -279,10 +348,12 @@ class Tracker:
         eps: FloatArray | None = None,
         sensor: FloatArray | None = None,
         hidden: NDArray[np.bool_] | None = None,
+        links: IntArray | None = None,
     ) -> IntArray:
         """Integrate the unexplained returns of one scan at time ``t`` (s).
 
-        ``eps`` (m, per point) overrides the clustering distance (see :func:`cluster_points`);
+        ``eps`` (m, per point) overrides the clustering distance and ``links`` joins pairs of
+        points whatever their distance (see :func:`cluster_points`);
         ``sensor`` is where the scan was taken (m), which tells the seen side of an object
         from the hidden one (see :func:`extent_centre`). ``hidden`` flags the returns next
         to a nearer one (the edge of something partly hidden behind something else): a
@@ -294,7 +365,7 @@ class Tracker:
         """
         prm = self.params
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        labels = cluster_points(pts, prm.eps if eps is None else eps)
+        labels = cluster_points(pts, prm.eps if eps is None else eps, links)
         n_cl = int(labels.max()) + 1 if len(labels) else 0
         groups = [pts[labels == k] for k in range(n_cl)]
         lo = np.array([g.min(axis=0) for g in groups]).reshape(-1, 2)
@@ -377,6 +448,9 @@ class Tracker:
         pos = np.array(tr.positions)
         w = min(len(times), prm.velocity_window)
         tr.velocity, _ = _fit(times[-w:], pos[-w:]) if w >= 2 else (np.zeros(2), 0.0)
+        tr.quick_velocity = _adaptive_velocity(
+            times, pos, prm.velocity_window, prm.velocity_tolerance
+        )
         if w >= 4:  # short fits are too noisy to say that something moved
             tr.max_speed = max(tr.max_speed, float(np.linalg.norm(tr.velocity)))
         if len(times) >= prm.fit_window:
@@ -400,8 +474,11 @@ class Tracker:
             age = t - tr.last_seen
             if age > self.params.coast + 1e-9:
                 continue
-            hist = np.array(tr.positions)[-history:]
-            pos = tr.predict(t)
+            kept = np.array(tr.positions)
+            hist, paused = hold_pauses(np.array(tr.times), kept, self.params.pause_speed)
+            hist = hist[-history:]
+            velocity = np.zeros(2) if paused else tr.quick_velocity.copy()
+            pos = hist[-1] + velocity * age
             if age > 0:
                 hist = np.vstack([hist, pos])[-history:]
             # A newcomer may be anything moving any way, and a mover seen for a short while
@@ -415,7 +492,7 @@ class Tracker:
                     id=tr.id,
                     shape=tr.shape,
                     position=pos,
-                    velocity=tr.velocity.copy(),
+                    velocity=velocity,
                     kind=tr.kind,
                     history=hist,
                     max_speed=max(tr.max_speed, self.params.prior_speed if young else 0.0),
