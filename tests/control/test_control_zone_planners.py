@@ -1,4 +1,5 @@
 import itertools
+import types
 
 import numpy as np
 import pytest
@@ -149,3 +150,22 @@ def test_safezone_steps_out_of_a_wall_mapped_onto_it(heading: float) -> None:
     dec = planner.plan(Observation(0.0, RobotState(act, vel), (), static))
     nxt = act + dec.velocity * DT
     assert wall.distance(shapely.Point(nxt)) > wall.distance(shapely.Point(act))
+
+
+def test_local_walls_follow_the_map_in_use() -> None:
+    """The boundary edges near the robot come from the map given now, also when an earlier
+    map has been freed and the new one takes its place in memory (an ``id()`` key was
+    reused that way and handed the planner an old map's walls, so that results depended
+    on what the process had run before)."""
+    planner = make_planner("safezone")
+    box = StaticMap(shapely.box(4.0, 1.0, 5.0, 6.0), (0.0, 0.0, 10.0, 8.0), version=1)
+    planner.reset(np.array([9.0, 4.0]), box, ROBOT, DT)
+    at = np.array([2.0, 4.0])
+    for k in range(10):
+        x = 3.0 + 0.3 * k
+        free = shapely.difference(shapely.box(0.0, 0.0, 10.0, 8.0), shapely.box(x, 1.0, x + 1, 6))
+        geo = types.SimpleNamespace(graph=types.SimpleNamespace(free=free))
+        xs = planner._local_walls(geo, at)[..., 0]  # type: ignore[arg-type]
+        inner = xs[(xs > 0.5) & (xs < 9.5)]
+        assert inner.min() == pytest.approx(x) and inner.max() == pytest.approx(x + 1.0)
+        del geo, free

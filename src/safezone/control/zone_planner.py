@@ -221,18 +221,23 @@ class ZonePlannerBase:
 
     def _local_walls(self, geo: GeodesicMap, at: FloatArray) -> FloatArray:
         """The free region's boundary edges ``(E, 2, 2)`` within ray reach of ``at`` (m)."""
-        key = id(geo)
-        cache = getattr(self, "_edge_trees", {})
-        if key not in cache:
+        # Cached per map object, holding the map itself: an ``id()`` alone is reused by
+        # the next map once the old one is freed, which handed a planner the walls of an
+        # earlier map (results then depended on what the process had run before).
+        cache: list[tuple[GeodesicMap, FloatArray, shapely.STRtree]] = getattr(
+            self, "_edge_trees", []
+        )
+        hit = next((c for c in cache if c[0] is geo), None)
+        if hit is None:
             parts = shapely.get_parts(geo.graph.free.boundary)
             edges = []
             for line in parts:
                 c = shapely.get_coordinates(line)
                 edges.append(np.stack([c[:-1], c[1:]], axis=1))
             arr = np.concatenate(edges) if edges else np.zeros((0, 2, 2))
-            cache[key] = (arr, shapely.STRtree(shapely.linestrings(arr)))
-            self._edge_trees = cache
-        arr, tree = cache[key]
+            hit = (geo, arr, shapely.STRtree(shapely.linestrings(arr)))
+            self._edge_trees = [*cache[-3:], hit]
+        _, arr, tree = hit
         r = self._ray_length
         idx = tree.query(shapely.box(at[0] - r, at[1] - r, at[0] + r, at[1] + r))
         return arr[idx]
