@@ -422,8 +422,8 @@ def _blocked_by_walls(graph: VisibilityGraph, a: FloatArray, b: FloatArray) -> B
     idx = idx[~graph.contains(a[idx])]
     if len(idx) == 0:
         return blocked
-    depth_a = shapely.distance(graph.free, shapely.points(a[idx]))
-    depth_m = shapely.distance(graph.free, shapely.points(0.5 * (a[idx] + b[idx])))
-    depth_b = shapely.distance(graph.free, shapely.points(b[idx]))
+    # Depth below the free region's edge of each start, middle and end, in one call.
+    ends = np.concatenate([a[idx], 0.5 * (a[idx] + b[idx]), b[idx]])
+    depth_a, depth_m, depth_b = shapely.distance(graph.free, shapely.points(ends)).reshape(3, -1)
     blocked[idx] = ~((depth_b < depth_a - 1e-6) & (depth_m <= depth_a + 1e-9))
     return blocked

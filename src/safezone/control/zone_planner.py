@@ -180,7 +180,6 @@ class ZonePlannerBase:
         self.robot = robot
         self.dt = float(dt)
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self._map = static_map
         self._load_maps(static_map)
         self._builder = self._make_builder()
         b = static_map.bounds
