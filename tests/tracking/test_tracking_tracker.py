@@ -7,7 +7,7 @@ import pytest
 
 from safezone.scenario.loader import load_scenario_text
 from safezone.sensing.lidar_perception import LidarPerception, classification_accuracy
-from safezone.tracking.tracker import Tracker, cluster_points, hold_pauses
+from safezone.tracking.tracker import Tracker, cluster_points, contain_points, hold_pauses
 from safezone.types import ObjectKind, RobotState
 
 OPEN_FLOOR = """
@@ -157,3 +157,42 @@ def test_hold_pauses_leaves_motion_alone() -> None:
     walk = np.column_stack([0.5 * t, 0.1 * t])  # 0.51 m/s, slow but walking
     held, paused = hold_pauses(t, walk, 0.15)
     assert not paused and np.array_equal(held, walk)
+
+
+def test_a_partly_hidden_track_stays_with_the_points_it_shows() -> None:
+    """A 0.6 m × 0.4 m box stands in full view for four scans, then drives off at 0.6 m/s
+    with only its front half seen (the rest behind something nearer, so each cluster is
+    flagged cut): the track's position is the predicted one moved just enough to hold the
+    seen points, so it follows the box, where the prediction alone (velocity zero) would
+    stay behind until the box left the gate."""
+    tracker = Tracker()
+    sensor = np.array([1.0, -3.0])  # below the box: its bottom face is seen
+    xs = np.linspace(-0.3, 0.3, 13)
+
+    def bottom(cx: float, half: bool) -> np.ndarray:
+        x = xs[xs >= 0] if half else xs
+        return np.column_stack([cx + x, np.full(len(x), -0.2)])
+
+    for k in range(4):
+        (first,) = set(tracker.update(0.25 * k, bottom(1.0, False), sensor=sensor))
+    for k in range(4, 14):
+        cx = 1.0 + 0.15 * (k - 3)
+        pts = bottom(cx, True)
+        hidden = np.zeros(len(pts), dtype=bool)
+        hidden[0] = True  # the edge next to the nearer thing
+        assert set(tracker.update(0.25 * k, pts, sensor=sensor, hidden=hidden)) == {first}
+        tr = tracker.tracks[first]
+        # Its centre holds the seen half: at most 0.3 m behind the seen front edge.
+        assert cx - 1e-9 <= tr.position[0] <= cx + 0.15
+    assert abs(tr.velocity[0] - 0.6) < 0.05
+
+
+def test_contain_points_moves_a_guess_just_enough() -> None:
+    size = np.array([0.6, 0.4])
+    lo, hi = np.array([1.0, 0.0]), np.array([1.3, 0.1])
+    inside = np.array([1.1, 0.0])
+    assert np.array_equal(contain_points(inside, lo, hi, size), inside)
+    # Too far left to hold the point at x = 1.3: moved to x = 1.3 − 0.3.
+    assert np.allclose(contain_points(np.array([0.5, 0.0]), lo, hi, size), [1.0, 0.0])
+    # Seen wider than the size (a size still being learned): the middle of the points.
+    assert np.allclose(contain_points(inside, lo, np.array([2.0, 0.1]), size), [1.5, 0.0])

@@ -239,6 +239,23 @@ def extent_centre(
     return np.where(s > hi, hi - 0.5 * size, c)
 
 
+def contain_points(
+    centre: FloatArray, lo: FloatArray, hi: FloatArray, size: FloatArray
+) -> FloatArray:
+    """The position nearest ``centre`` (m) at which an object of ``size`` (m) holds the box
+    ``lo..hi`` of the points seen of it.
+
+    A partly hidden object's predicted position is only a guess; the points that are seen
+    bound where it can be: on each axis its centre lies within half its size of both
+    extremes. Without this, a track first seen partly hidden keeps the velocity of its
+    first, poor fit for as long as it stays partly hidden. Where the seen points are wider
+    than the size (a size still being learned), their middle is taken.
+    """
+    a = hi - 0.5 * size
+    b = lo + 0.5 * size
+    return np.where(a <= b, np.clip(centre, a, b), 0.5 * (lo + hi))
+
+
 def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
     """The class of a track from its history (see the module docstring)."""
     if tr.observations < prm.min_observations:
@@ -441,7 +458,8 @@ class Tracker:
         size = tr.size()
         tr.positions.clear()
         tr.positions.extend(
-            extent_centre(a, b, size, o) if h is None else h for a, b, o, h in tr.boxes
+            extent_centre(a, b, size, o) if h is None else contain_points(h, a, b, size)
+            for a, b, o, h in tr.boxes
         )
         tr.observations += 1
         times = np.array(tr.times)
