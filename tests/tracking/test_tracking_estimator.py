@@ -47,3 +47,42 @@ def test_two_things_side_by_side_stay_apart() -> None:
     crossing = (on_a[first] & on_b[first + 1]) | (on_b[first] & on_a[first + 1])
     assert not (same & crossing).any()
     assert same[on_a[first] & on_a[first + 1]].all()  # each disc's returns are one surface
+
+
+def _drive(things_at, poses: np.ndarray, dt: float = 0.25):  # type: ignore[no-untyped-def]
+    """Scan from each pose in turn, the scene at step k given by ``things_at(k)``; yield each
+    step's scene and result."""
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    est = LidarEstimator((0.0, 0.0, 16.0, 10.0), EstimatorParams(cell=0.1))
+    for k, o in enumerate(poses):
+        things = things_at(k)
+        ranges = LIDAR.scan(o, geometry_edges([room, *things]))
+        yield things, est.update(k * dt, o, LIDAR.angles(), ranges, LIDAR.max_range)
+
+
+def test_a_pillar_driven_past_never_reads_as_moving() -> None:
+    """The pillar of ``default``, passed along its south side: the beams that graze it
+    clear the free part of the cells its surface runs through, yet none of its returns is
+    taken for a mover's (each was in a known-free cell 104 times over this drive when cell
+    evidence alone decided)."""
+    pillar = shapely.Point(11.5, 6.5).buffer(0.4, quad_segs=16)
+    poses = np.column_stack([np.arange(6.0, 15.0, 0.25), np.full(36, 5.0)])
+    for _, res in _drive(lambda k: [pillar], poses):
+        on = shapely.dwithin(pillar, shapely.points(res.points), 0.01)
+        assert not (res.moving & on).any()
+
+
+def test_a_walker_crossing_reads_as_moving() -> None:
+    """A person crossing the robot's path at 0.8 m/s, in space the scans saw free."""
+    poses = np.column_stack([np.arange(3.0, 7.5, 0.25), np.full(18, 5.0)])
+
+    def person(k: int) -> list[shapely.Polygon]:
+        return [shapely.Point(9.0, 2.0 + 0.2 * k).buffer(0.25)]
+
+    moving = seen = 0
+    for k, (things, res) in enumerate(_drive(person, poses)):
+        on = shapely.dwithin(things[0], shapely.points(res.points), 0.01)
+        if k >= 4:
+            seen += int(on.sum())
+            moving += int((res.moving & on).sum())
+    assert seen > 0 and moving >= 0.9 * seen

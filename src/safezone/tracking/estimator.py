@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
+from safezone.mapping.recent_scans import RecentScans
 from safezone.tracking.tracker import Tracker, TrackerParams
 from safezone.types import StaticMap, TrackedObject
 
@@ -72,6 +73,11 @@ class EstimatorParams:
         of the patrolling robot of ``default`` seen at 7°; over 30 seeds of ``default``,
         classification at 12 scans was 0.936 without the test, 0.941 with 10° and 0.948
         with 5° (``benchmarks/perception.py``).
+    recent_scans, beyond_margin
+        A return counts as falling in known-free space when its cell was seen free and
+        one of the last ``recent_scans`` scans had the beams on either side of it go beyond
+        it by more than ``beyond_margin`` (m; see
+        :class:`~safezone.mapping.recent_scans.RecentScans`).
     tracker
         Tracking parameters.
     """
@@ -82,6 +88,8 @@ class EstimatorParams:
     urgent_radius: float = 1.5
     history: int = 8
     breakpoint_incidence: float = float(np.radians(5.0))
+    recent_scans: int = 40
+    beyond_margin: float = 0.05
     tracker: TrackerParams = field(default_factory=TrackerParams)
 
 
@@ -182,6 +190,7 @@ class LidarEstimator:
             period = 0.0 if self.grid.nx * self.grid.ny <= _SMALL_GRID else 1.0
         self.publish_period = float(period)
         self.tracker = Tracker(self.params.tracker)
+        self._recent = RecentScans(self.params.recent_scans, self.params.beyond_margin)
         self._published: GridSnapshot = self.grid.snapshot()
         self._published_at = -np.inf
         self._version = 0
@@ -255,7 +264,12 @@ class LidarEstimator:
         moving = np.zeros(len(pts), dtype=bool)
         lo = np.zeros(len(pts))
         lo[ok] = self.grid.logodds[r[ok], c[ok]]
+        # Known free: the cell was seen free and the point itself lay between beams of a
+        # recent scan that went beyond it (grazing beams clear the cells a curved wall's
+        # surface runs through, but never pass beyond that surface).
         was_free = lo < self.grid.free_below
+        was_free[was_free] = self._recent.seen_through(pts[was_free])
+        self._recent.add(o, ang, rng, max_range)
         was_hit = np.zeros(len(pts), dtype=bool)
         was_hit[ok] = _any_near(lambda i, j: lodds[i, j] > 0, r[ok], c[ok], 1, pub.shape)
         by_wall = np.zeros(len(pts), dtype=bool)
@@ -274,8 +288,11 @@ class LidarEstimator:
                 moving[mine] = True
         # A return where space was known free is not written either, whatever its track:
         # the leading edge of a face sliding along itself (a cart seen side-on) lands there,
-        # while the rest of the face lands where the face was a scan ago.
-        moving |= was_free & (track >= 0)
+        # while the rest of the face lands where the face was a scan ago. Nor is one that
+        # a mapped wall next to it explains: written, it would make the next cell a wall,
+        # which explains the next return, so that a closed door (or anything standing
+        # against a wall) would be eaten into the map a cell at a time.
+        moving |= was_free
         burn = np.ones(len(ang), dtype=bool)
         burn[hit[moving]] = False
         self.grid.update(o, ang, rng, max_range, burn)
