@@ -224,12 +224,29 @@ class SafeZonePlanner(ZonePlannerBase):
         """First step ``k`` (1..H) at which each trajectory meets ``SZ_{t+k}``; H + 1 if none;
         0 if it ever meets a wall (walls are hard constraints, zones are risks).
 
-        ``clear_only``: only whether a trajectory is wholly clear (> H) matters, so walls are
-        tested only for segments that already avoid the zones (cheaper, same verdict).
+        ``clear_only``: only whether a trajectory is wholly clear (> H) matters: walls are
+        tested only for the trajectories that avoid every zone, all their steps at once
+        (cheaper, same verdict), and any other gets 1 (0 if it meets a wall).
         """
         assert self._geo is not None
         graph = self._geo.graph
         m = len(traj)
+        if clear_only and segments:
+            clear = np.ones(m, dtype=bool)
+            for k in range(1, self.horizon + 1):
+                idx = np.flatnonzero(clear)
+                if len(idx) == 0:
+                    break
+                clear[idx[zs.meets_segments(traj[idx, k - 1], traj[idx, k], k)]] = False
+            first = np.ones(m, dtype=np.int64)
+            idx = np.flatnonzero(clear)
+            if len(idx):
+                h = self.horizon
+                a = traj[idx, :h].reshape(-1, 2)
+                b = traj[idx, 1 : h + 1].reshape(-1, 2)
+                walled = _blocked_by_walls(graph, a, b).reshape(len(idx), h).any(axis=1)
+                first[idx] = np.where(walled, 0, h + 1)
+            return first
         first = np.full(m, self.horizon + 1)
         walled = np.zeros(m, dtype=bool)
         for k in range(1, self.horizon + 1):
@@ -344,14 +361,22 @@ class SafeZonePlanner(ZonePlannerBase):
             )
             pos = np.array([o.position for o in obs.objects])
             step = np.array([o.velocity for o in obs.objects]) * self.dt
+            # Each shape lies within ``reach`` of its origin: only the relative steps that
+            # come that near it are handed to GEOS (most are far: an exact prefilter).
+            reach = np.array([np.hypot(*shapely.get_coordinates(g).T).max() for g in shapes])
             for k in range(1, self.horizon + 1):
                 open_ = np.flatnonzero(first > self.horizon)
                 if len(open_) == 0:
                     break
                 a = traj[open_, k - 1][:, None, :] - (pos + (k - 1) * step)[None]
                 b = traj[open_, k][:, None, :] - (pos + k * step)[None]
-                segs = shapely.linestrings(np.stack([a, b], axis=2))
-                hit = shapely.intersects(shapes[None, :], segs).any(axis=1)
+                near = np.nonzero(_origin_distance(a, b) <= reach[None, :] + 1e-9)
+                if len(near[0]) == 0:
+                    continue
+                segs = shapely.linestrings(np.stack([a[near], b[near]], axis=1))
+                met = shapely.intersects(shapes[near[1]], segs)
+                hit = np.zeros(len(open_), dtype=bool)
+                hit[near[0][met]] = True
                 first[open_[hit]] = k
         walls = self._first_violation(
             traj,
@@ -403,6 +428,15 @@ class SafeZonePlanner(ZonePlannerBase):
             zones=zones_out,
             info={"steps_clear": int(first[j]) - 1},
         )
+
+
+def _origin_distance(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance (m) from the origin to each segment ``a[...] → b[...]`` (``(..., 2)``)."""
+    d = b - a
+    dd = np.einsum("...i,...i->...", d, d)
+    t = np.clip(-np.einsum("...i,...i->...", a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    c = a + t[..., None] * d
+    return np.hypot(c[..., 0], c[..., 1])
 
 
 def _blocked_by_walls(graph: VisibilityGraph, a: FloatArray, b: FloatArray) -> BoolArray:
