@@ -1,9 +1,17 @@
+from functools import cache
+
 import numpy as np
 import pytest
 import shapely
 
-from safezone.geometry.visibility import VisibilityGraph
+from safezone.geometry.visibility import VisibilityGraph, _reflex_vertices
 from safezone.scenario.movingai import load_builtin
+
+
+@cache
+def _movingai_graph(name: str) -> VisibilityGraph:
+    grid, _ = load_builtin(name)
+    return VisibilityGraph.from_obstacles(grid.polygons(0.5), grid.bounds(0.5))
 
 
 def test_straight_line_when_visible_and_detour_around_box():
@@ -34,7 +42,7 @@ def test_geodesic_between_straight_line_and_octile_optimum(name):
     8-connected optimum or shorter, and never shorter than the straight line."""
     grid, lines = load_builtin(name)
     cell = 0.5
-    g = VisibilityGraph.from_obstacles(grid.polygons(cell), grid.bounds(cell))
+    g = _movingai_graph(name)
     sample = lines[:: max(1, len(lines) // 60)]
     checked = 0
     for ln in sample:
@@ -44,3 +52,45 @@ def test_geodesic_between_straight_line_and_octile_optimum(name):
         assert np.linalg.norm(s - b) - 1e-9 <= d <= ln.optimal_length * cell + 1e-3, ln
         checked += 1
     assert checked >= 40
+
+
+def test_clipped_visibility_tests_agree_with_the_whole_region():
+    """On a region large enough to be clipped around the queries (a lak303d map), the
+    visibility of segments between nearby nodes, nodes and random points, and random points
+    is what ``covers`` on the whole free region says."""
+    grid, _ = load_builtin("lak303d")
+    g = VisibilityGraph.region(grid.polygons(0.5), grid.bounds(0.5))
+    assert shapely.get_num_coordinates(g.free) >= 2_000  # clipped
+    rng = np.random.default_rng(0)
+    nodes, _, _ = _reflex_vertices(g.free)
+    for _ in range(20):
+        c = nodes[rng.integers(len(nodes))]
+        near = nodes[np.linalg.norm(nodes - c, axis=1) < 6.0]
+        pts = c + rng.uniform(-5, 5, (40, 2))
+        p = np.vstack([np.repeat(near[:1], len(near), axis=0), pts, pts[:20]])
+        q = np.vstack([near, near[rng.integers(len(near), size=40)], pts[20:]])
+        whole = shapely.covers(g.free, shapely.linestrings(np.stack([p, q], axis=1)))
+        assert np.array_equal(g.visible(p, q), whole)
+    assert g._clipped  # the clipped regions were used
+
+
+@pytest.mark.parametrize("name", ["lak303d"])
+def test_nodes_hidden_from_a_hub_change_no_distance(name, monkeypatch):
+    """Dropping the nodes provably hidden from every point near a hub gives the same
+    distances, for clusters of points like a planner's candidates, as ranking them all."""
+    grid, lines = load_builtin(name)
+    g = _movingai_graph(name)
+    assert g.raster is not None
+    rng = np.random.default_rng(1)
+    pruned = 0
+    for ln in lines[len(lines) // 2 :: max(1, len(lines) // 16)][:8]:
+        gd = g.to_goal(np.array(grid.cell_centre(*ln.goal, 0.5)))
+        s = np.array(grid.cell_centre(*ln.start, 0.5))
+        pts = s + rng.uniform(-0.3, 0.3, (60, 2))
+        fast = gd.distance(pts)
+        with monkeypatch.context() as m:
+            m.setattr(type(gd), "_not_blocked_near", lambda self, x, finite: finite)
+            slow = gd.distance(pts)
+        assert np.array_equal(fast, slow)
+        pruned += sum(int(h.sum()) for h in gd._hidden.values())
+    assert pruned > 0  # it dropped some

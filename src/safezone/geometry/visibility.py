@@ -40,6 +40,12 @@ BoolArray = NDArray[np.bool_]
 _PREFILTER_MIN_PAIRS = 20_000
 #: Largest number of raster samples processed at once (memory bound).
 _SAMPLES_PER_CHUNK = 4_000_000
+#: Free regions with at least this many vertices are clipped around the segments of a
+#: visibility query (see :meth:`VisibilityGraph._region_around`), to tiles of this size (m),
+#: keeping this many clipped regions.
+_CLIP_MIN_VERTICES, _CLIP_TILE, _CLIP_CACHE = 2_000, 8.0, 16
+#: Hubs of points queried together, and their radii, are on a grid of this size (m).
+_HUB_GRID = 0.5
 
 
 def _side(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
@@ -60,6 +66,51 @@ class _Raster:
 
     def __post_init__(self) -> None:
         self._not_clear = ~self.clear if self.clear is not None else self.solid
+        self._depth: FloatArray | None = None
+
+    @property
+    def depth(self) -> FloatArray:
+        """``(ny, nx)`` a lower bound on the distance from any point of each solid cell to
+        the free region, m (0 elsewhere): the free region lies in the cells that are not
+        solid, at least ``(centres' distance − cell·√2)`` away."""
+        if self._depth is None:
+            d = distance_transform_edt(self.solid) * self.cell - self.cell * np.sqrt(2.0)
+            self._depth = np.where(self.solid, np.maximum(d, 0.0), 0.0)
+        return self._depth
+
+    def blocked_near(self, hub: FloatArray, q: FloatArray, radius: float) -> BoolArray:
+        """Whether every segment from a point within ``radius`` (m) of ``hub`` to each
+        ``q[i]`` provably meets the obstacle interior.
+
+        The point at parameter ``t`` (from the hub) of such a segment lies within
+        ``(1 − t)·radius`` of the point at ``t`` of ``hub → q[i]``; a sample of the latter
+        in a solid cell deeper than that proves them all blocked. Coarse to fine, as
+        :meth:`blocked`.
+        """
+        n = len(q)
+        out = np.zeros(n, dtype=bool)
+        if n == 0:
+            return out
+        depth = self.depth
+        ny, nx = depth.shape
+        finest = np.ceil(np.linalg.norm(q - hub, axis=1) / self.cell).astype(np.int64) + 1
+        alive = np.arange(n)
+        k = 5
+        while len(alive):
+            kk = np.minimum(finest[alive], k)
+            seg = np.repeat(np.arange(len(alive)), kk)
+            first = np.repeat(np.cumsum(kk) - kk, kk)
+            t = (np.arange(len(seg)) - first) / np.maximum(np.repeat(kk, kk) - 1, 1)
+            pts = hub + (q[alive][seg] - hub) * t[:, None]
+            ix = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
+            iy = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
+            inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+            deep = np.zeros(len(seg), dtype=bool)
+            deep[inside] = depth[iy[inside], ix[inside]] > (1.0 - t[inside]) * radius
+            out[alive] = np.bincount(seg[deep], minlength=len(alive)) > 0
+            alive = alive[(~out[alive]) & (finest[alive] > k)]
+            k *= 6
+        return out
 
     def accepted(self, p: FloatArray, q: FloatArray) -> BoolArray:
         """Whether each segment provably lies in the free region.
@@ -157,6 +208,10 @@ class VisibilityGraph:
     next: FloatArray
     edges: NDArray[np.int64]
     raster: _Raster | None = field(default=None, repr=False)
+    _clipped: dict[tuple[int, ...], shapely.Geometry] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
+    _vertex_count: int | None = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
     def region(
@@ -230,10 +285,47 @@ class VisibilityGraph:
             same = np.all(pa[idx] == qa[idx], axis=1)
             lines = shapely.linestrings(np.stack([pa[idx], qa[idx]], axis=1))
             ok = np.empty(len(idx), dtype=bool)
-            ok[~same] = shapely.covers(self.free, lines[~same])
+            region = self._region_around(pa[idx], qa[idx])
+            ok[~same] = shapely.covers(region, lines[~same])
             ok[same] = self.contains(pa[idx][same])
             out[idx] = ok
         return out
+
+    def _region_around(self, p: FloatArray, q: FloatArray) -> shapely.Geometry:
+        """The free region clipped to a box that holds every segment ``p[i] → q[i]``
+        (prepared, cached), or the whole region when that box is most of it.
+
+        Exact: a segment inside a box lies in the free region exactly when it lies in its
+        part inside the box. Faster: GEOS decides ``covers`` of a segment that touches the
+        boundary (every segment to a node does) by a full relate, whose cost grows with the
+        region's vertices; on the large Moving AI maps (about 15,000) a clipped region has a
+        few hundred. The box is snapped outwards to a grid of ``_CLIP_TILE`` m, so that the
+        queries of nearby points share it.
+        """
+        n_vertices = self._n_vertices
+        if n_vertices < _CLIP_MIN_VERTICES or len(p) == 0:
+            return self.free
+        lo = np.minimum(p.min(axis=0), q.min(axis=0))
+        hi = np.maximum(p.max(axis=0), q.max(axis=0))
+        key = (*np.floor(lo / _CLIP_TILE).astype(int), *np.ceil(hi / _CLIP_TILE).astype(int))
+        x0, y0, x1, y1 = self.free.bounds
+        box = np.array(key, dtype=float) * _CLIP_TILE
+        if (box[2] - box[0]) * (box[3] - box[1]) > 0.25 * (x1 - x0) * (y1 - y0):
+            return self.free
+        hit = self._clipped.get(key)
+        if hit is None:
+            hit = shapely.intersection(self.free, shapely.box(*box))
+            shapely.prepare(hit)
+            if len(self._clipped) >= _CLIP_CACHE:
+                self._clipped.pop(next(iter(self._clipped)))
+            self._clipped[key] = hit
+        return hit
+
+    @property
+    def _n_vertices(self) -> int:
+        if self._vertex_count is None:
+            self._vertex_count = int(shapely.get_num_coordinates(self.free))
+        return self._vertex_count
 
     def tangent_at_nodes(self, idx: NDArray[np.int64], other: FloatArray) -> BoolArray:
         """Whether the line node[idx] -- other is tangent to the boundary at node[idx]."""
@@ -399,6 +491,9 @@ class GoalDistances:
     goal: FloatArray
     node_dist: FloatArray
     node_pred: NDArray[np.int64]
+    _hidden: dict[tuple[float, float, float], BoolArray] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     def _first_vertex(self, x: FloatArray) -> tuple[float, int]:
         """Length of the shortest path from x and its first node (-1: straight to goal)."""
@@ -449,10 +544,41 @@ class GoalDistances:
         finite = np.flatnonzero(np.isfinite(self.node_dist))
         if len(rest) == 0 or len(finite) == 0:
             return out
+        finite = self._not_blocked_near(p[rest], finite)
+        if len(finite) == 0:
+            return out
         chunk = max(1, 2_000_000 // len(finite))
         for lo in range(0, len(rest), chunk):
             self._resolve(p, rest[lo : lo + chunk], finite, out)
         return out
+
+    def _not_blocked_near(self, x: FloatArray, finite: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The nodes of ``finite`` not provably hidden from every point of ``x``.
+
+        Points queried together (a planner's candidates) are near one another, while most
+        nodes that rank before the answer (``|x − v| + D(v)`` is a lower bound) lie far
+        behind walls: each would cost a long visibility test per point. The points lie
+        within some radius of a hub (their centroid snapped to a grid of ``_HUB_GRID``, the
+        radius rounded up to it, so that the calls of one planning step share them); the
+        nodes whose segments from the hub pass deep enough inside a wall are dropped once
+        for all of them (exact: see :meth:`_Raster.blocked_near`). The nearer the points
+        to one another, the more nodes go.
+        """
+        raster = self.graph.raster
+        if raster is None or len(x) < 2 or len(finite) < 64:
+            return finite
+        hub = np.round(x.mean(axis=0) / _HUB_GRID) * _HUB_GRID
+        radius = np.ceil(np.linalg.norm(x - hub, axis=1).max() / _HUB_GRID) * _HUB_GRID
+        key = (float(hub[0]), float(hub[1]), float(radius))
+        hit = self._hidden.get(key)
+        if hit is None:
+            nodes = np.flatnonzero(np.isfinite(self.node_dist))
+            hidden = np.zeros(len(self.graph.nodes), dtype=bool)
+            hidden[nodes] = raster.blocked_near(hub, self.graph.nodes[nodes], radius)
+            if len(self._hidden) >= 8:
+                self._hidden.pop(next(iter(self._hidden)))
+            self._hidden[key] = hit = hidden
+        return finite[~hit[finite]]
 
     def _resolve(
         self, p: FloatArray, which: NDArray[np.int64], finite: NDArray[np.int64], out: FloatArray
