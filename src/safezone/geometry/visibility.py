@@ -10,15 +10,18 @@ Method (standard, e.g. de Berg et al., *Computational Geometry*, ch. 15):
   path bends only there.
 * An edge joins two nodes when the segment between them lies in ``F`` and is tangent to the
   boundary at both ends (a *bitangent*); other visible pairs can never be on a shortest path.
-* Visibility is decided exactly by GEOS (``covers`` on the prepared free region). Before it,
-  an exact and cheap rejection test samples points along each candidate segment on a raster
-  of cells that lie wholly inside an obstacle: a sample in such a cell proves the segment
-  blocked. Only segments it cannot reject reach GEOS.
+* Visibility is decided exactly by GEOS (``covers`` on the prepared free region, clipped on
+  large regions to a box around the segments of a query). Before it, an exact and cheap
+  rejection test samples points along each candidate segment on a raster of cells that lie
+  wholly inside an obstacle: a sample in such a cell proves the segment blocked. Only
+  segments it cannot reject reach GEOS.
 * Distances from a goal ``B`` to every node come from one Dijkstra (scipy.sparse.csgraph).
   The length of the shortest path from any point ``x`` is then
   ``min over nodes v visible from x and tangent there of |x - v| + D(v)`` (or ``|x - B|``
   when ``B`` is visible). Candidates are tested in increasing order of that sum, so the first
-  visible one is the exact answer and usually only a few segments are tested.
+  visible one is the exact answer. On large maps many nodes far behind walls rank before it;
+  for points queried together (near one another), the nodes provably hidden from all of them
+  are dropped first, with one raster test per node from a hub.
 """
 
 from __future__ import annotations
