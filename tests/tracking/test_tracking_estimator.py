@@ -86,3 +86,23 @@ def test_a_walker_crossing_reads_as_moving() -> None:
             seen += int(on.sum())
             moving += int((res.moving & on).sum())
     assert seen > 0 and moving >= 0.9 * seen
+
+
+def test_a_closed_door_is_not_eaten_into_the_map_from_the_walls_end() -> None:
+    """A doorway seen open, then closed by a door standing flush with the wall: returns
+    next to the wall's end are explained by it, and written they would make the next cell
+    a wall, which explains the next return, a cell a second along the door. Space the scans
+    saw through is not written, so the door stays a door for a while."""
+    wall = shapely.box(7.9, 0.0, 8.1, 4.0)
+    door = shapely.box(7.925, 4.0, 8.075, 6.0)
+    poses = np.tile([10.0, 5.0], (36, 1))
+    est = LidarEstimator((0.0, 0.0, 16.0, 10.0), EstimatorParams(cell=0.1))
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    for k, o in enumerate(poses):
+        things = [room, wall] if k < 16 else [room, wall, door]
+        est.update(0.25 * k, o, LIDAR.angles(), LIDAR.scan(o, geometry_edges(things)), 10.0)
+    occ = est.grid.occupied()
+    xs = est.grid.origin[0] + (np.arange(occ.shape[1]) + 0.5) * est.grid.cell
+    ys = est.grid.origin[1] + (np.arange(occ.shape[0]) + 0.5) * est.grid.cell
+    in_door = (np.abs(xs - 8.0) < 0.15)[None, :] & ((ys > 4.15) & (ys < 5.85))[:, None]
+    assert not (occ & in_door).any()
