@@ -28,6 +28,7 @@ from safezone.control.base import register
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
+from safezone.geometry.shapes import point_segment_distance
 from safezone.geometry.visibility import VisibilityGraph
 from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
@@ -370,7 +371,7 @@ class SafeZonePlanner(ZonePlannerBase):
                     break
                 a = traj[open_, k - 1][:, None, :] - (pos + (k - 1) * step)[None]
                 b = traj[open_, k][:, None, :] - (pos + k * step)[None]
-                near = np.nonzero(_origin_distance(a, b) <= reach[None, :] + 1e-9)
+                near = np.nonzero(point_segment_distance(0.0, a, b) <= reach[None, :] + 1e-9)
                 if len(near[0]) == 0:
                     continue
                 segs = shapely.linestrings(np.stack([a[near], b[near]], axis=1))
@@ -428,15 +429,6 @@ class SafeZonePlanner(ZonePlannerBase):
             zones=zones_out,
             info={"steps_clear": int(first[j]) - 1},
         )
-
-
-def _origin_distance(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance (m) from the origin to each segment ``a[...] → b[...]`` (``(..., 2)``)."""
-    d = b - a
-    dd = np.einsum("...i,...i->...", d, d)
-    t = np.clip(-np.einsum("...i,...i->...", a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    c = a + t[..., None] * d
-    return np.hypot(c[..., 0], c[..., 1])
 
 
 def _blocked_by_walls(graph: VisibilityGraph, a: FloatArray, b: FloatArray) -> BoolArray:

@@ -30,6 +30,7 @@ from safezone.agents.social_force import load
 from safezone.control.base import register
 from safezone.control.global_path import PathFollowingPlanner
 from safezone.errors import SafezoneError
+from safezone.geometry.shapes import point_segment_distance
 from safezone.types import Decision, DecisionMode, ObjectKind, Observation, StaticMap
 from safezone.world.world import bound_walls
 
@@ -57,11 +58,7 @@ def polygon_edges(geom: shapely.Geometry) -> FloatArray:
 
 def segment_distances(p: FloatArray, edges: FloatArray) -> FloatArray:
     """Distances (m) from point ``p`` to each edge ``(x0, y0, x1, y1)``."""
-    a, b = edges[:, :2], edges[:, 2:]
-    d = b - a
-    den = np.maximum((d**2).sum(axis=1), 1e-18)
-    t = np.clip(((p - a) * d).sum(axis=1) / den, 0.0, 1.0)
-    return np.hypot(*(a + t[:, None] * d - p).T)
+    return point_segment_distance(p, edges[:, :2], edges[:, 2:])
 
 
 @register("social-force", "the robot as a social-force agent (Helbing & Molnár), pysocialforce")

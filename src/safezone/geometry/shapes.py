@@ -119,3 +119,14 @@ def polygon_from_vertices(vertices: FloatArray, offset: ArrayLike = (0.0, 0.0)) 
 def max_radius(vertices: FloatArray) -> float:
     """Largest distance of a vertex from the body-frame origin, m."""
     return float(np.sqrt((np.asarray(vertices) ** 2).sum(axis=1)).max())
+
+
+def point_segment_distance(p: ArrayLike, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance (m) from points ``p`` to segments ``a → b``, all ``(..., 2)`` and broadcast
+    against one another (a degenerate segment is its end point)."""
+    p = np.asarray(p, dtype=float)
+    d = b - a
+    den = np.maximum((d**2).sum(axis=-1), 1e-18)
+    t = np.clip(((p - a) * d).sum(axis=-1) / den, 0.0, 1.0)
+    c = a + t[..., None] * d - p
+    return np.hypot(c[..., 0], c[..., 1])

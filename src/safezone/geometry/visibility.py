@@ -26,7 +26,9 @@ Method (standard, e.g. de Berg et al., *Computational Geometry*, ch. 15):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -38,6 +40,7 @@ from scipy.spatial import cKDTree
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
 
 #: Above this many candidate pairs the raster rejection test is used before GEOS.
 _PREFILTER_MIN_PAIRS = 20_000
@@ -69,17 +72,38 @@ class _Raster:
 
     def __post_init__(self) -> None:
         self._not_clear = ~self.clear if self.clear is not None else self.solid
-        self._depth: FloatArray | None = None
 
-    @property
+    @cached_property
     def depth(self) -> FloatArray:
         """``(ny, nx)`` a lower bound on the distance from any point of each solid cell to
         the free region, m (0 elsewhere): the free region lies in the cells that are not
         solid, at least ``(centres' distance − cell·√2)`` away."""
-        if self._depth is None:
-            d = distance_transform_edt(self.solid) * self.cell - self.cell * np.sqrt(2.0)
-            self._depth = np.where(self.solid, np.maximum(d, 0.0), 0.0)
-        return self._depth
+        d = distance_transform_edt(self.solid) * self.cell - self.cell * np.sqrt(2.0)
+        return np.where(self.solid, np.maximum(d, 0.0), 0.0)
+
+    def accepted(self, p: FloatArray, q: FloatArray) -> BoolArray:
+        """Whether each segment provably lies in the free region.
+
+        At the finest level, samples at most one cell apart: every point of the segment is
+        within half a cell of a sample, so inside the sample's cell or a neighbour; when
+        every sample's cell and all its neighbours are wholly free, so is the segment (exact
+        acceptance). Coarse to fine: one sample off the clear cells ends a segment's chance.
+        """
+        if self.clear is None:
+            return np.zeros(len(p), dtype=bool)
+        mask = self._not_clear
+        return ~self._coarse_to_fine(p, q, lambda iy, ix, t: mask[iy, ix], outside=True)
+
+    def blocked(self, p: FloatArray, q: FloatArray) -> BoolArray:
+        """Whether each segment p[i] -> q[i] provably meets the obstacle interior.
+
+        Coarse to fine: a few samples per segment first, then denser samples only for the
+        segments not yet rejected, down to one sample per cell. In clutter most blocked
+        segments are rejected at the first levels, so the cost is dominated by the few
+        segments that are actually free.
+        """
+        solid = self.solid
+        return self._coarse_to_fine(p, q, lambda iy, ix, t: solid[iy, ix], outside=False)
 
     def blocked_near(self, hub: FloatArray, q: FloatArray, radius: float) -> BoolArray:
         """Whether every segment from a point within ``radius`` (m) of ``hub`` to each
@@ -90,84 +114,50 @@ class _Raster:
         in a solid cell deeper than that proves them all blocked. Coarse to fine, as
         :meth:`blocked`.
         """
-        n = len(q)
-        out = np.zeros(n, dtype=bool)
-        if n == 0:
-            return out
         depth = self.depth
-        ny, nx = depth.shape
-        finest = np.ceil(np.linalg.norm(q - hub, axis=1) / self.cell).astype(np.int64) + 1
-        alive = np.arange(n)
-        k = 5
-        while len(alive):
-            kk = np.minimum(finest[alive], k)
-            seg = np.repeat(np.arange(len(alive)), kk)
-            first = np.repeat(np.cumsum(kk) - kk, kk)
-            t = (np.arange(len(seg)) - first) / np.maximum(np.repeat(kk, kk) - 1, 1)
-            pts = hub + (q[alive][seg] - hub) * t[:, None]
-            ix = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
-            iy = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
-            inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-            deep = np.zeros(len(seg), dtype=bool)
-            deep[inside] = depth[iy[inside], ix[inside]] > (1.0 - t[inside]) * radius
-            out[alive] = np.bincount(seg[deep], minlength=len(alive)) > 0
-            alive = alive[(~out[alive]) & (finest[alive] > k)]
-            k *= 6
-        return out
+        p = np.broadcast_to(np.asarray(hub, dtype=float), np.shape(q))
+        return self._coarse_to_fine(
+            p, q, lambda iy, ix, t: depth[iy, ix] > (1.0 - t) * radius, outside=False
+        )
 
-    def accepted(self, p: FloatArray, q: FloatArray) -> BoolArray:
-        """Whether each segment provably lies in the free region.
-
-        At the finest level, samples at most one cell apart: every point of the segment is
-        within half a cell of a sample, so inside the sample's cell or a neighbour; when
-        every sample's cell and all its neighbours are wholly free, so is the segment (exact
-        acceptance). Coarse to fine: one sample off the clear cells ends a segment's chance.
-        """
-        n = len(p)
-        if self.clear is None or n == 0:
-            return np.zeros(n, dtype=bool)
-        finest = np.ceil(np.linalg.norm(q - p, axis=1) / self.cell).astype(np.int64) + 1
-        ok = np.ones(n, dtype=bool)
-        alive = np.arange(n)
-        k = 5
-        while len(alive):
-            kk = np.minimum(finest[alive], k)
-            ok[alive] = ~self._hits(p[alive], q[alive], kk, self._not_clear)
-            alive = alive[ok[alive] & (finest[alive] > k)]
-            k *= 6
-        return ok
-
-    def blocked(self, p: FloatArray, q: FloatArray) -> BoolArray:
-        """Whether each segment p[i] -> q[i] provably meets the obstacle interior.
-
-        Coarse to fine: a few samples per segment first, then denser samples only for the
-        segments not yet rejected, down to one sample per cell. In clutter most blocked
-        segments are rejected at the first levels, so the cost is dominated by the few
-        segments that are actually free.
-        """
+    def _coarse_to_fine(
+        self,
+        p: FloatArray,
+        q: FloatArray,
+        hit_at: Callable[[IntArray, IntArray, FloatArray], BoolArray],
+        outside: bool,
+    ) -> BoolArray:
+        """Whether some sample of each segment ``p[i] → q[i]`` hits (``hit_at(row, col,
+        t)`` of its cell and parameter; samples off the raster hit when ``outside``):
+        5 samples a segment, then 30, 180, …, down to one per cell, each level only for the
+        segments no sample has hit yet."""
         n = len(p)
         out = np.zeros(n, dtype=bool)
         if n == 0:
             return out
-        length = np.linalg.norm(q - p, axis=1)
-        finest = np.ceil(length / self.cell).astype(np.int64) + 1
+        finest = np.ceil(np.linalg.norm(q - p, axis=1) / self.cell).astype(np.int64) + 1
         alive = np.arange(n)
         k = 5
         while len(alive):
             kk = np.minimum(finest[alive], k)
-            out[alive] = self._hits(p[alive], q[alive], kk, self.solid)
+            out[alive] = self._hits(p[alive], q[alive], kk, hit_at, outside)
             alive = alive[(~out[alive]) & (finest[alive] > k)]
             k *= 6
         return out
 
     def _hits(
-        self, p: FloatArray, q: FloatArray, k: NDArray[np.int64], mask: BoolArray
+        self,
+        p: FloatArray,
+        q: FloatArray,
+        k: NDArray[np.int64],
+        hit_at: Callable[[IntArray, IntArray, FloatArray], BoolArray],
+        outside: bool,
     ) -> BoolArray:
-        """Whether any of k[i] evenly spaced samples of segment i lies in a ``mask`` cell
-        (cells outside the raster count as in ``mask``)."""
+        """Whether any of k[i] evenly spaced samples of segment i hits (see
+        :meth:`_coarse_to_fine`)."""
         n = len(p)
         out = np.zeros(n, dtype=bool)
-        ny, nx = mask.shape
+        ny, nx = self.solid.shape
         start = 0
         while start < n:
             cum = np.cumsum(k[start : start + _SAMPLES_PER_CHUNK])
@@ -180,8 +170,8 @@ class _Raster:
             ix = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
             iy = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
             inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
-            hit = ~inside if mask is self._not_clear else np.zeros(len(seg), dtype=bool)
-            hit[inside] = mask[iy[inside], ix[inside]]
+            hit = np.full(len(seg), outside)
+            hit[inside] = hit_at(iy[inside], ix[inside], frac[inside])
             out[start:stop] = np.bincount(seg[hit] - start, minlength=stop - start) > 0
             start = stop
         return out
@@ -214,7 +204,6 @@ class VisibilityGraph:
     _clipped: dict[tuple[int, ...], shapely.Geometry] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
-    _vertex_count: int | None = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
     def region(
@@ -324,11 +313,9 @@ class VisibilityGraph:
             self._clipped[key] = hit
         return hit
 
-    @property
+    @cached_property
     def _n_vertices(self) -> int:
-        if self._vertex_count is None:
-            self._vertex_count = int(shapely.get_num_coordinates(self.free))
-        return self._vertex_count
+        return int(shapely.get_num_coordinates(self.free))
 
     def tangent_at_nodes(self, idx: NDArray[np.int64], other: FloatArray) -> BoolArray:
         """Whether the line node[idx] -- other is tangent to the boundary at node[idx]."""
