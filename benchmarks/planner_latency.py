@@ -2,9 +2,17 @@
 
 A 20 m x 14 m hall with a few walls; N people (the paper's random movers, disc radius
 0.25 m) walk at random; the robot crosses it. Every planner runs the same episodes (same
-seeds); the table gives the median and 99th percentile of the wall time of ``plan()`` per
-step, and each planner's median as a ratio to ``shortest-path`` in the same run. Pinned to
-one thread (BLAS) so that it measures one core.
+seeds); the table gives the median and 99th percentile of the time of ``plan()`` per step,
+and each planner's median as a ratio to ``shortest-path`` in the same run. Pinned to one
+thread (BLAS) so that it measures one core.
+
+The first figures are the CPU time of the planning thread (``time.thread_time``): what
+planning costs one core. The bracketed ones are the wall time, which also holds whatever
+else the machine did meanwhile: on a shared virtual machine the host may take the core for
+tens of ms ("steal", the ``st`` column of ``vmstat``), which lands on a few steps and moves
+the wall-time p99 far more than the median. The objects of the imported modules are
+frozen out of the garbage collector first (``--no-freeze`` leaves them in: a full
+collection then costs about 40 ms on the step it falls on).
 
 Run:  python benchmarks/planner_latency.py [--objects 0,5,10,20,50] [--episodes 3]
 """
@@ -17,6 +25,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import gc  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -71,32 +80,55 @@ def main() -> None:
     ap.add_argument("--objects", default="0,5,10,20,50")
     ap.add_argument("--planners", default="shortest-path,paper,safezone")
     ap.add_argument("--episodes", type=int, default=3)
+    ap.add_argument(
+        "--no-freeze",
+        action="store_true",
+        help="leave the objects of the imported modules to the garbage collector",
+    )
     args = ap.parse_args()
+    if not args.no_freeze:
+        # A full collection walks every object of the process, some 77,000 from the
+        # imported modules alone (about 40 ms here), and lands on whatever step triggers
+        # it. Objects that live as long as the process belong in the permanent generation
+        # (gc.freeze, as CPython's documentation advises), so the collector walks only
+        # what the episodes allocate; a planner's own control loop in Python should do
+        # the same after its imports.
+        gc.collect()
+        gc.freeze()
     planners = args.planners.split(",")
+    print("CPU time of plan() per step, median / p99 ms [wall time median / p99 ms]")
     print(
         f"{'objects':>7} "
-        + " ".join(f"{p + ' med/p99 ms':>24}" for p in planners)
-        + "   ratio to shortest-path (median)"
+        + " ".join(f"{p:>30}" for p in planners)
+        + "   ratio to shortest-path (CPU median)"
     )
     for n in (int(x) for x in args.objects.split(",")):
-        ms: dict[str, list[float]] = {p: [] for p in planners}
+        cpu: dict[str, list[float]] = {p: [] for p in planners}
+        wall: dict[str, list[float]] = {p: [] for p in planners}
         for e in range(args.episodes):
             sc = hall(n, e)
             for p in planners:
                 ep = run_episode(sc, make_planner(p), seed=e)
-                ms[p].extend(ep.plan_ms.tolist())
-        med = {p: float(np.median(ms[p])) for p in planners}
-        p99 = {p: float(np.percentile(ms[p], 99)) for p in planners}
-        base = med.get("shortest-path")
+                cpu[p].extend(ep.plan_cpu_ms.tolist())
+                wall[p].extend(ep.plan_ms.tolist())
+
+        base = float(np.median(cpu["shortest-path"])) if "shortest-path" in cpu else None
         ratios = "  ".join(
-            f"{p}: {med[p] / base:.1f}x" for p in planners if base and p != "shortest-path"
+            f"{p}: {float(np.median(cpu[p])) / base:.1f}x"
+            for p in planners
+            if base and p != "shortest-path"
         )
-        print(
-            f"{n:7d} "
-            + " ".join(f"{med[p]:11.2f} / {p99[p]:8.2f}" for p in planners)
-            + f"   {ratios}",
-            flush=True,
-        )
+        cells = " ".join(f"{_cell(cpu[p], wall[p]):>30}" for p in planners)
+        print(f"{n:7d} {cells}   {ratios}", flush=True)
+
+
+def _cell(cpu: list[float], wall: list[float]) -> str:
+    """``cpu median / p99 [wall median / p99]``, ms."""
+    c, w = np.asarray(cpu), np.asarray(wall)
+    return (
+        f"{np.median(c):6.2f} / {np.percentile(c, 99):6.2f} "
+        f"[{np.median(w):6.2f} / {np.percentile(w, 99):6.2f}]"
+    )
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ def test_obstacle_velocity_from_history_and_from_ids():
     nav.step((0, 0), (0, 0), [Obstacle((2.0, 2.0), radius=0.3, id=3)])
     d = nav.step((0, 0), (0, 0), [Obstacle((2.0, 1.75), radius=0.3, id=3)])
     assert d.info["plan_ms"] > 0 and np.all(np.isfinite(d.velocity))
+    assert 0 < d.info["plan_cpu_ms"]
 
 
 @pytest.mark.parametrize(

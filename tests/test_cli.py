@@ -28,6 +28,8 @@ def test_run_default_writes_all_four_files(tmp_path, capsys):
         "min_clearance_m",
         "plan_ms_median",
         "plan_ms_p99",
+        "plan_cpu_ms_median",
+        "plan_cpu_ms_p99",
     ):
         assert key in s
     assert s["scenario"] == "default" and s["seed"] == 3

@@ -375,11 +375,17 @@ class Navigator:
             objects=tuple(self._estimator.objects(self._t)),
             static_map=smap,
         )
-        t0 = time.perf_counter()
-        dec = self._planner.plan(obs)
-        dec.info["plan_ms"] = (time.perf_counter() - t0) * 1e3
+        dec = self._timed_plan(obs)
         dec.info["tracks"] = len(obs.objects)
         self._t += self.dt
+        return dec
+
+    def _timed_plan(self, obs: Observation) -> Decision:
+        """The planner's decision, with its wall and CPU time in ``info`` (ms)."""
+        t0, c0 = time.perf_counter(), time.thread_time()
+        dec = self._planner.plan(obs)
+        dec.info["plan_ms"] = (time.perf_counter() - t0) * 1e3
+        dec.info["plan_cpu_ms"] = (time.thread_time() - c0) * 1e3
         return dec
 
     def step(
@@ -388,7 +394,8 @@ class Navigator:
         """One decision: the velocity command for the next ``dt``, with diagnostics.
 
         ``decision.velocity`` (m/s), ``decision.mode``, ``decision.target`` (Q, m),
-        ``decision.zones`` (shapely geometries) and ``decision.info["plan_ms"]``.
+        ``decision.zones`` (shapely geometries) and ``decision.info["plan_ms"]`` (wall
+        time, ms) and ``["plan_cpu_ms"]`` (CPU time of the calling thread, ms).
         """
         if self._map is None:
             raise SafezoneError("call reset(goal, ...) before step()")
@@ -401,8 +408,6 @@ class Navigator:
                     ob = dataclasses.replace(ob, history=np.array(h))
             obs_list.append(ob)
         obs = make_observation(position, velocity, obs_list, self._map, self.dt, self._t)
-        t0 = time.perf_counter()
-        dec = self._planner.plan(obs)
-        dec.info["plan_ms"] = (time.perf_counter() - t0) * 1e3
+        dec = self._timed_plan(obs)
         self._t += self.dt
         return dec

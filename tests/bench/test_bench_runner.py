@@ -28,13 +28,37 @@ def test_tasks_share_episodes_across_planners_and_rows_are_complete(tmp_path):
         assert len(rows) == 4
         for r in rows:
             assert r["suite"] == "runaway" and r["seed"] == 5 and r["perception"] == "perfect"
-            assert r["steps"] == len(r["plan_ms"]) and r["n_objects"] >= 2
+            assert r["steps"] == len(r["plan_ms"]) == len(r["plan_cpu_ms"])
+            assert r["n_objects"] >= 2
         by_ep = {}
         for r in rows:
             by_ep.setdefault(r["episode"], set()).add(r["scenario"])
         assert all(len(s) == 1 for s in by_ep.values())  # same scenario for both planners
         again = run_benchmark(tasks, store)
         assert again == (0, 4)
+
+
+def test_a_store_from_before_the_cpu_times_is_resumed_not_refused(tmp_path):
+    db = tmp_path / "old.sqlite"
+    tasks = make_tasks("runaway", ["shortest-path"], 2, seed=5)
+    old = run_task(tasks[0])
+    new_cols = ("plan_cpu_ms_median", "plan_cpu_ms_p99", "plan_cpu_ms")
+    with ResultStore(db) as store:
+        store.add(old)
+    # Make it the earlier version's file: the same table without the CPU-time columns.
+    conn = sqlite3.connect(db)
+    for c in new_cols:
+        conn.execute(f"ALTER TABLE episodes DROP COLUMN {c}")
+    conn.commit()
+    conn.close()
+    with ResultStore(db) as store:
+        ran, skipped = run_benchmark(tasks, store)
+        assert (ran, skipped) == (1, 1)
+        rows = {r["episode"]: r for r in store.rows()}
+    assert rows[0]["plan_cpu_ms"] == [] and rows[0]["plan_cpu_ms_p99"] is None
+    assert len(rows[1]["plan_cpu_ms"]) == rows[1]["steps"]
+    stats = aggregate(list(rows.values()))
+    assert stats[0]["plan_cpu_ms_p99"] is not None and stats[0]["plan_ms_p99"] is not None
 
 
 def test_a_task_is_reproducible():

@@ -1,3 +1,5 @@
+import time
+
 import numpy as np
 
 from safezone.control import make_planner
@@ -39,6 +41,20 @@ def test_episode_records_every_step(default_scenario):
     assert len(ep.modes) == len(ep.plan_ms) == ep.steps
     d = ep.to_dict()
     assert len(d["steps"]) == ep.steps + 1 and "plan_ms" in d["steps"][0]
+
+
+def test_cpu_time_leaves_out_what_the_planner_waited_for(default_scenario):
+    class Sleepy(type(make_planner("shortest-path"))):  # type: ignore[misc]
+        def plan(self, obs):
+            time.sleep(0.004)
+            return super().plan(obs)
+
+    ep = run_episode(default_scenario, Sleepy(), seed=0)
+    assert len(ep.plan_cpu_ms) == len(ep.plan_ms) == ep.steps
+    assert (ep.plan_ms >= 4.0).all()
+    # The sleep is wall time but no CPU time; the planning itself is both.
+    assert (ep.plan_cpu_ms <= ep.plan_ms - 3.0).all() and (ep.plan_cpu_ms > 0).all()
+    assert "plan_cpu_ms" in ep.to_dict()["steps"][0]
 
 
 def test_robot_limits_are_enforced(default_scenario):

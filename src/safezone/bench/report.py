@@ -29,12 +29,20 @@ TABLE: tuple[tuple[str, str, str], ...] = (
     ("discomfort_s", "discomfort (s)", "{:.2f}"),
     ("plan_ms_median", "plan median (ms)", "{:.2f}"),
     ("plan_ms_p99", "plan p99 (ms)", "{:.1f}"),
+    ("plan_cpu_ms_p99", "plan CPU p99 (ms)", "{:.1f}"),
 )
 
 
 def _mean(values: list[float | None]) -> float | None:
     xs = [float(v) for v in values if v is not None and np.isfinite(v)]
     return float(np.mean(xs)) if xs else None
+
+
+def _pooled(rows: Sequence[dict[str, Any]], series: str) -> np.ndarray:
+    """Every step's value of a per-step series (ms) over ``rows``; rows without it (a
+    store from an earlier version has no CPU times) add nothing."""
+    parts = [np.asarray(r.get(series) or [], float) for r in rows]
+    return np.concatenate(parts) if parts else np.zeros(0)
 
 
 def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -55,7 +63,8 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         k = sum(r["success"] for r in rs)
         ok = [r for r in rs if r["success"]]
         lo, hi = success_interval(k, n)
-        ms = np.concatenate([np.asarray(r["plan_ms"], float) for r in rs]) if rs else np.zeros(0)
+        ms = _pooled(rs, "plan_ms")
+        cpu = _pooled(rs, "plan_cpu_ms")
         out.append(
             {
                 "suite": suite,
@@ -73,6 +82,8 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                 "discomfort_s": _mean([r["discomfort_s"] for r in rs]),
                 "plan_ms_median": float(np.median(ms)) if len(ms) else None,
                 "plan_ms_p99": float(np.percentile(ms, 99)) if len(ms) else None,
+                "plan_cpu_ms_median": float(np.median(cpu)) if len(cpu) else None,
+                "plan_cpu_ms_p99": float(np.percentile(cpu, 99)) if len(cpu) else None,
             }
         )
     return out

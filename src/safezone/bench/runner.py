@@ -92,6 +92,7 @@ def run_task(task: Task) -> dict[str, Any]:
         "planner_config": config,
         "n_objects": len(scenario.world.objects),
         "plan_ms": [round(float(x), 4) for x in episode.plan_ms],
+        "plan_cpu_ms": [round(float(x), 4) for x in episode.plan_cpu_ms],
         "wall_s": time.perf_counter() - t0,
     }
     row["key"] = row_key(task.suite, task.seed, task.index, task.planner, config, task.perception)

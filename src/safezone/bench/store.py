@@ -40,6 +40,9 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("n_objects", "INTEGER"),
     ("plan_ms", "TEXT"),
     ("wall_s", "REAL"),
+    ("plan_cpu_ms_median", "REAL"),
+    ("plan_cpu_ms_p99", "REAL"),
+    ("plan_cpu_ms", "TEXT"),
 )
 
 
@@ -71,6 +74,12 @@ class ResultStore:
             self._conn.execute(
                 f"CREATE TABLE IF NOT EXISTS episodes (key TEXT PRIMARY KEY, {cols})"
             )
+            # A store written by an earlier version lacks the newer columns: add them
+            # (empty in its old rows), so that it is resumed rather than refused.
+            have = {r[1] for r in self._conn.execute("PRAGMA table_info(episodes)")}
+            for n, t in COLUMNS:
+                if n not in have:
+                    self._conn.execute(f"ALTER TABLE episodes ADD COLUMN {n} {t.split()[0]}")
 
     def close(self) -> None:
         """Close the database."""
@@ -120,7 +129,8 @@ class ResultStore:
         for values in cur:
             r = dict(zip(cols, values, strict=True))
             r["planner_config"] = json.loads(r["planner_config"])
-            r["plan_ms"] = json.loads(r["plan_ms"]) if r["plan_ms"] else []
+            for series in ("plan_ms", "plan_cpu_ms"):
+                r[series] = json.loads(r[series]) if r[series] else []
             for b in ("success", "collision", "timeout"):
                 r[b] = bool(r[b])
             out.append(r)

@@ -157,6 +157,12 @@ def lazy_argmin(
     ``stop()`` is asked before each round; when it says so, :class:`BudgetExceeded` is
     raised (the planner's time budget is spent).
 
+    Each round evaluates the exact cost of its points and tests the admissibility of those
+    that would improve on the best so far; until a point is admissible, every point of a
+    round with a finite cost would be tested, so it tests first and evaluates only the
+    admissible ones (the same answer; when no point is admissible at all, as before an
+    evasion, no exact cost is computed).
+
     Returns
     -------
     (index, value)
@@ -173,6 +179,16 @@ def lazy_argmin(
             break
         if stop is not None and stop():
             raise BudgetExceeded
+        if best_v == np.inf:
+            ok_idx = idx[admissible(points[idx])]
+            if len(ok_idx) == 0:
+                continue
+            val = exact(points[ok_idx])
+            fin = np.flatnonzero(np.isfinite(val))
+            if len(fin):
+                j = fin[np.argmin(val[fin])]
+                best_i, best_v = int(ok_idx[j]), float(val[j])
+            continue
         val = exact(points[idx])
         live = np.flatnonzero(np.isfinite(val) & (val < best_v))
         if len(live) == 0:

@@ -219,58 +219,49 @@ class SafeZonePlanner(ZonePlannerBase):
             pos[:, k] = pos[:, k - 1] + v * self.dt
         return pos
 
+    def _walls_met(self, traj: FloatArray) -> BoolArray:
+        """Whether each step ``k`` (1..H) of each trajectory meets a wall, ``(m, H)``: one
+        exact test of all the steps at once."""
+        assert self._geo is not None
+        m, h = len(traj), self.horizon
+        a = traj[:, :h].reshape(-1, 2)
+        b = traj[:, 1 : h + 1].reshape(-1, 2)
+        return _blocked_by_walls(self._geo.graph, a, b).reshape(m, h)
+
     def _first_violation(
-        self, traj: FloatArray, zs: ZoneSet, segments: bool, clear_only: bool = False
+        self,
+        traj: FloatArray,
+        zs: ZoneSet,
+        segments: bool,
+        clear_only: bool = False,
+        walls: BoolArray | None = None,
     ) -> NDArray[np.int64]:
         """First step ``k`` (1..H) at which each trajectory meets ``SZ_{t+k}``; H + 1 if none;
         0 if it ever meets a wall (walls are hard constraints, zones are risks).
 
+        ``segments``: whether the whole step must avoid the zone, or only its end.
         ``clear_only``: only whether a trajectory is wholly clear (> H) matters: walls are
-        tested only for the trajectories that avoid every zone, all their steps at once
-        (cheaper, same verdict), and any other gets 1 (0 if it meets a wall).
+        tested only for the trajectories that avoid every zone (cheaper, same verdict), and
+        any other gets 1. ``walls``: :meth:`_walls_met` of ``traj``, if already known.
         """
-        assert self._geo is not None
-        graph = self._geo.graph
         m = len(traj)
-        if clear_only and segments:
-            clear = np.ones(m, dtype=bool)
-            for k in range(1, self.horizon + 1):
-                idx = np.flatnonzero(clear)
-                if len(idx) == 0:
-                    break
-                clear[idx[zs.meets_segments(traj[idx, k - 1], traj[idx, k], k)]] = False
-            first = np.ones(m, dtype=np.int64)
-            idx = np.flatnonzero(clear)
-            if len(idx):
-                h = self.horizon
-                a = traj[idx, :h].reshape(-1, 2)
-                b = traj[idx, 1 : h + 1].reshape(-1, 2)
-                walled = _blocked_by_walls(graph, a, b).reshape(len(idx), h).any(axis=1)
-                first[idx] = np.where(walled, 0, h + 1)
-            return first
         first = np.full(m, self.horizon + 1)
-        walled = np.zeros(m, dtype=bool)
         for k in range(1, self.horizon + 1):
-            open_ = first > self.horizon
-            if not open_.any():
+            idx = np.flatnonzero(first > self.horizon)
+            if len(idx) == 0:
                 break
-            a, b = traj[open_, k - 1], traj[open_, k]
-            zone = zs.meets_segments(a, b, k) if segments else zs.contains_points(b, k)
-            wall = np.zeros(len(a), dtype=bool)
-            test = ~zone if clear_only else np.ones(len(a), dtype=bool)
-            wall[test] = _blocked_by_walls(graph, a[test], b[test])
-            hit = wall | zone
-            idx = np.flatnonzero(open_)
+            a, b = traj[idx, k - 1], traj[idx, k]
+            hit = zs.meets_segments(a, b, k) if segments else zs.contains_points(b, k)
             first[idx[hit]] = k
-            walled[idx[wall]] = True
-        if not segments:
-            # A trajectory that meets a zone first is not checked for walls afterwards.
-            rest = (first <= self.horizon) & ~walled
-            for k in range(1, self.horizon + 1):
-                sel = rest & (first < k)
-                if sel.any():
-                    walled[sel] |= _blocked_by_walls(graph, traj[sel, k - 1], traj[sel, k])
-        first[walled] = 0
+        if clear_only:
+            first[first <= self.horizon] = 1
+            idx = np.flatnonzero(first > self.horizon)
+            if len(idx):
+                met = walls[idx] if walls is not None else self._walls_met(traj[idx])
+                first[idx[met.any(axis=1)]] = 0
+            return first
+        met = walls if walls is not None else self._walls_met(traj)
+        first[met.any(axis=1)] = 0
         return first
 
     def _plan(self, obs: Observation) -> Decision:
@@ -347,10 +338,13 @@ class SafeZonePlanner(ZonePlannerBase):
         dec.info["predicted"] = predicted
         return dec
 
-    def _first_contact_nominal(self, traj: FloatArray, obs: Observation) -> NDArray[np.int64]:
+    def _first_contact_nominal(
+        self, traj: FloatArray, obs: Observation, walls: BoolArray
+    ) -> NDArray[np.int64]:
         """First step (1..H) at which each trajectory touches an object that keeps its
-        observed velocity (H + 1 if never; 0 if it meets a wall): exact in time, from the
-        robot's motion relative to each object, as the simulator tests collisions."""
+        observed velocity (H + 1 if never; 0 if it meets a wall, ``walls`` being its
+        :meth:`_walls_met`): exact in time, from the robot's motion relative to each
+        object, as the simulator tests collisions."""
         first = np.full(len(traj), self.horizon + 1)
         if obs.objects:
             shapes = np.array(
@@ -379,14 +373,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 hit = np.zeros(len(open_), dtype=bool)
                 hit[near[0][met]] = True
                 first[open_[hit]] = k
-        walls = self._first_violation(
-            traj,
-            ZoneSet(
-                [np.empty(0, dtype=object)] * self.horizon, [np.zeros(0, np.int64)] * self.horizon
-            ),
-            True,
-        )
-        first[walls == 0] = 0
+        first[walls.any(axis=1)] = 0
         return first
 
     def _evade(self, obs, act, v0, q, s, zs, dist, zones_out):  # type: ignore[no-untyped-def]
@@ -404,8 +391,9 @@ class SafeZonePlanner(ZonePlannerBase):
         q_all = np.vstack([q[keep], act[None]])
         s_all = np.append(s[keep], 0.0)
         traj = self.trajectories(act, v0, q_all, s_all)
-        first_nominal = self._first_contact_nominal(traj, obs)
-        first = self._first_violation(traj, zs, segments=False)
+        walls = self._walls_met(traj)
+        first_nominal = self._first_contact_nominal(traj, obs, walls)
+        first = self._first_violation(traj, zs, segments=False, walls=walls)
         # Ties (e.g. the robot starts inside a zone, so every motion is "inside at step 1"):
         # the fewest horizon steps spent inside the zones, i.e. leave them soonest; then the
         # shortest way on (computed only for the best-ranked group).

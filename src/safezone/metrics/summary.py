@@ -30,6 +30,8 @@ SUMMARY_FIELDS = (
     "discomfort_s",
     "plan_ms_median",
     "plan_ms_p99",
+    "plan_cpu_ms_median",
+    "plan_cpu_ms_p99",
 )
 
 
@@ -100,7 +102,7 @@ def summarize(ep: Episode) -> dict[str, Any]:
     if success and sp is not None:
         val = cost_j(pos, ep.end_time, sc.dt, sc.robot.v_max, sp, sc.goal_tolerance)
         j = None if not np.isfinite(val) else val
-    ms = ep.plan_ms
+    ms, cpu = ep.plan_ms, ep.plan_cpu_ms
     dists = distances(ep)
     return {
         "scenario": sc.name,
@@ -120,5 +122,7 @@ def summarize(ep: Episode) -> dict[str, Any]:
         "discomfort_s": discomfort_time(ep, dists[1]),
         "plan_ms_median": float(np.median(ms)) if len(ms) else 0.0,
         "plan_ms_p99": float(np.percentile(ms, 99)) if len(ms) else 0.0,
+        "plan_cpu_ms_median": float(np.median(cpu)) if len(cpu) else 0.0,
+        "plan_cpu_ms_p99": float(np.percentile(cpu, 99)) if len(cpu) else 0.0,
         "planner_config": ep.planner_config,
     }

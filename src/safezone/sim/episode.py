@@ -29,6 +29,11 @@ class Episode:
     Arrays are indexed by step boundary ``k = 0..T`` (positions) or by step ``k = 0..T-1``
     (decisions). Positions are m, velocities m/s, times s, planning times ms.
 
+    ``plan_ms`` is the wall time of each ``plan()`` call; ``plan_cpu_ms`` the CPU time of
+    the calling thread over the same call, which leaves out whatever the machine did
+    meanwhile (other processes, or a virtual machine's host taking the core: "steal"),
+    so it is the one to compare across runs on a shared machine.
+
     Attributes
     ----------
     end_time
@@ -59,6 +64,7 @@ class Episode:
     outcome: Outcome
     end_time: float
     collided_with: str | None = None
+    plan_cpu_ms: FloatArray = field(default_factory=lambda: np.zeros(0))
     infos: list[dict[str, Any]] = field(default_factory=list)
     decisions: list[Any] = field(default_factory=list, repr=False)
     perception_log: list[Any] = field(default_factory=list, repr=False)
@@ -124,6 +130,11 @@ class Episode:
                             if np.isnan(self.targets[k]).any()
                             else self.targets[k].tolist(),
                             "plan_ms": float(self.plan_ms[k]),
+                            **(
+                                {"plan_cpu_ms": float(self.plan_cpu_ms[k])}
+                                if k < len(self.plan_cpu_ms)
+                                else {}
+                            ),
                             "info": self.infos[k] if k < len(self.infos) else {},
                         }
                         if k < self.steps

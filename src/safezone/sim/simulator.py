@@ -102,6 +102,7 @@ class Simulator:
         rvel = [v.copy()]
         opos = [_positions(states)]
         cmds, targets, modes, plan_ms, infos, decisions = [], [], [], [], [], []
+        plan_cpu_ms: list[float] = []
         outcome = Outcome.TIMEOUT
         end_time = sc.max_steps * dt
         hit: str | None = None
@@ -115,9 +116,10 @@ class Simulator:
             t = k * dt
             t0 = time.perf_counter()
             obs = sensor.observe(t, RobotState(position=p.copy(), velocity=v.copy()), states, dt)
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.thread_time()
             dec = self.planner.plan(obs)
             ms = (time.perf_counter() - t1) * 1e3
+            cpu_ms = (time.thread_time() - c1) * 1e3
             cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
             if not np.all(np.isfinite(cmd)):
                 cmd = np.zeros(2)
@@ -140,6 +142,7 @@ class Simulator:
             )
             modes.append(str(dec.mode))
             plan_ms.append(ms)
+            plan_cpu_ms.append(cpu_ms)
             info = dict(dec.info)
             if self.perception == "lidar":
                 info["perception_ms"] = round((t1 - t0) * 1e3, 3)
@@ -176,6 +179,7 @@ class Simulator:
             targets=np.array(targets).reshape(-1, 2),
             modes=modes,
             plan_ms=np.array(plan_ms),
+            plan_cpu_ms=np.array(plan_cpu_ms),
             outcome=outcome,
             end_time=float(end_time),
             collided_with=hit,

@@ -1,0 +1,66 @@
+"""The lazy search of the zone planners: the exact argmin, found with little work."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from safezone.control.candidates import lazy_argmin
+
+
+def _brute_force(cost: np.ndarray, ok: np.ndarray) -> tuple[int, float]:
+    live = np.flatnonzero(ok & np.isfinite(cost))
+    if len(live) == 0:
+        return -1, np.inf
+    j = live[np.argmin(cost[live])]
+    return int(j), float(cost[j])
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    n=st.integers(1, 300),
+    seed=st.integers(0, 2**32 - 1),
+    p_ok=st.floats(0.0, 1.0),
+    p_inf=st.floats(0.0, 0.3),
+)
+def test_lazy_argmin_is_the_admissible_argmin(n, seed, p_ok, p_inf):
+    rng = np.random.default_rng(seed)
+    # Few distinct values, so that ties are common (any of the tied points may win).
+    cost = rng.integers(0, 20, n).astype(float)
+    cost[rng.random(n) < p_inf] = np.inf
+    ok = rng.random(n) < p_ok
+    bound = np.where(np.isfinite(cost), cost, 20.0) - rng.uniform(0, 5, n)
+    i, v = lazy_argmin(np.arange(n), bound, lambda idx: cost[idx], lambda idx: ok[idx])
+    j, best = _brute_force(cost, ok)
+    assert v == best
+    assert (i == -1) == (j == -1)
+    if i >= 0:
+        assert ok[i] and cost[i] == best
+
+
+def test_nothing_admissible_costs_no_exact_evaluation():
+    n = 500
+    evaluated: list[int] = []
+
+    def exact(idx: np.ndarray) -> np.ndarray:
+        evaluated.extend(idx.tolist())
+        return np.ones(len(idx))
+
+    i, v = lazy_argmin(np.arange(n), np.zeros(n), exact, lambda idx: np.zeros(len(idx), dtype=bool))
+    assert (i, v) == (-1, np.inf)
+    assert evaluated == []
+
+
+def test_points_that_cannot_beat_the_best_are_never_evaluated():
+    n = 1000
+    bound = np.arange(n, dtype=float)  # exact here: cost == bound
+    evaluated: list[int] = []
+
+    def exact(idx: np.ndarray) -> np.ndarray:
+        evaluated.extend(idx.tolist())
+        return bound[idx]
+
+    i, v = lazy_argmin(np.arange(n), bound, exact, lambda idx: idx >= 30)
+    assert (i, v) == (30, 30.0)
+    assert max(evaluated) < 100  # two rounds (24 + 48), not the 1000 points
