@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 
+from safezone.errors import ParameterError
 from safezone.sensing.lidar import Lidar, geometry_edges
 from safezone.tracking.estimator import EstimatorParams, LidarEstimator, surface_links
+from safezone.tracking.tracker import TrackerParams
 
 LIDAR = Lidar(beams=720, max_range=10.0)
 
@@ -106,3 +109,29 @@ def test_a_closed_door_is_not_eaten_into_the_map_from_the_walls_end() -> None:
     ys = est.grid.origin[1] + (np.arange(occ.shape[0]) + 0.5) * est.grid.cell
     in_door = (np.abs(xs - 8.0) < 0.15)[None, :] & ((ys > 4.15) & (ys < 5.85))[:, None]
     assert not (occ & in_door).any()
+
+
+@pytest.mark.parametrize(
+    ("make", "field", "value"),
+    [
+        (EstimatorParams, "cell", 0.0),
+        (EstimatorParams, "recent_scans", 0),
+        (EstimatorParams, "history", 1.5),
+        (EstimatorParams, "publish_period", -1.0),
+        (EstimatorParams, "breakpoint_incidence", 2.0),
+        (TrackerParams, "eps", float("nan")),
+        (TrackerParams, "coast", 2.0),  # longer than max_age
+        (TrackerParams, "velocity_window", 2),
+        (TrackerParams, "straight_fraction", 1.5),
+        (TrackerParams, "min_observations", True),
+    ],
+)
+def test_a_bad_parameter_is_refused_by_name_and_value(make, field, value):
+    with pytest.raises(ParameterError) as info:
+        make(**{field: value})
+    msg = str(info.value)
+    assert msg.startswith(f"{make.__name__}.{field} must be") and repr(value) in msg
+
+
+def test_the_default_parameters_are_valid():
+    assert EstimatorParams().tracker == TrackerParams()

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from safezone.errors import check_fields, integer_at_least, non_negative, positive
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.mapping.recent_scans import RecentScans
 from safezone.tracking.tracker import Tracker, TrackerParams
@@ -91,6 +92,22 @@ class EstimatorParams:
     recent_scans: int = 40
     beyond_margin: float = 0.05
     tracker: TrackerParams = field(default_factory=TrackerParams)
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            {
+                "cell": (positive, "> 0 m"),
+                "publish_period": (lambda v: v is None or non_negative(v), "None or >= 0 s"),
+                "confirmed_above": (lambda v: bool(np.isfinite(v)), "a finite log-odds"),
+                "urgent_radius": (non_negative, ">= 0 m"),
+                "history": (integer_at_least(2), "an integer >= 2"),
+                "breakpoint_incidence": (lambda v: 0 < v < np.pi / 2, "in (0, π/2) rad"),
+                "recent_scans": (integer_at_least(1), "an integer >= 1"),
+                "beyond_margin": (non_negative, ">= 0 m"),
+                "tracker": (lambda v: isinstance(v, TrackerParams), "a TrackerParams"),
+            },
+        )
 
 
 @dataclass

@@ -47,6 +47,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from safezone.errors import check_fields, integer_at_least, non_negative, positive
 from safezone.types import ObjectKind, TrackedObject
 
 FloatArray = NDArray[np.float64]
@@ -142,6 +143,29 @@ class TrackerParams:
     prior_speed: float = 1.5
     velocity_tolerance: float = 0.02
     pause_speed: float = 0.15
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            {
+                "eps": (positive, "> 0 m"),
+                "gate": (positive, "> 0 m"),
+                "max_age": (positive, "> 0 s"),
+                "coast": (lambda v: 0 <= v <= self.max_age, "in [0, max_age] s"),
+                "velocity_window": (integer_at_least(3), "an integer >= 3"),
+                "fit_window": (integer_at_least(4), "an integer >= 4"),
+                "v_static": (non_negative, ">= 0 m/s"),
+                "straight_tau": (positive, "> 0 m"),
+                "straight_fraction": (lambda v: 0 <= v <= 1, "in [0, 1]"),
+                "min_windows": (integer_at_least(1), "an integer >= 1"),
+                "min_observations": (integer_at_least(1), "an integer >= 1"),
+                "shape_margin": (non_negative, ">= 0 m"),
+                "shape_memory": (integer_at_least(1), "an integer >= 1"),
+                "prior_speed": (positive, "> 0 m/s"),
+                "velocity_tolerance": (non_negative, ">= 0 m"),
+                "pause_speed": (non_negative, ">= 0 m/s"),
+            },
+        )
 
 
 @dataclass
