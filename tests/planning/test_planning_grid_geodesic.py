@@ -7,7 +7,7 @@ import shapely
 
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.planning.geodesic import geodesic_map
-from safezone.planning.grid_geodesic import GridGeodesicMap
+from safezone.planning.grid_geodesic import _OFFSETS, GridGeodesicMap
 from safezone.scenario import load_scenario
 from safezone.types import StaticMap
 
@@ -52,3 +52,55 @@ def test_unknown_space_counts_as_free() -> None:
     d = geo.to_goal(sc.goal).distance(sc.start)[0]
     straight = np.linalg.norm(sc.goal - sc.start)
     assert straight - 1e-6 <= d <= 1.027 * straight  # the 16-neighbour metric's bound
+
+
+def _reference_distances(m: GridGeodesicMap, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distance field the obvious way: every move as one undirected COO edge."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    lengths = m._move_lengths()
+    ny, nx = m.free_cells.shape
+    n = ny * nx
+    steps = np.array([dr * nx + dc for dr, dc in _OFFSETS])
+    i, k = np.nonzero(np.isfinite(lengths))
+    near = m._around(goal, 2)
+    if len(near) and m.graph.contains(goal)[0]:
+        near = near[m.graph.visible(goal, m._centre(near))]
+    gw = np.maximum(np.linalg.norm(m._centre(near) - goal, axis=1), 1e-12)
+    mat = coo_matrix(
+        (
+            np.concatenate([lengths[i, k], gw]),
+            (np.concatenate([i, np.full(len(near), n)]), np.concatenate([i + steps[k], near])),
+        ),
+        shape=(n + 1, n + 1),
+    ).tocsr()
+    dist, pred = dijkstra(mat, directed=False, indices=n, return_predecessors=True)
+    return dist[:n].reshape(ny, nx), pred[:n]
+
+
+def test_a_map_built_from_the_previous_one_is_the_map_built_afresh() -> None:
+    sc = load_scenario("movingai/arena")
+    truth = _truth(sc)
+    rng = np.random.default_rng(3)
+    occupied = truth.occupied.copy()
+    occupied[:, occupied.shape[1] // 2 :] = False  # half the map not yet seen
+    radius = 0.31
+    prev = None
+    for step in range(4):
+        snap = GridSnapshot(truth.origin, truth.cell, occupied.copy(), truth.observed)
+        built = GridGeodesicMap.build(snap, sc.world.bounds, radius, prev)
+        fresh = GridGeodesicMap.build(snap, sc.world.bounds, radius)
+        assert (built._previous is not None) == (step > 0)
+        assert np.array_equal(built.free_cells, fresh.free_cells)
+        assert np.array_equal(built._lengths(), fresh._lengths(), equal_nan=True)
+        a, b = built.to_goal(sc.goal), fresh.to_goal(sc.goal)
+        assert np.array_equal(a.cell_dist, b.cell_dist) and np.array_equal(a.pred, b.pred)
+        ref_dist, ref_pred = _reference_distances(fresh, sc.goal)
+        assert np.array_equal(a.cell_dist, ref_dist) and np.array_equal(a.pred, ref_pred)
+        # The robot sees more: a block of the unseen half, a few stray cells, one cell less.
+        r0, c0 = rng.integers(0, occupied.shape[0] - 8), occupied.shape[1] // 2 + 4 * step
+        occupied[r0 : r0 + 8, c0 : c0 + 4] |= truth.occupied[r0 : r0 + 8, c0 : c0 + 4]
+        occupied[tuple(rng.integers(0, occupied.shape, (5, 2)).T)] = True
+        occupied[tuple(np.argwhere(occupied)[rng.integers(0, occupied.sum())])] = False
+        prev = built

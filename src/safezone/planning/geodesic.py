@@ -106,7 +106,16 @@ def geodesic_map(
     shape = np.asarray(robot_shape, dtype=float)
     if static_map.grid is not None:
         radius = float(np.sqrt((shape**2).sum(axis=1)).max()) + margin
-        grid_map = GridGeodesicMap.build(static_map.grid, static_map.bounds, radius)
+        previous = next(
+            (
+                m
+                for m in reversed(_CACHE.values())
+                if isinstance(m, GridGeodesicMap)
+                and m._same_grid(static_map.grid, static_map.bounds, radius)
+            ),
+            None,
+        )
+        grid_map = GridGeodesicMap.build(static_map.grid, static_map.bounds, radius, previous)
         _remember(key, grid_map)
         return grid_map
     pieces = convex_pieces(shapely.union(static_map.obstacles, bound_walls(static_map.bounds)))

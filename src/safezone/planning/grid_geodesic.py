@@ -12,6 +12,10 @@ come from a grid instead (MODEL.md §7 allows distance fields):
   allowed only when every cell it crosses is free) gives the distance of every cell; a
   16-neighbour metric overestimates Euclidean lengths by at most 2.7 %.
 * Arbitrary points interpolate the field bilinearly between the four surrounding cells.
+* A new map of the same grid (the robot saw a few more cells) starts from the previous
+  one: only near the changed cells can a cell's free state or a move change, so only
+  there are they recomputed (the same map as one built afresh, and the Dijkstra is run
+  again on the whole grid).
 * Paths follow the Dijkstra tree and are then pulled tight with the exact visibility test of
   the free region, so they bend only at obstacle corners, as exact geodesics do.
 
@@ -27,7 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse import coo_matrix
+from scipy.ndimage import binary_dilation
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from safezone.geometry.visibility import VisibilityGraph, grid_raster
@@ -79,7 +84,14 @@ class GridGeodesicMap:
     origin: tuple[float, float]
     cell: float
     _goals: dict[tuple[float, float], GridGoalDistances] = field(default_factory=dict)
-    _adjacency: object = None
+    _moves: FloatArray | None = field(default=None, repr=False)
+    #: What it was built from, so that the next map of the same grid can reuse its work.
+    occupied: BoolArray | None = field(default=None, repr=False)
+    bounds: tuple[float, float, float, float] | None = None
+    radius: float | None = None
+    #: Cells whose free state or moves may differ from ``_previous``'s (None: all).
+    _dirty: BoolArray | None = field(default=None, repr=False)
+    _previous: GridGeodesicMap | None = field(default=None, repr=False)
 
     @classmethod
     def build(
@@ -87,28 +99,94 @@ class GridGeodesicMap:
         snapshot: GridSnapshot,
         bounds: tuple[float, float, float, float],
         radius: float,
+        previous: GridGeodesicMap | None = None,
     ) -> GridGeodesicMap:
-        """The map of ``snapshot`` for a robot of circumradius ``radius`` (m)."""
+        """The map of ``snapshot`` for a robot of circumradius ``radius`` (m).
+
+        ``previous``: the map of an earlier snapshot of the same grid, if there is one.
+        The robot sees a few new cells at a time, and only near them can a cell's free
+        state or a move change: the grown walls lie within ``radius`` of the occupied
+        cells, and a move stays within two cells of its start. The rest (the free state
+        of far cells, and their moves with the exact test of the narrow ones, most of the
+        cost) is taken from it; the result is the same as without it.
+        """
         cspace = grown_walls(snapshot, bounds, radius)
         raster = grid_raster(snapshot.occupied, snapshot.origin, snapshot.cell, bounds, radius)
         graph = VisibilityGraph.region(cspace, bounds, raster)
         xs, ys = snapshot.centres()
-        gx, gy = np.meshgrid(xs, ys)
-        free = shapely.intersects_xy(graph.free, gx.ravel(), gy.ravel()).reshape(gx.shape)
+        dirty = None
+        if previous is not None and previous._same_grid(snapshot, bounds, radius):
+            assert previous.occupied is not None
+            # Cells within radius + 2 cells of a changed cell (a square, which holds the disc).
+            k = int(np.ceil(radius / snapshot.cell)) + 2
+            dirty = binary_dilation(
+                previous.occupied != snapshot.occupied, structure=np.ones((2 * k + 1,) * 2, bool)
+            )
+            free = previous.free_cells.copy()
+            rows, cols = np.nonzero(dirty)
+            free[rows, cols] = shapely.intersects_xy(graph.free, xs[cols], ys[rows])
+            if previous._moves is None:  # its moves were never needed: nothing to reuse
+                previous = None
+        else:
+            previous = None
+            gx, gy = np.meshgrid(xs, ys)
+            free = shapely.intersects_xy(graph.free, gx.ravel(), gy.ravel()).reshape(gx.shape)
         return cls(
-            cspace=cspace, graph=graph, free_cells=free, origin=snapshot.origin, cell=snapshot.cell
+            cspace=cspace,
+            graph=graph,
+            free_cells=free,
+            origin=snapshot.origin,
+            cell=snapshot.cell,
+            occupied=snapshot.occupied,
+            bounds=tuple(bounds),  # type: ignore[arg-type]
+            radius=float(radius),
+            _dirty=dirty,
+            _previous=previous,
+        )
+
+    def _same_grid(
+        self, snapshot: GridSnapshot, bounds: tuple[float, float, float, float], radius: float
+    ) -> bool:
+        """Whether ``snapshot`` is of the grid this map was built from, for the same robot."""
+        return (
+            self.occupied is not None
+            and self.occupied.shape == snapshot.occupied.shape
+            and tuple(self.origin) == tuple(snapshot.origin)
+            and self.cell == snapshot.cell
+            and self.bounds == tuple(bounds)
+            and self.radius == float(radius)
         )
 
     # ----------------------------------------------------------------------------- graph
-    def _edges(self) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray]:
-        """Grid edges: a move is allowed when every cell of its bounding box is free, or,
+    def _lengths(self) -> FloatArray:
+        """``(ny·nx, 8)``: the length of the move from each cell by each offset of
+        :data:`_OFFSETS`, m (NaN: not allowed). Taken from the previous map for the cells
+        more than two cells from every dirty one, computed afresh for the others."""
+        if self._moves is None:
+            prev = self._previous
+            if prev is None or self._dirty is None:
+                self._moves = self._move_lengths()
+            else:
+                redo = binary_dilation(self._dirty, structure=np.ones((5, 5), bool))
+                self._moves = self._move_lengths(redo, prev._lengths())
+            # The chain ends here: an older map is not needed again.
+            self._previous = None
+        return self._moves
+
+    def _move_lengths(
+        self, starts: BoolArray | None = None, base: FloatArray | None = None
+    ) -> FloatArray:
+        """Grid moves: a move is allowed when every cell of its bounding box is free, or,
         failing that, when both ends are free and the exact test finds the segment between
-        the two centres free (a corridor narrower than two cells, e.g. a diagonal one)."""
+        the two centres free (a corridor narrower than two cells, e.g. a diagonal one).
+        ``starts``: only the moves from these cells, the others copied from ``base``."""
         free = self.free_cells
         ny, nx = free.shape
-        ii, jj, ww = [], [], []
-        ci, cj = [], []
-        for dr, dc in _OFFSETS:
+        out = np.full((ny * nx, len(_OFFSETS)), np.nan) if base is None else base.copy()
+        if starts is not None:
+            out[starts.reshape(-1)] = np.nan
+        narrow: list[tuple[NDArray[np.int64], NDArray[np.int64], int]] = []
+        for k, (dr, dc) in enumerate(_OFFSETS):
             c0, c1 = min(0, dc), max(0, dc)
             h, w = ny - dr, nx - (c1 - c0)
             box = np.ones((h, w), dtype=bool)
@@ -117,30 +195,35 @@ class GridGeodesicMap:
                     box &= free[r : r + h, c - c0 : c - c0 + w]
             # ``box`` is indexed by the lower-left corner of the move's bounding box.
             ends = free[0:h, -c0 : -c0 + w] & free[dr : dr + h, dc - c0 : dc - c0 + w]
-            for mask, out_i, out_j in ((box, ii, jj), (ends & ~box, ci, cj)):
-                rs, cs = np.nonzero(mask)
-                out_i.append(rs * nx + cs - c0)
-                out_j.append((rs + dr) * nx + cs - c0 + dc)
-            ww.append(np.full(int(box.sum()), self.cell * np.hypot(dr, dc)))
-        i, j, wt = np.concatenate(ii), np.concatenate(jj), np.concatenate(ww)
-        a, b = np.concatenate(ci), np.concatenate(cj)
+            if starts is not None:
+                box &= starts[0:h, -c0 : -c0 + w]
+                ends &= starts[0:h, -c0 : -c0 + w]
+            rs, cs = np.nonzero(box)
+            out[rs * nx + cs - c0, k] = self.cell * np.hypot(dr, dc)
+            rs, cs = np.nonzero(ends & ~box)
+            narrow.append((rs * nx + cs - c0, (rs + dr) * nx + cs - c0 + dc, k))
+        a = np.concatenate([n[0] for n in narrow])
         if len(a):
+            b = np.concatenate([n[1] for n in narrow])
+            kk = np.concatenate([np.full(len(n[0]), n[2]) for n in narrow])
             ok = self.graph.visible(self._centre(a), self._centre(b))
-            a, b = a[ok], b[ok]
-            wb = np.linalg.norm(self._centre(a) - self._centre(b), axis=1)
-            i, j, wt = np.concatenate([i, a]), np.concatenate([j, b]), np.concatenate([wt, wb])
-        return i, j, wt
+            a, b, kk = a[ok], b[ok], kk[ok]
+            out[a, kk] = np.linalg.norm(self._centre(a) - self._centre(b), axis=1)
+        return out
 
     def to_goal(self, goal: ArrayLike) -> GridGoalDistances:
-        """Distances to ``goal`` (cached per goal), m."""
+        """Distances to ``goal`` (cached per goal), m.
+
+        One Dijkstra (scipy.sparse.csgraph) over the grid's moves, both ways, from the goal.
+        The symmetric matrix is assembled row by row from the move lengths (each row's
+        neighbours in increasing order, as the canonical CSR of those edges has them), so
+        no sort of the millions of edges of a large grid is needed.
+        """
         g = np.asarray(goal, dtype=float).reshape(2)
         key = (float(g[0]), float(g[1]))
         hit = self._goals.get(key)
         if hit is not None:
             return hit
-        if self._adjacency is None:
-            self._adjacency = self._edges()
-        i, j, w = self._adjacency  # type: ignore[misc]
         ny, nx = self.free_cells.shape
         n = ny * nx
         # The goal is one more node, joined to the free cells around it that it sees; a goal
@@ -149,13 +232,10 @@ class GridGeodesicMap:
         near = self._around(g, 2)
         if len(near) and self.graph.contains(g)[0]:
             near = near[self.graph.visible(g, self._centre(near))]
-        gi = np.full(len(near), n)
+        near = np.sort(near)
         gw = np.maximum(np.linalg.norm(self._centre(near) - g, axis=1), 1e-12)
-        mat = coo_matrix(
-            (np.concatenate([w, gw]), (np.concatenate([i, gi]), np.concatenate([j, near]))),
-            shape=(n + 1, n + 1),
-        ).tocsr()
-        dist, pred = dijkstra(mat, directed=False, indices=n, return_predecessors=True)
+        mat = _symmetric_matrix(self._lengths(), nx, near, gw)
+        dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True)
         hit = GridGoalDistances(self, g, dist[:n].reshape(ny, nx), pred[:n].astype(np.int64))
         self._goals[key] = hit
         while len(self._goals) > 16:
@@ -290,6 +370,43 @@ class GridGoalDistances:
             chain.append(cur)
         pts = np.vstack([x[None], geo._centre(np.array(chain, np.int64)), self.goal[None]])
         return _pull_tight(geo.graph, pts)
+
+
+def _symmetric_matrix(
+    lengths: FloatArray, nx: int, near: NDArray[np.int64], gw: FloatArray
+) -> csr_matrix:
+    """The ``(n + 1)²`` CSR matrix of the moves both ways, and of the goal (node ``n``)
+    joined to the cells ``near`` (sorted) with lengths ``gw``, m, for a Dijkstra from the
+    goal (the edges into the goal, which such a search never uses, are left out).
+
+    Row ``s`` holds the moves that end at ``s`` (from ``s − d``, for the offsets' flat steps
+    ``d`` in decreasing order), then those that start there (``s + d``, increasing): its
+    columns increase, as in the canonical matrix of the same edges.
+    """
+    n = len(lengths)
+    steps = np.array([dr * nx + dc for dr, dc in _OFFSETS], dtype=np.int64)
+    up = np.argsort(steps)
+    m = len(steps)
+    weights = np.empty((n, 2 * m))
+    for col, k in enumerate(up[::-1]):
+        d = int(steps[k])
+        weights[:d, col] = np.nan
+        weights[d:, col] = lengths[: n - d, k]
+    weights[:, m:] = lengths[:, up]
+    mask = np.isfinite(weights)
+    offset = np.concatenate([-steps[up[::-1]], steps[up]]).astype(np.int32)
+    indices = (np.arange(n, dtype=np.int32)[:, None] + offset[None])[mask]
+    indptr = np.zeros(n + 2, dtype=np.int32)
+    np.cumsum(mask.sum(axis=1), out=indptr[1 : n + 1])
+    indptr[n + 1] = indptr[n] + len(near)
+    return csr_matrix(
+        (
+            np.concatenate([weights[mask], gw]),
+            np.concatenate([indices, near.astype(np.int32)]),
+            indptr,
+        ),
+        shape=(n + 1, n + 1),
+    )
 
 
 def _pull_tight(graph: VisibilityGraph, pts: FloatArray, window: int = 64) -> FloatArray:
