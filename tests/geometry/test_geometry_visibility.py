@@ -77,7 +77,8 @@ def test_clipped_visibility_tests_agree_with_the_whole_region():
 @pytest.mark.parametrize("name", ["lak303d"])
 def test_nodes_hidden_from_a_hub_change_no_distance(name, monkeypatch):
     """Dropping the nodes provably hidden from every point near a hub gives the same
-    distances, for clusters of points like a planner's candidates, as ranking them all."""
+    distances, for clusters of points like a planner's candidates (tight ones, and ones
+    spread over 10 m, pruned square by square), as ranking them all."""
     grid, lines = load_builtin(name)
     g = _movingai_graph(name)
     assert g.raster is not None
@@ -86,11 +87,12 @@ def test_nodes_hidden_from_a_hub_change_no_distance(name, monkeypatch):
     for ln in lines[len(lines) // 2 :: max(1, len(lines) // 16)][:8]:
         gd = g.to_goal(np.array(grid.cell_centre(*ln.goal, 0.5)))
         s = np.array(grid.cell_centre(*ln.start, 0.5))
-        pts = s + rng.uniform(-0.3, 0.3, (60, 2))
-        fast = gd.distance(pts)
-        with monkeypatch.context() as m:
-            m.setattr(type(gd), "_not_blocked_near", lambda self, x, finite: finite)
-            slow = gd.distance(pts)
-        assert np.array_equal(fast, slow)
+        for spread in (0.3, 5.0):
+            pts = s + rng.uniform(-spread, spread, (60, 2))
+            fast = gd.distance(pts)
+            with monkeypatch.context() as m:
+                m.setattr(type(gd), "_not_blocked_near", lambda self, x, finite, sq=None: finite)
+                slow = gd.distance(pts)
+            assert np.array_equal(fast, slow)
         pruned += sum(int(h.sum()) for h in gd._hidden.values())
     assert pruned > 0  # it dropped some

@@ -52,6 +52,10 @@ _SAMPLES_PER_CHUNK = 4_000_000
 _CLIP_MIN_VERTICES, _CLIP_TILE, _CLIP_CACHE = 2_000, 8.0, 16
 #: Hubs of points queried together, and their radii, are on a grid of this size (m).
 _HUB_GRID = 0.5
+#: Points queried together that spread wider than this (m) are pruned in groups of it.
+_GROUP_SPREAD = 2.0
+#: Hubs whose hidden nodes are kept (see :meth:`GoalDistances._not_blocked_near`).
+_HUB_CACHE = 256
 
 
 def _side(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
@@ -534,15 +538,36 @@ class GoalDistances:
         finite = np.flatnonzero(np.isfinite(self.node_dist))
         if len(rest) == 0 or len(finite) == 0:
             return out
-        finite = self._not_blocked_near(p[rest], finite)
-        if len(finite) == 0:
-            return out
-        chunk = max(1, 2_000_000 // len(finite))
-        for lo in range(0, len(rest), chunk):
-            self._resolve(p, rest[lo : lo + chunk], finite, out)
+        for group, square in self._groups(p[rest]):
+            near = self._not_blocked_near(p[rest[group]], finite, square)
+            if len(near) == 0:
+                continue
+            chunk = max(1, 2_000_000 // len(near))
+            for lo in range(0, len(group), chunk):
+                self._resolve(p, rest[group[lo : lo + chunk]], near, out)
         return out
 
-    def _not_blocked_near(self, x: FloatArray, finite: NDArray[np.int64]) -> NDArray[np.int64]:
+    def _groups(self, x: FloatArray) -> list[tuple[NDArray[np.int64], FloatArray | None]]:
+        """The points as one group, or, when they spread wider than ``_GROUP_SPREAD`` m
+        (the candidates of a planner that looks far), grouped by the squares of that size
+        they fall in, each with its square's lower-left corner: the nodes hidden from each
+        group are dropped for it (:meth:`_not_blocked_near`), and a tight group proves many
+        more of them hidden than one hub for all the points."""
+        every = [(np.arange(len(x)), None)]
+        if self.graph.raster is None or len(x) < 2:
+            return every  # type: ignore[return-value]
+        if (x.max(axis=0) - x.min(axis=0)).max() <= _GROUP_SPREAD:
+            return every  # type: ignore[return-value]
+        cell = np.floor(x / _GROUP_SPREAD)
+        squares, inverse = np.unique(cell, axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        order = np.argsort(inverse, kind="stable")
+        parts = np.split(order, np.flatnonzero(np.diff(inverse[order])) + 1)
+        return [(part, squares[inverse[part[0]]] * _GROUP_SPREAD) for part in parts]
+
+    def _not_blocked_near(
+        self, x: FloatArray, finite: NDArray[np.int64], square: FloatArray | None = None
+    ) -> NDArray[np.int64]:
         """The nodes of ``finite`` not provably hidden from every point of ``x``.
 
         Points queried together (a planner's candidates) are near one another, while most
@@ -552,20 +577,26 @@ class GoalDistances:
         radius rounded up to it, so that the calls of one planning step share them); the
         nodes whose segments from the hub pass deep enough inside a wall are dropped once
         for all of them (exact: see :meth:`_Raster.blocked_near`). The nearer the points
-        to one another, the more nodes go.
+        to one another, the more nodes go. Points of one square of :meth:`_groups`
+        (``square``: its lower-left corner) take its centre as hub and its half-diagonal
+        as radius, so that every query in that square shares them.
         """
         raster = self.graph.raster
         if raster is None or len(x) < 2 or len(finite) < 64:
             return finite
-        hub = np.round(x.mean(axis=0) / _HUB_GRID) * _HUB_GRID
-        radius = np.ceil(np.linalg.norm(x - hub, axis=1).max() / _HUB_GRID) * _HUB_GRID
+        if square is not None:
+            hub = square + 0.5 * _GROUP_SPREAD
+            radius = np.ceil(np.sqrt(0.5) * _GROUP_SPREAD / _HUB_GRID) * _HUB_GRID
+        else:
+            hub = np.round(x.mean(axis=0) / _HUB_GRID) * _HUB_GRID
+            radius = np.ceil(np.linalg.norm(x - hub, axis=1).max() / _HUB_GRID) * _HUB_GRID
         key = (float(hub[0]), float(hub[1]), float(radius))
         hit = self._hidden.get(key)
         if hit is None:
             nodes = np.flatnonzero(np.isfinite(self.node_dist))
             hidden = np.zeros(len(self.graph.nodes), dtype=bool)
             hidden[nodes] = raster.blocked_near(hub, self.graph.nodes[nodes], radius)
-            if len(self._hidden) >= 8:
+            if len(self._hidden) >= _HUB_CACHE:
                 self._hidden.pop(next(iter(self._hidden)))
             self._hidden[key] = hit = hidden
         return finite[~hit[finite]]
