@@ -17,7 +17,6 @@ See ``docs/api.md`` for the whole of it.
 from __future__ import annotations
 
 import dataclasses
-import time
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -27,7 +26,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from safezone.control.base import Planner, make_planner
+from safezone.control.base import Planner, make_planner, timed_plan
 from safezone.errors import GeometryError, SafezoneError
 from safezone.geometry.shapes import disc_vertices, validate_vertices
 from safezone.types import (
@@ -382,10 +381,7 @@ class Navigator:
 
     def _timed_plan(self, obs: Observation) -> Decision:
         """The planner's decision, with its wall and CPU time in ``info`` (ms)."""
-        t0, c0 = time.perf_counter(), time.thread_time()
-        dec = self._planner.plan(obs)
-        dec.info["plan_ms"] = (time.perf_counter() - t0) * 1e3
-        dec.info["plan_cpu_ms"] = (time.thread_time() - c0) * 1e3
+        dec, dec.info["plan_ms"], dec.info["plan_cpu_ms"] = timed_plan(self._planner, obs)
         return dec
 
     def step(

@@ -7,6 +7,7 @@ once per episode, then asked for one :class:`~safezone.types.Decision` per step.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
@@ -108,6 +109,15 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
         raise SafezoneError(f"planner {name!r}: {exc}") from None
     except (ValueError, KeyError) as exc:
         raise SafezoneError(f"planner {name!r}: {exc}") from None
+
+
+def timed_plan(planner: Planner, obs: Observation) -> tuple[Decision, float, float]:
+    """``planner.plan(obs)`` with its wall time and the CPU time of the calling thread
+    (ms): the second leaves out whatever else the machine did meanwhile (other processes,
+    or the host of a virtual machine taking the core)."""
+    t0, c0 = time.perf_counter(), time.thread_time()
+    dec = planner.plan(obs)
+    return dec, (time.perf_counter() - t0) * 1e3, (time.thread_time() - c0) * 1e3
 
 
 def _load_builtin() -> None:

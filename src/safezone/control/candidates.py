@@ -179,21 +179,16 @@ def lazy_argmin(
             break
         if stop is not None and stop():
             raise BudgetExceeded
-        if best_v == np.inf:
-            ok_idx = idx[admissible(points[idx])]
-            if len(ok_idx) == 0:
+        tested = best_v == np.inf
+        if tested:
+            idx = idx[admissible(points[idx])]
+            if len(idx) == 0:
                 continue
-            val = exact(points[ok_idx])
-            fin = np.flatnonzero(np.isfinite(val))
-            if len(fin):
-                j = fin[np.argmin(val[fin])]
-                best_i, best_v = int(ok_idx[j]), float(val[j])
-            continue
         val = exact(points[idx])
         live = np.flatnonzero(np.isfinite(val) & (val < best_v))
         if len(live) == 0:
             continue
-        ok = admissible(points[idx[live]])
+        ok = np.ones(len(live), dtype=bool) if tested else admissible(points[idx[live]])
         if ok.any():
             j = live[ok][np.argmin(val[live[ok]])]
             best_i, best_v = int(idx[j]), float(val[j])

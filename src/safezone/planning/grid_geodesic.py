@@ -89,9 +89,9 @@ class GridGeodesicMap:
     occupied: BoolArray | None = field(default=None, repr=False)
     bounds: tuple[float, float, float, float] | None = None
     radius: float | None = None
-    #: Cells whose free state or moves may differ from ``_previous``'s (None: all).
-    _dirty: BoolArray | None = field(default=None, repr=False)
+    #: The map whose moves are reused, and the cells whose moves are computed afresh.
     _previous: GridGeodesicMap | None = field(default=None, repr=False)
+    _redo: BoolArray | None = field(default=None, repr=False)
 
     @classmethod
     def build(
@@ -114,7 +114,7 @@ class GridGeodesicMap:
         raster = grid_raster(snapshot.occupied, snapshot.origin, snapshot.cell, bounds, radius)
         graph = VisibilityGraph.region(cspace, bounds, raster)
         xs, ys = snapshot.centres()
-        dirty = None
+        redo = None
         if previous is not None and previous._same_grid(snapshot, bounds, radius):
             assert previous.occupied is not None
             # Cells within radius + 2 cells of a changed cell (a square, which holds the disc).
@@ -127,6 +127,8 @@ class GridGeodesicMap:
             free[rows, cols] = shapely.intersects_xy(graph.free, xs[cols], ys[rows])
             if previous._moves is None:  # its moves were never needed: nothing to reuse
                 previous = None
+            else:  # moves reach two cells from their start
+                redo = binary_dilation(dirty, structure=np.ones((5, 5), bool))
         else:
             previous = None
             gx, gy = np.meshgrid(xs, ys)
@@ -140,8 +142,8 @@ class GridGeodesicMap:
             occupied=snapshot.occupied,
             bounds=tuple(bounds),  # type: ignore[arg-type]
             radius=float(radius),
-            _dirty=dirty,
             _previous=previous,
+            _redo=redo,
         )
 
     def _same_grid(
@@ -164,13 +166,12 @@ class GridGeodesicMap:
         more than two cells from every dirty one, computed afresh for the others."""
         if self._moves is None:
             prev = self._previous
-            if prev is None or self._dirty is None:
+            if prev is None or self._redo is None:
                 self._moves = self._move_lengths()
             else:
-                redo = binary_dilation(self._dirty, structure=np.ones((5, 5), bool))
-                self._moves = self._move_lengths(redo, prev._lengths())
+                self._moves = self._move_lengths(self._redo, prev._lengths())
             # The chain ends here: an older map is not needed again.
-            self._previous = None
+            self._previous = self._redo = None
         return self._moves
 
     def _move_lengths(

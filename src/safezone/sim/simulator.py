@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from safezone.control.base import Planner, limit_velocity
+from safezone.control.base import Planner, limit_velocity, timed_plan
 from safezone.geometry.minkowski import convex_pieces
 from safezone.scenario.scenario import Scenario
 from safezone.sensing.lidar import Lidar
@@ -116,10 +116,8 @@ class Simulator:
             t = k * dt
             t0 = time.perf_counter()
             obs = sensor.observe(t, RobotState(position=p.copy(), velocity=v.copy()), states, dt)
-            t1, c1 = time.perf_counter(), time.thread_time()
-            dec = self.planner.plan(obs)
-            ms = (time.perf_counter() - t1) * 1e3
-            cpu_ms = (time.thread_time() - c1) * 1e3
+            t1 = time.perf_counter()
+            dec, ms, cpu_ms = timed_plan(self.planner, obs)
             cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
             if not np.all(np.isfinite(cmd)):
                 cmd = np.zeros(2)
