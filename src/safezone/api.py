@@ -38,6 +38,7 @@ from safezone.types import (
     StaticMap,
     TrackedObject,
 )
+from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
 
 FloatArray = NDArray[np.float64]
 
@@ -90,6 +91,9 @@ class Obstacle:
     kind
         ``"person"`` / ``"nondeterministic"`` (moves at random, the default),
         ``"deterministic"`` (a door, a cart on a track) or ``"static"``.
+    max_speed
+        The most it can move, m/s, if you know it (a cart's limit): the passive-safety
+        shield assumes it. None: the :class:`Navigator`'s ``max_speeds`` for its kind.
     """
 
     position: ArrayLike
@@ -99,6 +103,7 @@ class Obstacle:
     history: ArrayLike | None = None
     id: int | None = None
     kind: str = "person"
+    max_speed: float | None = None
 
     def shape(self, index: int) -> FloatArray:
         """Body-frame vertices (m)."""
@@ -113,6 +118,18 @@ class Obstacle:
             return validate_vertices(self.polygon)
         except GeometryError as exc:
             raise SafezoneError(f"{where}.polygon: {exc}") from None
+
+
+def _speed(value: object, name: str, none_ok: bool = False) -> float | None:
+    if value is None and none_ok:
+        return None
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise SafezoneError(f"{name}: expected a speed in m/s, got {value!r}") from None
+    if not (np.isfinite(v) and v >= 0):
+        raise SafezoneError(f"{name}: must be a finite speed >= 0 m/s, got {value!r}")
+    return v
 
 
 def static_map(
@@ -191,12 +208,20 @@ def make_observation(
     static_map: StaticMap,
     dt: float,
     time: float = 0.0,
+    max_speeds: dict[str, float | None] | None = None,
 ) -> Observation:
     """An :class:`~safezone.types.Observation` from plain data (see :class:`Obstacle`).
 
     An obstacle's history is its own ``history`` if given, else ``[p − v·dt, p]`` from its
-    velocity (at rest without one).
+    velocity (at rest without one). ``max_speeds``: kind → declared maximum speed (m/s)
+    for obstacles without their own ``max_speed`` (default: people 1.6 m/s after ISO
+    13855, static 0, deterministic ones their largest observed speed).
     """
+    table = dict(DEFAULT_MAX_SPEEDS)
+    for k, val in (max_speeds or {}).items():
+        if k not in _KINDS:
+            raise SafezoneError(f"max_speeds: unknown kind {k!r}; valid: {', '.join(_KINDS)}")
+        table[str(_KINDS[k])] = _speed(val, f"max_speeds[{k!r}]", none_ok=True)
     objs = []
     for i, ob in enumerate(obstacles):
         p = _point(ob.position, f"obstacles[{i}].position")
@@ -214,6 +239,11 @@ def make_observation(
         if ob.kind not in _KINDS:
             raise SafezoneError(f"obstacles[{i}].kind: one of {', '.join(_KINDS)}, got {ob.kind!r}")
         speeds = np.linalg.norm(np.diff(hist, axis=0), axis=1) / dt if len(hist) > 1 else [0.0]
+        limit = (
+            _speed(ob.max_speed, f"obstacles[{i}].max_speed")
+            if ob.max_speed is not None
+            else table[str(_KINDS[ob.kind])]
+        )
         objs.append(
             TrackedObject(
                 id=i if ob.id is None else int(ob.id),
@@ -223,6 +253,7 @@ def make_observation(
                 kind=_KINDS[ob.kind],
                 history=hist,
                 max_speed=float(max(np.max(speeds), np.hypot(*v))),
+                speed_limit=limit,
             )
         )
     return Observation(
@@ -257,6 +288,14 @@ class Navigator:
         Past positions kept per obstacle id.
     options
         The planner's keyword arguments (see ``safezone planners`` and docs/planners.md).
+    shield
+        The passive-safety shield between the planner and your robot (see
+        docs/planners.md): None for the planner's default (on for ``safezone``), True or
+        False; ``decision.info["shielded"]`` tells when it overrode the planner.
+    max_speeds
+        Kind (``person``, ``deterministic``, ``static``) → the most such obstacles can
+        move, m/s, for obstacles without their own ``max_speed``: what the shield assumes
+        (default: people 1.6 m/s, the human approach speed of ISO 13855).
     """
 
     planner: str = "safezone"
@@ -267,6 +306,8 @@ class Navigator:
     dt: float = 0.25
     history: int = 8
     options: dict[str, Any] = field(default_factory=dict)
+    shield: bool | None = None
+    max_speeds: dict[str, float | None] | None = None
 
     def __post_init__(self) -> None:
         if self.robot_shape is not None:
@@ -285,7 +326,20 @@ class Navigator:
         if not self.dt > 0:
             raise SafezoneError(f"dt: must be > 0 s, got {self.dt}")
         self.robot = RobotSpec(shape=shape, v_max=float(self.v_max), a_max=float(self.a_max))
-        self._planner: Planner = make_planner(self.planner, **self.options)
+        if self.shield is not None and not isinstance(self.shield, bool):
+            raise SafezoneError(f"shield: expected True, False or None, got {self.shield!r}")
+        opts = dict(self.options)
+        if self.shield is not None:
+            opts["shield"] = self.shield
+        self._planner: Planner = make_planner(self.planner, **opts)
+        make_observation(
+            (0, 0),
+            (0, 0),
+            [],
+            StaticMap(shapely.Polygon(), (0, 0, 1, 1)),
+            1.0,
+            max_speeds=self.max_speeds,
+        )  # checks max_speeds now
         self._map: StaticMap | None = None
 
     def reset(
@@ -403,7 +457,9 @@ class Navigator:
                 if len(h) >= 2:
                     ob = dataclasses.replace(ob, history=np.array(h))
             obs_list.append(ob)
-        obs = make_observation(position, velocity, obs_list, self._map, self.dt, self._t)
+        obs = make_observation(
+            position, velocity, obs_list, self._map, self.dt, self._t, self.max_speeds
+        )
         dec = self._timed_plan(obs)
         self._t += self.dt
         return dec

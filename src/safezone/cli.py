@@ -55,6 +55,18 @@ def _parser() -> argparse.ArgumentParser:
         dest="planner_args",
         help="a planner parameter (repeatable), e.g. --set p=0.99 --set horizon=6",
     )
+    _shield_flags(r)
+    r.add_argument(
+        "--max-speed",
+        action="append",
+        default=[],
+        metavar="CLASS=M/S",
+        dest="max_speeds",
+        help="declared maximum speed of a class of objects (nondeterministic, "
+        "deterministic), overriding the scenario's: what the shield assumes, and above "
+        "which a contact is not the robot's fault (default: people 1.6 m/s after ISO "
+        "13855, deterministic movers their known motion)",
+    )
     r.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     r.add_argument("--out", type=Path, default=Path("safezone-out"), help="output folder")
     r.add_argument(
@@ -130,6 +142,13 @@ def _parser() -> argparse.ArgumentParser:
         help="perception of every episode (default perfect: planning measured apart from "
         "perception); recorded with each row",
     )
+    b.add_argument(
+        "--shield",
+        default="default",
+        choices=["default", "on", "off", "both"],
+        help="the passive-safety shield: each planner's default (on for safezone only), on "
+        "or off for every planner, or both (each planner with and without it)",
+    )
     b.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = sub.add_parser(
@@ -154,6 +173,49 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("dir", type=Path, nargs="?", default=Path("safezone-out"), help="run folder")
     sub.add_parser("planners", help="list the registered planners", description="List planners.")
     return p
+
+
+def _shield_flags(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument(
+        "--shield",
+        dest="shield",
+        action="store_const",
+        const=True,
+        default=None,
+        help="put the passive-safety shield over the planner (default: on for safezone)",
+    )
+    g.add_argument(
+        "--no-shield", dest="shield", action="store_const", const=False, help="no shield"
+    )
+
+
+def _planner_kwargs(args: argparse.Namespace) -> dict[str, object]:
+    kwargs = parse_assignments(args.planner_args)
+    if args.shield is not None:
+        kwargs["shield"] = args.shield
+    return kwargs
+
+
+def parse_max_speeds(items: Sequence[str]) -> dict[str, float]:
+    """``CLASS=M/S`` items → a mapping, with errors that name the item."""
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in ("nondeterministic", "person", "deterministic"):
+            raise SafezoneError(
+                f"--max-speed: expected CLASS=M/S with CLASS nondeterministic (or person) "
+                f"or deterministic, got {item!r}"
+            )
+        try:
+            v = float(value)
+        except ValueError:
+            raise SafezoneError(f"--max-speed {key}: not a number: {value!r}") from None
+        if not (v >= 0 and v < float("inf")):
+            raise SafezoneError(f"--max-speed {key}: must be a finite speed >= 0, got {v}")
+        out["nondeterministic" if key == "person" else key] = v
+    return out
 
 
 def parse_assignments(items: Sequence[str]) -> dict[str, object]:
@@ -194,7 +256,12 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     if args.seed < 0:
         raise SafezoneError(f"--seed: must be >= 0, got {args.seed}")
     scenario = load_scenario(args.scenario, scen_line=args.scen_line)
-    planner = make_planner(args.planner, **parse_assignments(args.planner_args))
+    speeds = parse_max_speeds(args.max_speeds)
+    if speeds:
+        from safezone.scenario.scenario import with_max_speeds
+
+        scenario = with_max_speeds(scenario, speeds)
+    planner = make_planner(args.planner, **_planner_kwargs(args))
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -226,6 +293,9 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         "success" if summary["success"] else ("collision" if summary["collision"] else "timeout")
     )
     hit = f" with {summary['collided_with']}" if summary["collided_with"] else ""
+    if summary["collision"]:
+        fault = "at fault" if summary["at_fault"] else "not at fault"
+        hit += f" ({fault}: robot at {summary['robot_speed_at_contact_mps']:.2f} m/s)"
     j = summary["cost_J"]
     line = (
         f"{summary['scenario']} · {summary['planner']} · {summary['perception']} · "
@@ -305,7 +375,14 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     if not planners:
         raise SafezoneError("--planners: give at least one planner name")
-    tasks = make_tasks(suite.name, planners, episodes, seed=args.seed, perception=args.perception)
+    tasks = make_tasks(
+        suite.name,
+        planners,
+        episodes,
+        seed=args.seed,
+        perception=args.perception,
+        shield=args.shield,
+    )
     out: Path = args.out
     db = args.db or out / "results.sqlite"
     t0 = time.perf_counter()

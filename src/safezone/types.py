@@ -88,6 +88,10 @@ class TrackedObject:
     max_speed
         Largest speed observed over the track's whole life, m/s (a door that stands open
         now but has slid before may slide again).
+    speed_limit
+        Its declared maximum speed, m/s, where perception knows one (the class's bound of
+        :mod:`safezone.world.speed_limits`, or the object's own); None: the shield's
+        default for its ``kind``.
     """
 
     id: int
@@ -97,6 +101,7 @@ class TrackedObject:
     kind: ObjectKind
     history: FloatArray
     max_speed: float = 0.0
+    speed_limit: float | None = None
 
 
 @dataclass(frozen=True)

@@ -35,9 +35,27 @@ def test_without_a_skip_zone_the_paper_takes_the_least_probable_step():
 
 
 @pytest.mark.parametrize("name", ["runaway-skip", "runaway-trapped"])
-def test_safezone_escapes_both_cases_without_collision(name):
+def test_safezone_without_its_shield_escapes_both_cases_without_collision(name):
     sc = load_scenario(name)
     kwargs = GIVEN_SIGMA if name == "runaway-trapped" else {}
     for seed in SEEDS:
-        ep = run_episode(sc, make_planner("safezone", **kwargs), seed=seed)
+        ep = run_episode(sc, make_planner("safezone", shield=False, **kwargs), seed=seed)
         assert str(ep.outcome) == "success", (name, seed, ep.collided_with)
+
+
+def test_shielded_safezone_escapes_the_skip_case():
+    sc = load_scenario("runaway-skip")
+    for seed in SEEDS:
+        ep = run_episode(sc, make_planner("safezone"), seed=seed)
+        assert str(ep.outcome) == "success", (seed, ep.collided_with)
+
+
+def test_shielded_safezone_trapped_is_hit_standing_never_moving():
+    # Four movers close in at up to their declared 0.5 m/s: no motion can be proven safe,
+    # so passive safety brakes, and the movers walk into a robot that stands still.
+    sc = load_scenario("runaway-trapped")
+    for seed in SEEDS:
+        ep = run_episode(sc, make_planner("safezone", **GIVEN_SIGMA), seed=seed)
+        if str(ep.outcome) == "collision":
+            assert ep.contact is not None and not ep.contact.at_fault, seed
+            assert ep.contact.robot_speed == 0.0

@@ -113,7 +113,10 @@ def test_classification_on_builtin_scenarios(name: str) -> None:
     from safezone.sim import Simulator
 
     sc = load_scenario(name)
-    sim = Simulator(sc, make_planner("safezone"), seed=1, perception="lidar", keep_decisions=True)
+    # The unshielded planner: it escapes runaway-skip, so its tracks live long enough to be
+    # classified (shielded, under lidar's first-sight shapes, it stands and is hit).
+    planner = make_planner("safezone", shield=False)
+    sim = Simulator(sc, planner, seed=1, perception="lidar", keep_decisions=True)
     sim.run()
     acc, n = classification_accuracy(sc.world, sim.sensor.steps)  # type: ignore[union-attr]
     assert n > 0 and acc >= 0.9

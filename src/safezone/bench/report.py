@@ -21,6 +21,8 @@ TABLE: tuple[tuple[str, str, str], ...] = (
     ("success", "success", "{:.3f}"),
     ("success_ci", "95 % CI", "{}"),
     ("collision", "collision", "{:.3f}"),
+    ("at_fault", "collisions at fault", "{}"),
+    ("not_at_fault", "not at fault", "{}"),
     ("timeout", "timeout", "{:.3f}"),
     ("time_s", "time of successes (s)", "{:.2f}"),
     ("path_length_m", "path of successes (m)", "{:.2f}"),
@@ -53,13 +55,17 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     configs: dict[str, set[str]] = defaultdict(set)
     for r in rows:
         cfg = json.dumps(r["planner_config"], sort_keys=True)
-        configs[r["planner"]].add(cfg)
-        groups[(r["suite"], r["planner"], cfg, r["perception"])].append(r)
+        label = planner_label(r["planner"], r["planner_config"])
+        configs[label].add(cfg)
+        groups[(r["suite"], label, cfg, r["perception"])].append(r)
     out = []
     for (suite, planner, cfg, perception), rs in sorted(groups.items()):
         if len(configs[planner]) > 1:  # one planner run with several configurations
             planner = f"{planner} [{hashlib.sha1(cfg.encode()).hexdigest()[:6]}]"
         n = len(rs)
+        hits = [r for r in rs if r["collision"]]
+        known = all(r.get("at_fault") is not None for r in hits)
+        at_fault = sum(bool(r.get("at_fault")) for r in hits) if known else None
         k = sum(r["success"] for r in rs)
         ok = [r for r in rs if r["success"]]
         lo, hi = success_interval(k, n)
@@ -74,6 +80,8 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                 "success": k / n,
                 "success_ci": f"{lo:.2f}–{hi:.2f}",
                 "collision": sum(r["collision"] for r in rs) / n,
+                "at_fault": at_fault,
+                "not_at_fault": None if at_fault is None else len(hits) - at_fault,
                 "timeout": sum(r["timeout"] for r in rs) / n,
                 "time_s": _mean([r["time_s"] for r in ok]),
                 "path_length_m": _mean([r["path_length_m"] for r in ok]),
@@ -87,6 +95,32 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             }
         )
     return out
+
+
+def planner_label(planner: str, config: dict[str, Any]) -> str:
+    """The name a report gives a planner: ``+shield`` when the passive-safety shield was
+    on."""
+    return f"{planner} +shield" if config.get("shield") else planner
+
+
+def declared_speeds(rows: Sequence[dict[str, Any]]) -> str:
+    """The declared maximum speeds of a suite's rows, as a sentence fragment."""
+    seen = {json.dumps(r.get("max_speeds"), sort_keys=True) for r in rows if r.get("max_speeds")}
+    if not seen:
+        return "not recorded"
+    parts = []
+    for text in sorted(seen):
+        d = json.loads(text)
+        nd = d.get("nondeterministic")
+        det = d.get("deterministic")
+        rs = d.get("random_sigmas")
+        parts.append(
+            (f"the paper's random movers their nominal speed + {rs:g} σ_v, other " if rs else "")
+            + f"people {nd:g} m/s, deterministic movers "
+            + ("their known motion" if det is None else f"{det:g} m/s")
+            + ", static 0"
+        )
+    return "; ".join(parts)
 
 
 def markdown_table(stats: Sequence[dict[str, Any]]) -> str:
@@ -124,7 +158,10 @@ def write_report(
             f"{', '.join(perceptions)}. Times and paths are means over successful episodes; "
             "clearance is the mean of each episode's minimum (collisions excluded); "
             "discomfort is the mean time closer than 0.2 m to a person; planning times are "
-            "over every step.",
+            "over every step. Collisions at fault: the robot was moving (faster than "
+            "0.05 m/s) at the first contact, and the object kept to its declared maximum "
+            "speed and did not appear within its reach of the robot; declared maximum "
+            f"speeds: {declared_speeds([r for r in rows if r['suite'] == suite])}.",
             "",
             markdown_table(ss),
             "",

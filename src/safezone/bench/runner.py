@@ -30,6 +30,8 @@ from safezone.control.base import make_planner
 from safezone.errors import SafezoneError
 
 ENGINES = ("local", "dask")
+#: Values of ``make_tasks(shield=...)``.
+SHIELD_CHOICES = ("default", "on", "off", "both")
 
 
 @dataclass(frozen=True)
@@ -106,16 +108,29 @@ def make_tasks(
     seed: int = 0,
     perception: str = "perfect",
     configs: dict[str, dict[str, Any]] | None = None,
+    shield: str = "default",
 ) -> list[Task]:
-    """The tasks of a run, episode by episode (so that a worker reuses a generated one)."""
+    """The tasks of a run, episode by episode (so that a worker reuses a generated one).
+
+    ``shield``: ``"default"`` (each planner's own default), ``"on"``, ``"off"``, or
+    ``"both"`` (each planner with and without the passive-safety shield).
+    """
     get_suite(suite)  # validates the name
+    if shield not in SHIELD_CHOICES:
+        raise SafezoneError(f"shield: one of {', '.join(SHIELD_CHOICES)}, got {shield!r}")
     configs = configs or {}
+    variants: list[tuple[str, dict[str, Any]]] = []
     for p in planners:
-        make_planner(p, **configs.get(p, {}))  # validates names and parameters now
+        base = dict(configs.get(p, {}))
+        flags = {"default": [None], "on": [True], "off": [False], "both": [False, True]}[shield]
+        for f in flags:
+            cfg = base if f is None else {**base, "shield": f}
+            make_planner(p, **cfg)  # validates names and parameters now
+            variants.append((p, cfg))
     return [
-        Task(suite, int(seed), i, p, json.dumps(configs.get(p, {}), sort_keys=True), perception)
+        Task(suite, int(seed), i, p, json.dumps(cfg, sort_keys=True), perception)
         for i in range(int(episodes))
-        for p in planners
+        for p, cfg in variants
     ]
 
 

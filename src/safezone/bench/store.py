@@ -43,6 +43,14 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("plan_cpu_ms_median", "REAL"),
     ("plan_cpu_ms_p99", "REAL"),
     ("plan_cpu_ms", "TEXT"),
+    ("at_fault", "INTEGER"),
+    ("robot_speed_at_contact_mps", "REAL"),
+    ("object_speed_at_contact_mps", "REAL"),
+    ("object_max_speed_mps", "REAL"),
+    ("object_over_speed", "INTEGER"),
+    ("appeared_in_contact", "INTEGER"),
+    ("shielded_steps", "INTEGER"),
+    ("max_speeds", "TEXT"),
 )
 
 
@@ -131,8 +139,11 @@ class ResultStore:
             r["planner_config"] = json.loads(r["planner_config"])
             for series in ("plan_ms", "plan_cpu_ms"):
                 r[series] = json.loads(r[series]) if r[series] else []
+            r["max_speeds"] = json.loads(r["max_speeds"]) if r["max_speeds"] else None
             for b in ("success", "collision", "timeout"):
                 r[b] = bool(r[b])
+            for b in ("at_fault", "object_over_speed", "appeared_in_contact"):
+                r[b] = None if r[b] is None else bool(r[b])
             out.append(r)
         return out
 

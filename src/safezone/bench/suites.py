@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from safezone.errors import ScenarioError, UnknownNameError
+from safezone.geometry.shapes import point_segment_distance
 from safezone.scenario.builtin import movingai_scenario_data
 from safezone.scenario.loader import spec_from_mapping
 from safezone.scenario.movingai import load_builtin
@@ -227,6 +228,8 @@ def crowdnav_document(
             _replayed(f"human-{i}", traj[:, i], cfg.dt, cfg.human_radius, cfg.disc_resolution)
             for i in range(len(starts))
         ],
+        # ORCA (RVO2) never lets an agent exceed its maximum speed, the preferred speed.
+        "max_speeds": {"nondeterministic": cfg.v_pref},
     }
 
 
@@ -341,6 +344,9 @@ def _paper_world(rng: np.random.Generator, index: int) -> dict[str, Any]:
             "goal_tolerance": 0.1,
         },
         "objects": walls + movers + people,
+        # The random movers' speed is their nominal one plus a normal error: 5 sigma_v
+        # above it is what they can really do (exceeded with probability 3e-7 a step).
+        "max_speeds": {"random_sigmas": 5.0},
     }
 
 
@@ -386,6 +392,7 @@ def _runaway(rng: np.random.Generator, index: int) -> dict[str, Any]:
             "goal_tolerance": 0.1,
         },
         "objects": movers,
+        "max_speeds": {"random_sigmas": 5.0},
     }
 
 
@@ -451,6 +458,11 @@ def _pedestrians(rng: np.random.Generator, index: int) -> dict[str, Any]:
                 at0.append([np.interp(t0, t, xy[:, 0]), np.interp(t0, t, xy[:, 1])])
         if at0 and np.min(np.linalg.norm(np.array(at0) - start, axis=1)) < clear:
             continue
+        # Nobody may appear (enter the recording) next to the robot's line: the robot could
+        # not have seen them coming (counted as "appeared in contact", not as its fault).
+        entries = [scene.tracks[i][1][0] for i in who if t0 < scene.tracks[i][0][0] <= t1]
+        if entries and float(point_segment_distance(np.array(entries), start, goal).min()) < clear:
+            continue
         objects = []
         for i in who:
             t, xy = scene.tracks[i]
@@ -484,6 +496,9 @@ def _pedestrians(rng: np.random.Generator, index: int) -> dict[str, Any]:
                 "goal_tolerance": 0.3,
             },
             "objects": objects,
+            # Real people are not bounded by ISO 13855's 1.6 m/s (ETH's walk at 1.47 m/s
+            # median): the scene's 99th percentile of speed is what they can really do.
+            "max_speeds": {"nondeterministic": round(scene.speed_percentile(99.0), 3)},
         }
     raise ScenarioError(f"no episode could be drawn from scene {scene.name}", source="pedestrians")
 

@@ -61,18 +61,29 @@ class Planner(Protocol):
 
 
 _REGISTRY: dict[str, tuple[Callable[..., Planner], str]] = {}
+#: Planners built with the passive-safety shield unless told otherwise.
+_SHIELDED_BY_DEFAULT: set[str] = set()
 
 
 def register(
-    name: str, description: str
+    name: str, description: str, shield: bool = False
 ) -> Callable[[Callable[..., Planner]], Callable[..., Planner]]:
-    """Class decorator: register a planner factory under ``name``."""
+    """Class decorator: register a planner factory under ``name`` (``shield``: whether
+    :func:`make_planner` puts the passive-safety shield over it by default)."""
 
     def deco(factory: Callable[..., Planner]) -> Callable[..., Planner]:
         _REGISTRY[name] = (factory, description)
+        if shield:
+            _SHIELDED_BY_DEFAULT.add(name)
         return factory
 
     return deco
+
+
+def shielded_by_default(name: str) -> bool:
+    """Whether :func:`make_planner` shields planner ``name`` unless told otherwise."""
+    _load_builtin()
+    return name in _SHIELDED_BY_DEFAULT
 
 
 def planner_names() -> list[str]:
@@ -90,6 +101,13 @@ def planner_descriptions() -> dict[str, str]:
 def make_planner(name: str, **kwargs: Any) -> Planner:
     """Build a registered planner by name with keyword configuration.
 
+    ``shield`` (any planner): True to put the passive-safety shield
+    (:class:`~safezone.control.shield.ShieldedPlanner`) between the planner and the robot,
+    False for none, or a mapping of the shield's parameters
+    (:class:`~safezone.control.shield.PassiveSafetyShield`); default: on for the planners
+    registered with ``shield=True`` (``safezone``), off for the others (``paper`` stays
+    the paper's method).
+
     Raises
     ------
     UnknownNameError
@@ -103,12 +121,27 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
     factory = _REGISTRY[name][0]
     from safezone.errors import SafezoneError
 
+    shield = kwargs.pop("shield", name in _SHIELDED_BY_DEFAULT)
+    if not isinstance(shield, bool | dict):
+        raise SafezoneError(
+            f"planner {name!r}: shield must be true, false or a mapping of shield "
+            f"parameters, got {shield!r}"
+        )
     try:
-        return factory(**kwargs)
+        planner = factory(**kwargs)
     except TypeError as exc:
         raise SafezoneError(f"planner {name!r}: {exc}") from None
     except (ValueError, KeyError) as exc:
         raise SafezoneError(f"planner {name!r}: {exc}") from None
+    if shield is False:
+        return planner
+    from safezone.control.shield import PassiveSafetyShield, ShieldedPlanner
+
+    try:
+        guard = PassiveSafetyShield(**(shield if isinstance(shield, dict) else {}))
+    except TypeError as exc:
+        raise SafezoneError(f"planner {name!r}: shield: {exc}") from None
+    return ShieldedPlanner(planner, guard)
 
 
 def timed_plan(planner: Planner, obs: Observation) -> tuple[Decision, float, float]:
@@ -192,3 +225,23 @@ def along_direction(
     s = min(speed, hi)
     s = max(s, lo, 0.0)
     return u * s
+
+
+def limit_velocities(
+    desired: FloatArray, current: FloatArray, v_max: float, a_max: float, dt: float
+) -> FloatArray:
+    """Vectorised :func:`safezone.control.base.limit_velocity` over rows (m/s)."""
+    v = desired.copy()
+    s = np.linalg.norm(v, axis=1)
+    over = s > v_max
+    v[over] *= (v_max / s[over])[:, None]
+    if np.isfinite(a_max):
+        dv = v - current
+        n = np.linalg.norm(dv, axis=1)
+        lim = a_max * dt
+        big = n > lim
+        v[big] = current[big] + dv[big] * (lim / n[big])[:, None]
+        s = np.linalg.norm(v, axis=1)
+        over = s > v_max
+        v[over] *= (v_max / s[over])[:, None]
+    return v

@@ -24,7 +24,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from safezone.control.base import register
+from safezone.control.base import limit_velocities, register
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
@@ -40,27 +40,11 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
 
-def limit_velocities(
-    desired: FloatArray, current: FloatArray, v_max: float, a_max: float, dt: float
-) -> FloatArray:
-    """Vectorised :func:`safezone.control.base.limit_velocity` over rows (m/s)."""
-    v = desired.copy()
-    s = np.linalg.norm(v, axis=1)
-    over = s > v_max
-    v[over] *= (v_max / s[over])[:, None]
-    if np.isfinite(a_max):
-        dv = v - current
-        n = np.linalg.norm(dv, axis=1)
-        lim = a_max * dt
-        big = n > lim
-        v[big] = current[big] + dv[big] * (lim / n[big])[:, None]
-        s = np.linalg.norm(v, axis=1)
-        over = s > v_max
-        v[over] *= (v_max / s[over])[:, None]
-    return v
-
-
-@register("safezone", "space-time safe zones over a horizon, speed choice under a_max, evasion")
+@register(
+    "safezone",
+    "space-time safe zones over a horizon, speed choice under a_max, evasion; shielded",
+    shield=True,
+)
 class SafeZonePlanner(ZonePlannerBase):
     """The improved planner.
 

@@ -21,6 +21,12 @@ SUMMARY_FIELDS = (
     "collision",
     "timeout",
     "collided_with",
+    "at_fault",
+    "robot_speed_at_contact_mps",
+    "object_speed_at_contact_mps",
+    "object_max_speed_mps",
+    "object_over_speed",
+    "appeared_in_contact",
     "steps",
     "time_s",
     "path_length_m",
@@ -32,6 +38,8 @@ SUMMARY_FIELDS = (
     "plan_ms_p99",
     "plan_cpu_ms_median",
     "plan_cpu_ms_p99",
+    "shielded_steps",
+    "max_speeds",
 )
 
 
@@ -104,6 +112,7 @@ def summarize(ep: Episode) -> dict[str, Any]:
         j = None if not np.isfinite(val) else val
     ms, cpu = ep.plan_ms, ep.plan_cpu_ms
     dists = distances(ep)
+    c = ep.contact
     return {
         "scenario": sc.name,
         "planner": ep.planner,
@@ -113,6 +122,14 @@ def summarize(ep: Episode) -> dict[str, Any]:
         "collision": ep.outcome == Outcome.COLLISION,
         "timeout": ep.outcome == Outcome.TIMEOUT,
         "collided_with": ep.collided_with,
+        # Fault accounting of the first contact (None without a collision); see
+        # safezone.sim.fault.
+        "at_fault": None if c is None else c.at_fault,
+        "robot_speed_at_contact_mps": None if c is None else c.robot_speed,
+        "object_speed_at_contact_mps": None if c is None else c.object_speed,
+        "object_max_speed_mps": None if c is None else c.object_max_speed,
+        "object_over_speed": None if c is None else c.over_speed,
+        "appeared_in_contact": None if c is None else c.appeared_in_contact,
         "steps": k,
         "time_s": ep.end_time,
         "path_length_m": float(seg.sum()),
@@ -124,5 +141,7 @@ def summarize(ep: Episode) -> dict[str, Any]:
         "plan_ms_p99": float(np.percentile(ms, 99)) if len(ms) else 0.0,
         "plan_cpu_ms_median": float(np.median(cpu)) if len(cpu) else 0.0,
         "plan_cpu_ms_p99": float(np.percentile(cpu, 99)) if len(cpu) else 0.0,
+        "shielded_steps": int(sum(bool(i.get("shielded")) for i in ep.infos)),
+        "max_speeds": dict(sc.max_speeds),
         "planner_config": ep.planner_config,
     }

@@ -82,6 +82,8 @@ def run_explore(
         "explore_time_s": None if not done else round(float(ep.times[done[0]]), 3),
         "collision": base["collision"],
         "collided_with": base["collided_with"],
+        "at_fault": base["at_fault"],
+        "robot_speed_at_contact_mps": base["robot_speed_at_contact_mps"],
         "success": base["success"],
         "timeout": base["timeout"],
         "time_limit_s": limit,

@@ -43,6 +43,15 @@ class PedestrianScene:
         """Time from the first to the last sample, s."""
         return float(max(t[-1] for t, _ in self.tracks))
 
+    def speed_percentile(self, q: float) -> float:
+        """The ``q``-th percentile (0–100) of the people's speeds between samples, m/s."""
+        speeds = [
+            np.linalg.norm(np.diff(xy, axis=0), axis=1) / np.diff(t)
+            for t, xy in self.tracks
+            if len(t) > 1
+        ]
+        return float(np.percentile(np.concatenate(speeds), q)) if speeds else 0.0
+
     def present(self, t0: float, t1: float) -> list[int]:
         """Indices of the people with a sample in ``[t0, t1]`` (s) or crossing it."""
         return [i for i, (t, _) in enumerate(self.tracks) if t[0] <= t1 and t[-1] >= t0]

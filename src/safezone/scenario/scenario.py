@@ -32,6 +32,7 @@ from safezone.world.motion import (
     Trajectory,
     Waypoints,
 )
+from safezone.world.speed_limits import declared_max_speed
 from safezone.world.world import World, WorldObject
 
 FloatArray = NDArray[np.float64]
@@ -63,6 +64,9 @@ class Scenario:
         ``(N, 2)`` positions of the moving objects at time 0, m.
     grid
         The Moving AI grid behind the static map, if any, and its cell size (m).
+    max_speeds
+        Declared maximum speed of each class, m/s (None: each object's known motion);
+        every object's own bound is ``world.objects[i].max_speed``.
     """
 
     name: str
@@ -79,6 +83,7 @@ class Scenario:
     grid: GridMap | None = None
     cell_size: float = 0.5
     spec: ScenarioSpec | None = field(default=None, repr=False)
+    max_speeds: dict[str, float | None] = field(default_factory=dict)
 
     @property
     def max_steps(self) -> int:
@@ -145,6 +150,10 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
         static_parts.append(grid.polygons(cell))
     bounds = spec.bounds if spec.bounds is not None else grid.bounds(cell)  # type: ignore[union-attr]
 
+    declared: dict[str, float | None] = {
+        "nondeterministic": spec.max_speeds.nondeterministic,
+        "deterministic": spec.max_speeds.deterministic,
+    }
     objects: list[WorldObject] = []
     positions: list[FloatArray] = []
     present: list[bool] = []
@@ -161,7 +170,18 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
             static_parts.append(shapely.Polygon(body + pos))
             continue
         model = _motion(ob.motion)
-        wo = WorldObject(id=len(objects), name=ob.name or f"object{i}", shape=body, model=model)
+        limit = (
+            float(ob.max_speed)
+            if ob.max_speed is not None
+            else declared_max_speed(model, model.kind, declared, spec.max_speeds.random_sigmas)
+        )
+        wo = WorldObject(
+            id=len(objects),
+            name=ob.name or f"object{i}",
+            shape=body,
+            model=model,
+            max_speed=limit,
+        )
         objects.append(wo)
         init = model.initial(pos)
         positions.append(init.position)
@@ -217,4 +237,26 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
         grid=grid,
         cell_size=cell,
         spec=spec,
+        max_speeds={
+            "static": 0.0,
+            **declared,
+            **(
+                {"random_sigmas": spec.max_speeds.random_sigmas}
+                if spec.max_speeds.random_sigmas is not None
+                else {}
+            ),
+        },
     )
+
+
+def with_max_speeds(scenario: Scenario, speeds: dict[str, float]) -> Scenario:
+    """The scenario rebuilt with some classes' declared maximum speeds replaced (m/s;
+    keys ``nondeterministic``, ``deterministic``)."""
+    if scenario.spec is None:
+        raise ScenarioError("a scenario without its spec cannot be rebuilt", source=scenario.source)
+    spec = scenario.spec
+    merged = spec.max_speeds.model_copy(update=speeds)
+    new = spec.model_copy(update={"max_speeds": type(spec.max_speeds)(**merged.model_dump())})
+    built = build_scenario(new, scenario.source)
+    built.grid, built.cell_size = scenario.grid, scenario.cell_size
+    return built

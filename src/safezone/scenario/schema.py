@@ -162,6 +162,7 @@ class ObjectSpec(_Model):
     shape: Shape
     position: Point | None = None
     motion: Motion = StaticMotion(type="static")
+    max_speed: NonNegative | None = None
 
     @model_validator(mode="after")
     def _placed(self) -> ObjectSpec:
@@ -196,6 +197,18 @@ class MapSpec(_Model):
         return self
 
 
+class MaxSpeedsSpec(_Model):
+    """Declared maximum speeds per class, m/s (see :mod:`safezone.world.speed_limits`):
+    ``nondeterministic`` (people; ISO 13855's 1.6 m/s by default), ``deterministic`` (None:
+    each object's known motion); ``random_sigmas``: the paper's random movers are declared
+    at their own nominal speed plus this many ``sigma_v`` instead (their speed error is a
+    normal truncated only below)."""
+
+    nondeterministic: NonNegative = 1.6
+    deterministic: NonNegative | None = None
+    random_sigmas: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] | None = None
+
+
 class ScenarioSpec(_Model):
     """A whole scenario file."""
 
@@ -207,6 +220,7 @@ class ScenarioSpec(_Model):
     map: MapSpec | None = None
     robot: RobotSpecModel
     objects: list[ObjectSpec] = []
+    max_speeds: MaxSpeedsSpec = MaxSpeedsSpec()
 
     @field_validator("bounds")
     @classmethod

@@ -8,7 +8,8 @@ it, only to score the tracker against the ground truth (:func:`classification_ac
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -18,6 +19,7 @@ from safezone.sensing.lidar import Lidar, geometry_edges
 from safezone.tracking.estimator import EstimatorParams, LidarEstimator, ScanResult
 from safezone.types import ObjectKind, Observation, RobotState, StaticMap, TrackedObject
 from safezone.world.motion import Door, MotionState
+from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS, ISO_13855_APPROACH_SPEED
 from safezone.world.world import World
 
 FloatArray = NDArray[np.float64]
@@ -83,6 +85,11 @@ class LidarPerception:
         Stream of the range noise.
     keep
         Keep every step's :class:`StepPerception` in :attr:`steps`.
+    max_speeds
+        The scenario's declared maximum speeds per class (m/s; see
+        :mod:`safezone.world.speed_limits`). Tracks are labelled with the bound of the
+        fastest moving class (a track's estimated class may be wrong), and those classed
+        static and never seen moving with none (the shield then takes them as static).
     """
 
     name = "lidar"
@@ -94,8 +101,16 @@ class LidarPerception:
         params: EstimatorParams | None = None,
         rng: np.random.Generator | None = None,
         keep: bool = False,
+        max_speeds: Mapping[str, float | None] | None = None,
     ):
         self.world = world
+        moving = [
+            v
+            for k, v in {**DEFAULT_MAX_SPEEDS, **(max_speeds or {})}.items()
+            if k in (str(ObjectKind.DETERMINISTIC), str(ObjectKind.NONDETERMINISTIC))
+            and v is not None
+        ]
+        self.moving_bound = max(moving) if moving else ISO_13855_APPROACH_SPEED
         self.lidar = lidar or Lidar(beams=DEFAULT_BEAMS)
         if params is None:
             params = EstimatorParams(cell=default_cell(world.bounds))
@@ -129,7 +144,12 @@ class LidarPerception:
         ranges, which = self.lidar.scan_indexed(robot.position, edges, 0.0, self.rng)
         angles = self.lidar.angles(0.0)
         res = self.estimator.update(t, robot.position, angles, ranges, self.lidar.max_range)
-        objects = self.estimator.objects(t)
+        objects = [
+            o
+            if o.kind == ObjectKind.STATIC and o.max_speed <= 0
+            else replace(o, speed_limit=self.moving_bound)
+            for o in self.estimator.objects(t)
+        ]
         if self.keep:
             owner = np.where(which[res.beam] >= 0, owners[np.maximum(which[res.beam], 0)], WALL)
             seen = []

@@ -56,6 +56,7 @@ class PerfectPerception:
                     kind=o.kind,
                     history=np.array(h),
                     max_speed=self._max_speed[o.id],
+                    speed_limit=o.max_speed,
                 )
             )
         return Observation(time=t, robot=robot, objects=tuple(objs), static_map=self.static_map)

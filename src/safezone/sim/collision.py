@@ -119,12 +119,25 @@ def step_contact(
     (fraction of the step, what was hit: ``"wall"`` or an object's name), or (None, None).
     Objects absent at the start of the step are not hit; one that leaves during it is tested
     where it was."""
-    best: tuple[float | None, str | None] = (None, None)
+    f, name, _ = step_contact_detail(world, robot_pieces, p0, d_robot, states, new_states)
+    return f, name
+
+
+def step_contact_detail(
+    world: World,
+    robot_pieces: Sequence[FloatArray],
+    p0: FloatArray,
+    d_robot: FloatArray,
+    states: Sequence[Any],
+    new_states: Sequence[Any],
+) -> tuple[float | None, str | None, int | None]:
+    """:func:`step_contact` with the index of the object hit (-1: a wall; None: nothing)."""
+    best: tuple[float | None, str | None, int | None] = (None, None, None)
     swept = swept_region(robot_pieces, p0, d_robot)
     if overlaps(world.walls, swept):
         f = first_contact(robot_pieces, p0, d_robot, world.walls, np.zeros(2))
         if f is not None:
-            best = (f, "wall")
+            best = (f, "wall", -1)
     here = [i for i, s in enumerate(states) if s.present]
     if not here:
         return best
@@ -139,5 +152,5 @@ def step_contact(
     for j in near:
         f = first_contact(robot_pieces, p0, d_robot, shapes[j], q1[j] - q0[j])
         if f is not None and (best[0] is None or f < best[0]):
-            best = (f, world.objects[here[j]].name)
+            best = (f, world.objects[here[j]].name, here[j])
     return best

@@ -41,6 +41,9 @@ class Episode:
         last step, or the time limit.
     collided_with
         Name of what the robot hit (an object's name or ``"wall"``), if anything.
+    contact
+        The first contact's fault accounting (:class:`~safezone.sim.fault.Contact`), if
+        the episode ended in a collision.
     perception_log
         Under lidar perception with decisions kept: each step's
         :class:`~safezone.sensing.lidar_perception.StepPerception` (scan, map, tracks).
@@ -64,6 +67,7 @@ class Episode:
     outcome: Outcome
     end_time: float
     collided_with: str | None = None
+    contact: Any = None
     plan_cpu_ms: FloatArray = field(default_factory=lambda: np.zeros(0))
     infos: list[dict[str, Any]] = field(default_factory=list)
     decisions: list[Any] = field(default_factory=list, repr=False)
@@ -97,6 +101,7 @@ class Episode:
             "outcome": str(self.outcome),
             "end_time": self.end_time,
             "collided_with": self.collided_with,
+            "contact": None if self.contact is None else self.contact.to_dict(),
             "robot": {
                 "shape": self.scenario.robot.shape.tolist(),
                 "v_max": self.scenario.robot.v_max,
@@ -109,7 +114,13 @@ class Episode:
             },
             "bounds": list(w.bounds),
             "objects": [
-                {"id": o.id, "name": o.name, "kind": str(o.kind), "shape": o.shape.tolist()}
+                {
+                    "id": o.id,
+                    "name": o.name,
+                    "kind": str(o.kind),
+                    "shape": o.shape.tolist(),
+                    "max_speed": o.max_speed,
+                }
                 for o in w.objects
             ],
             "steps": [

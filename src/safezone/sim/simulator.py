@@ -18,8 +18,9 @@ from safezone.scenario.scenario import Scenario
 from safezone.sensing.lidar import Lidar
 from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sensing.perfect import PerfectPerception
-from safezone.sim.collision import goal_reached_fraction, step_contact
+from safezone.sim.collision import goal_reached_fraction, step_contact_detail
 from safezone.sim.episode import Episode, Outcome
+from safezone.sim.fault import Contact, FaultLog
 from safezone.types import RobotState
 
 ProgressCallback = Callable[[int, int], None]
@@ -77,7 +78,11 @@ class Simulator:
     def _make_sensor(self, rng: np.random.Generator) -> PerfectPerception | LidarPerception:
         if self.perception == "lidar":
             return LidarPerception(
-                self.scenario.world, self.lidar, rng=rng, keep=self.keep_decisions
+                self.scenario.world,
+                self.lidar,
+                rng=rng,
+                keep=self.keep_decisions,
+                max_speeds=self.scenario.max_speeds,
             )
         return PerfectPerception(self.scenario.world)
 
@@ -106,7 +111,15 @@ class Simulator:
         outcome = Outcome.TIMEOUT
         end_time = sc.max_steps * dt
         hit: str | None = None
+        contact: Contact | None = None
         n_steps = sc.max_steps
+        faults = FaultLog(
+            [o.shape for o in world.objects],
+            [o.max_speed for o in world.objects],
+            sc.robot.shape,
+            sc.robot.a_max,
+            dt,
+        )
 
         # A robot that starts at the goal has succeeded at once.
         if goal_reached_fraction(p, p, sc.goal, sc.goal_tolerance) is not None:
@@ -114,6 +127,7 @@ class Simulator:
 
         for k in range(n_steps):
             t = k * dt
+            faults.observe(k, p, float(np.hypot(*v)), states)
             t0 = time.perf_counter()
             obs = sensor.observe(t, RobotState(position=p.copy(), velocity=v.copy()), states, dt)
             t1 = time.perf_counter()
@@ -125,7 +139,19 @@ class Simulator:
             p_new = p + v_new * dt
             new_states = world.step(states, t, dt, world_rng)
 
-            f_hit, hit = step_contact(world, self._robot_pieces, p, p_new - p, states, new_states)
+            f_hit, hit, hit_index = step_contact_detail(
+                world, self._robot_pieces, p, p_new - p, states, new_states
+            )
+            step_fault = None
+            if f_hit is not None:
+                j = -1 if hit_index is None else hit_index
+                step_fault = faults.contact(
+                    k,
+                    j,
+                    v_new,
+                    None if j < 0 else states[j].position,
+                    None if j < 0 or not new_states[j].present else new_states[j].position,
+                )
             # A planner on a mission that is not yet heading for the goal (exploring) may
             # pass through it without ending the episode.
             f_goal = (
@@ -157,6 +183,7 @@ class Simulator:
                 progress(k + 1, sc.max_steps)
             if f_hit is not None and (f_goal is None or f_hit <= f_goal):
                 outcome, end_time = Outcome.COLLISION, t + f_hit * dt
+                contact = step_fault
                 break
             if f_goal is not None:
                 outcome, end_time, hit = Outcome.SUCCESS, t + f_goal * dt, None
@@ -181,6 +208,7 @@ class Simulator:
             outcome=outcome,
             end_time=float(end_time),
             collided_with=hit,
+            contact=contact,
             infos=infos,
             decisions=decisions,
             perception_log=list(getattr(sensor, "steps", [])),

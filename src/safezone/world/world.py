@@ -34,6 +34,9 @@ class WorldObject:
         How it moves.
     pieces
         Convex pieces of ``shape`` (computed once, for swept collision tests).
+    max_speed
+        Its declared maximum speed, m/s (see :mod:`safezone.world.speed_limits`): what a
+        planner may assume of it, and above which a contact is not the robot's fault.
     """
 
     id: int
@@ -41,6 +44,7 @@ class WorldObject:
     shape: FloatArray
     model: MotionModel
     pieces: list[FloatArray] = field(default_factory=list)
+    max_speed: float = 1.6
 
     def __post_init__(self) -> None:
         if not self.pieces:

@@ -13,6 +13,9 @@ robot:
   goal: [5.0, 5.0]
   v_max: 1.0
   goal_tolerance: 0.1
+# What the movers can really do (the passive-safety shield assumes it; a faster contact
+# is not the robot's fault): 0.4 m/s nominal + 5 sigma_v.
+max_speeds: {nondeterministic: 0.5}
 objects:
   - name: east
     shape: {type: disc, radius: 0.15}

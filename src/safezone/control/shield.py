@@ -1,0 +1,371 @@
+"""A passive-safety shield over any planner: if a collision happens, the robot is stopped.
+
+Passive safety (Macek et al. 2009; Mitsch, Ghorbal & Platzer, RSS 2013) asks that the robot
+never be *moving* when it touches anything. The shield enforces it step by step, whatever
+planner proposes the command:
+
+* Each object ``i`` may be anywhere in its **reachable set** ``R_i(τ) = S_i ⊕ D(u_i·τ)``
+  ``τ`` seconds from now: its exact shape grown by its declared maximum speed ``u_i``
+  (:mod:`safezone.world.speed_limits`: people 1.6 m/s after ISO 13855, deterministic
+  movers their known motion, static things 0) times the elapsed time.
+* A command passes only if, after executing it for one step (as the simulator will: within
+  ``v_max`` and ``a_max``), the robot can still brake to a stop under ``a_max`` without its
+  shape, while it moves, meeting any object's reachable set or any wall. With unlimited
+  acceleration the robot stops at once, so the step itself must be clear.
+* The test is exact and conservative: each step of the braking path is cut into
+  ``substeps`` pieces, and the region the robot sweeps over a piece ending at time ``τ``
+  must keep a distance of at least ``u_i·τ`` from object ``i`` (GEOS distances between
+  exact polygons, the discs of the reachable sets never approximated) and must not overlap
+  a wall's interior.
+* A command that fails is replaced by the admissible velocity nearest to it, searched over
+  the velocities reachable in one step; if none is admissible, the robot brakes as hard as
+  it can.
+
+Why it holds (recursive feasibility): if every object keeps to its bound, the braking
+continuation of the last admissible command is admissible again one step later (each
+object is then within ``u_i·dt`` of where it was, and ``D(u·dt) ⊕ D(u·τ) = D(u·(dt + τ))``),
+so the robot can always fall back on braking, and braking never moves it into a reachable
+set. What can still happen: an object faster than declared, or one that appears (enters the
+scene or the sensor's view) within its reach of the robot's braking path; the simulator
+counts both as not the robot's fault (:mod:`safezone.sim.fault`).
+
+Hand-written because no library does this: reachability-based safety shields exist for
+automated driving (e.g. CommonRoad's set-based tools) but not for polygonal robots among
+people in Python, and the check has to share the simulator's exact dynamics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from safezone.control.base import Planner, limit_velocities, limit_velocity
+from safezone.errors import SafezoneError
+from safezone.geometry.minkowski import convex_pieces
+from safezone.types import Decision, DecisionMode, Observation, RobotSpec, StaticMap
+from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
+from safezone.world.world import bound_walls
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+_INTERIORS = "T********"
+
+
+def braking_plans(first: FloatArray, a_max: float, dt: float, v_max: float) -> FloatArray:
+    """Step velocities ``(M, n, 2)`` (m/s) of executing each ``first[m]`` for one step and
+    then braking as hard as ``a_max`` allows (each later step ``a_max·dt`` slower along its
+    direction), zero once stopped: exactly what the simulator does with zero commands.
+
+    ``n`` is ``1 + ceil(v_max / (a_max·dt))`` (1 with unlimited acceleration).
+    """
+    first = np.asarray(first, dtype=float).reshape(-1, 2)
+    n_brake = 0 if not np.isfinite(a_max) else int(np.ceil(v_max / (a_max * dt) - 1e-12)) + 1
+    out = np.zeros((len(first), 1 + n_brake, 2))
+    out[:, 0] = first
+    zero = np.zeros_like(first)
+    for j in range(1, 1 + n_brake):
+        out[:, j] = limit_velocities(zero, out[:, j - 1], np.inf, a_max, dt)
+    return out
+
+
+def stopping(speed: float, a_max: float, dt: float) -> tuple[float, float]:
+    """Time (s) the robot still moves and distance (m) it covers when it brakes from
+    ``speed`` (m/s) at a step boundary (0 and 0 with unlimited acceleration)."""
+    if not np.isfinite(a_max) or speed <= 0:
+        return 0.0, 0.0
+    dv = a_max * dt
+    n = int(np.ceil(speed / dv - 1e-12)) - 1  # steps of positive speed after this one
+    speeds = speed - dv * np.arange(1, n + 1)
+    speeds = speeds[speeds > 0]
+    return float(len(speeds) * dt), float(speeds.sum() * dt)
+
+
+@dataclass(frozen=True)
+class ShieldVerdict:
+    """The shield's answer for one step.
+
+    Attributes
+    ----------
+    velocity
+        The command to execute, m/s.
+    overridden
+        Whether it differs from the planner's (executed) command.
+    admissible
+        Whether it passed the test (False only for the hard-brake fallback).
+    """
+
+    velocity: FloatArray
+    overridden: bool
+    admissible: bool
+
+
+class PassiveSafetyShield:
+    """Passes a command only if the robot can still stop before anything can reach it.
+
+    Parameters
+    ----------
+    substeps
+        Pieces each step of the braking path is cut into for the test (more: less
+        conservative, slower; the test is sound for any value).
+    directions
+        Directions of the velocity search when the planner's command fails.
+    speed_levels
+        Speeds of the search, as fractions of ``v_max``.
+    max_speeds
+        Class → assumed maximum speed (m/s) for objects whose perception gives no
+        ``speed_limit`` (None for a class: the object's largest observed speed). Default:
+        :data:`safezone.world.speed_limits.DEFAULT_MAX_SPEEDS`.
+    """
+
+    def __init__(
+        self,
+        substeps: int = 8,
+        directions: int = 16,
+        speed_levels: tuple[float, ...] = (1.0, 0.75, 0.5, 0.25),
+        max_speeds: Mapping[str, float | None] | None = None,
+    ):
+        if int(substeps) < 1:
+            raise SafezoneError(f"shield: substeps must be >= 1, got {substeps}")
+        if int(directions) < 4:
+            raise SafezoneError(f"shield: directions must be >= 4, got {directions}")
+        if not speed_levels or any(not 0 < s <= 1 for s in speed_levels):
+            raise SafezoneError(
+                f"shield: speed_levels must be fractions in (0, 1], got {speed_levels}"
+            )
+        table = dict(DEFAULT_MAX_SPEEDS)
+        for k, v in (max_speeds or {}).items():
+            if str(k) not in table:
+                raise SafezoneError(
+                    f"shield: max_speeds: unknown class {k!r}; valid: {', '.join(table)}"
+                )
+            if v is not None and not (np.isfinite(v) and v >= 0):
+                raise SafezoneError(f"shield: max_speeds[{k!r}] must be >= 0 m/s, got {v}")
+            table[str(k)] = None if v is None else float(v)
+        self.substeps = int(substeps)
+        self.directions = int(directions)
+        self.speed_levels = tuple(float(s) for s in speed_levels)
+        self.max_speeds = table
+        self._given_max_speeds = dict(max_speeds or {})
+
+    def config(self) -> dict[str, Any]:
+        """The shield's parameters (JSON-able)."""
+        return {
+            "substeps": self.substeps,
+            "directions": self.directions,
+            "speed_levels": list(self.speed_levels),
+            **({"max_speeds": self._given_max_speeds} if self._given_max_speeds else {}),
+        }
+
+    def reset(self, robot: RobotSpec, dt: float) -> None:
+        """Start an episode with this robot and step (s)."""
+        self.robot = robot
+        self.dt = float(dt)
+        self._pieces = convex_pieces(np.asarray(robot.shape, dtype=float))
+        self._walls_of: tuple[StaticMap, shapely.Geometry] | None = None
+
+    # ------------------------------------------------------------------ the test
+
+    def speed_bounds(self, obs: Observation) -> FloatArray:
+        """The speed bound ``u_i`` (m/s) assumed for each object of ``obs``."""
+        out = np.empty(len(obs.objects))
+        for i, o in enumerate(obs.objects):
+            if o.speed_limit is not None:
+                out[i] = o.speed_limit
+                continue
+            v = self.max_speeds.get(str(o.kind))
+            out[i] = max(o.max_speed, float(np.hypot(*o.velocity))) if v is None else v
+        return out
+
+    def walls(self, static_map: StaticMap) -> shapely.Geometry:
+        """The static obstacles and the map's edge (prepared; cached per map)."""
+        if self._walls_of is None or self._walls_of[0] is not static_map:
+            w = shapely.union(static_map.obstacles, bound_walls(static_map.bounds))
+            shapely.prepare(w)
+            self._walls_of = (static_map, w)
+        return self._walls_of[1]
+
+    def _swept(self, a: FloatArray, b: FloatArray) -> NDArray[np.object_]:
+        """``(K, P)`` convex hulls of each robot piece swept from ``a[k]`` to ``b[k]`` (m)."""
+        out = np.empty((len(a), len(self._pieces)), dtype=object)
+        for j, piece in enumerate(self._pieces):
+            pts = np.concatenate([a[:, None, :] + piece, b[:, None, :] + piece], axis=1)
+            out[:, j] = shapely.convex_hull(shapely.multipoints(pts))
+        return out
+
+    def admissible(self, obs: Observation, plans: FloatArray) -> BoolArray:
+        """Whether each plan ``(M, n, 2)`` (step velocities, m/s, from
+        :func:`braking_plans`) keeps the moving robot clear of every reachable set and wall.
+
+        A plan whose robot never moves is admissible: a standing robot is never at fault.
+        """
+        m, n = plans.shape[:2]
+        dt, sub = self.dt, self.substeps
+        p = np.asarray(obs.robot.position, dtype=float)
+        speed = np.linalg.norm(plans, axis=2)  # (M, n)
+        moving = speed > 0
+        ok = np.ones(m, dtype=bool)
+        if not moving.any():
+            return ok
+        # Positions at the sub-step boundaries, (M, n, sub + 1, 2), and the path length
+        # covered by the end of each piece (a bound on how far the robot has got from p).
+        starts = p + np.concatenate(
+            [np.zeros((m, 1, 2)), np.cumsum(plans[:, :-1] * dt, axis=1)], axis=1
+        )
+        frac = np.arange(sub + 1) / sub
+        pts = starts[:, :, None, :] + plans[:, :, None, :] * dt * frac[None, None, :, None]
+        covered = np.cumsum(speed * dt, axis=1)[:, :, None] - speed[:, :, None] * dt * (
+            1 - frac[None, None, 1:]
+        )  # (M, n, sub)
+        t_end = (np.arange(n)[:, None] + frac[None, 1:]) * dt  # (n, sub)
+        here = shapely.polygons(self.robot.shape + p)
+
+        u = self.speed_bounds(obs)
+        still = u <= 0
+        # Walls, and objects that cannot move: no overlap of interiors while moving.
+        walls = self.walls(obs.static_map)
+        solid = [walls] + [
+            shapely.Polygon(o.shape + o.position)
+            for o, s in zip(obs.objects, still, strict=True)
+            if s
+        ]
+        hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
+        # A map grown onto the robot (lidar) cannot be trusted where it stands: the walls
+        # it already overlaps are left to the planner, which steps out of them.
+        if not bool(shapely.relate_pattern(hard, here, _INTERIORS)):
+            gap = float(shapely.distance(hard, here))
+            reach = np.cumsum(speed * dt, axis=1)  # (M, n): path length at each step's end
+            need = moving & (reach >= gap - 1e-9)
+            idx = np.nonzero(need)
+            if len(idx[0]):
+                a = pts[idx[0], idx[1], 0]
+                b = pts[idx[0], idx[1], sub]
+                hit = shapely.relate_pattern(hard, self._swept(a, b), _INTERIORS).any(axis=1)
+                ok[np.unique(idx[0][hit])] = False
+
+        # Moving objects: the piece ending at τ keeps a distance >= u·τ from the shape.
+        for i in np.flatnonzero(~still):
+            o = obs.objects[i]
+            shape = shapely.Polygon(o.shape + o.position)
+            gap = float(shapely.distance(shape, here))
+            need = moving[:, :, None] & (gap - covered < u[i] * t_end[None] - 1e-12)
+            need &= ok[:, None, None]
+            idx = np.nonzero(need)
+            if len(idx[0]) == 0:
+                continue
+            a = pts[idx[0], idx[1], idx[2]]
+            b = pts[idx[0], idx[1], idx[2] + 1]
+            d = shapely.distance(self._swept(a, b), shape).min(axis=1)
+            bad = d < u[i] * t_end[idx[1], idx[2]]
+            ok[np.unique(idx[0][bad])] = False
+        return ok
+
+    # ------------------------------------------------------------------ the filter
+
+    def executed(self, command: ArrayLike, v0: FloatArray) -> FloatArray:
+        """The velocity the robot will execute for ``command`` (m/s), within its limits."""
+        r = self.robot
+        return limit_velocity(np.asarray(command, dtype=float), v0, r.v_max, r.a_max, self.dt)
+
+    def candidates(self, first: FloatArray, v0: FloatArray) -> FloatArray:
+        """Executable velocities ``(K, 2)`` to fall back on, nearest to ``first`` first:
+        slower along its direction and a polar grid of the reachable set. Braking is not
+        among them: it is the last resort (a robot that stops in the way of people who
+        keep coming is hit, even if not at fault)."""
+        r = self.robot
+        ang = 2 * np.pi * np.arange(self.directions) / self.directions
+        unit = np.column_stack([np.cos(ang), np.sin(ang)])
+        levels = np.array(self.speed_levels) * r.v_max
+        grid = (unit[None] * levels[:, None, None]).reshape(-1, 2)
+        slower = first[None] * np.array([0.75, 0.5, 0.25])[:, None]
+        parts = [slower, grid]
+        if np.isfinite(r.a_max):
+            # The reachable velocities are a disc of radius a_max·dt around v0: a grid of
+            # it, so that slow moves (away from someone near) are among the candidates.
+            reach = np.array(self.speed_levels) * r.a_max * self.dt
+            parts.append((v0 + unit[None] * reach[:, None, None]).reshape(-1, 2))
+        desired = np.vstack(parts)
+        cur = np.broadcast_to(v0, desired.shape).copy()
+        v = limit_velocities(desired, cur, r.v_max, r.a_max, self.dt)
+        v = np.unique(np.round(v, 12), axis=0)
+        v = v[np.linalg.norm(v, axis=1) > 1e-9]
+        order = np.lexsort((np.linalg.norm(v, axis=1), np.linalg.norm(v - first, axis=1)))
+        return v[order]
+
+    def filter(self, obs: Observation, command: ArrayLike, chunk: int = 16) -> ShieldVerdict:
+        """The command to execute in place of ``command`` (m/s) (see the module)."""
+        r = self.robot
+        v0 = np.asarray(obs.robot.velocity, dtype=float)
+        first = self.executed(command, v0)
+        if self.admissible(obs, braking_plans(first[None], r.a_max, self.dt, r.v_max))[0]:
+            return ShieldVerdict(first, False, True)
+        cand = self.candidates(first, v0)
+        for lo in range(0, len(cand), chunk):
+            part = cand[lo : lo + chunk]
+            ok = self.admissible(obs, braking_plans(part, r.a_max, self.dt, r.v_max))
+            if ok.any():
+                return ShieldVerdict(part[int(np.argmax(ok))], True, True)
+        brake = limit_velocity(np.zeros(2), v0, np.inf, r.a_max, self.dt)
+        return ShieldVerdict(brake, True, False)
+
+
+class ShieldedPlanner:
+    """Any planner with a :class:`PassiveSafetyShield` between it and the robot.
+
+    ``decision.info["shielded"]`` tells whether the shield overrode the planner's command
+    at that step (the planner's own command is then in ``info["planner_velocity"]``);
+    ``info["shield_brake"]`` whether nothing was admissible and the robot braked as hard
+    as it can (mode ``brake``). Other attributes are the wrapped planner's.
+    """
+
+    def __init__(self, planner: Planner, shield: PassiveSafetyShield | None = None):
+        self.planner = planner
+        self.shield = shield if shield is not None else PassiveSafetyShield()
+        self.name = planner.name
+
+    def __getattr__(self, item: str) -> Any:
+        # Only reached for attributes this wrapper lacks: the wrapped planner's (e.g. a
+        # mission planner's ``exploring``).
+        if item in ("planner", "shield"):
+            raise AttributeError(item)
+        return getattr(self.planner, item)
+
+    def reset(
+        self,
+        goal: ArrayLike,
+        static_map: StaticMap,
+        robot: RobotSpec,
+        dt: float,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        """See :class:`~safezone.control.base.Planner`."""
+        self.planner.reset(goal, static_map, robot, dt, rng)
+        self.shield.reset(robot, dt)
+
+    def plan(self, obs: Observation) -> Decision:
+        """The wrapped planner's decision, its command passed through the shield."""
+        dec = self.planner.plan(obs)
+        cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
+        if not np.all(np.isfinite(cmd)):
+            cmd = np.zeros(2)
+        verdict = self.shield.filter(obs, cmd)
+        dec.info["shielded"] = verdict.overridden
+        if verdict.overridden:
+            dec.info["planner_velocity"] = [float(x) for x in cmd]
+            dec.info["planner_mode"] = str(dec.mode)
+            dec.velocity = verdict.velocity
+        if not verdict.admissible:
+            dec.info["shield_brake"] = True
+            dec.mode = DecisionMode.BRAKE
+        return dec
+
+    def config(self) -> dict[str, Any]:
+        """The wrapped planner's configuration with ``shield`` (its parameters)."""
+        defaults = PassiveSafetyShield().config()
+        mine = self.shield.config()
+        return {**self.planner.config(), "shield": True if mine == defaults else mine}

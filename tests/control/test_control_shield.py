@@ -1,0 +1,279 @@
+"""The passive-safety shield: its invariant, checked exactly by code of its own.
+
+The invariant: after any shielded command that the shield calls admissible, the robot's
+path while it moves (the commanded step, then braking under ``a_max``) keeps out of every
+object's reachable set (its shape grown by ``u·τ``) and out of every wall. The check here
+shares nothing with the shield but the scene: the braking is simulated with the scalar
+limit of the simulator, and for convex robot and object shapes the distance between them
+along a straight piece of motion is a convex function of time, so the least margin
+``dist(τ) − u·τ`` over a piece is found by golden-section search (to 1e-9 s), not sampled.
+Walls are tested with the simulator's own swept collision test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from safezone.control import make_planner
+from safezone.control.base import limit_velocity
+from safezone.control.shield import PassiveSafetyShield, ShieldedPlanner, stopping
+from safezone.errors import SafezoneError
+from safezone.geometry.shapes import disc_vertices
+from safezone.scenario.loader import spec_from_mapping
+from safezone.scenario.scenario import build_scenario
+from safezone.sim import run_episode
+from safezone.sim.collision import first_contact
+from safezone.types import (
+    Decision,
+    DecisionMode,
+    ObjectKind,
+    Observation,
+    RobotSpec,
+    RobotState,
+    StaticMap,
+    TrackedObject,
+)
+from safezone.world.world import bound_walls
+
+BOUNDS = (-6.0, -6.0, 6.0, 6.0)
+
+
+def _convex(rng: np.random.Generator) -> np.ndarray:
+    pts = rng.uniform(-0.4, 0.4, (6, 2))
+    hull = shapely.convex_hull(shapely.multipoints(pts))
+    if hull.geom_type != "Polygon" or hull.area < 1e-3:
+        return disc_vertices(0.2, 8)
+    return np.asarray(hull.exterior.coords)[:-1]
+
+
+@st.composite
+def scenes(draw):  # type: ignore[no-untyped-def]
+    seed = draw(st.integers(0, 2**31 - 1))
+    rng = np.random.default_rng(seed)
+    a_max = draw(st.sampled_from([np.inf, 1.0, 2.0, 4.0]))
+    dt = draw(st.sampled_from([0.1, 0.25, 0.5]))
+    robot = RobotSpec(shape=disc_vertices(0.3, 12), v_max=1.0, a_max=float(a_max))
+    walls = [shapely.box(*(c - 0.4), *(c + 0.4)) for c in rng.uniform(-5, 5, (3, 2))]
+    walls = [w for w in walls if w.distance(shapely.Point(0, 0)) > 0.35]
+    smap = StaticMap(shapely.union_all(walls) if walls else shapely.Polygon(), BOUNDS)
+    objs = []
+    for i in range(int(rng.integers(0, 6))):
+        pos = rng.uniform(-4, 4, 2)
+        shape = _convex(rng)
+        if shapely.Polygon(shape + pos).distance(shapely.Polygon(robot.shape)) <= 0.01:
+            continue
+        kind = [ObjectKind.NONDETERMINISTIC, ObjectKind.DETERMINISTIC, ObjectKind.STATIC][
+            int(rng.integers(3))
+        ]
+        vel = rng.uniform(-1, 1, 2) if kind != ObjectKind.STATIC else np.zeros(2)
+        limit = 0.0 if kind == ObjectKind.STATIC else float(rng.uniform(0.2, 2.0))
+        objs.append(
+            TrackedObject(
+                id=i,
+                shape=shape,
+                position=pos,
+                velocity=vel,
+                kind=kind,
+                history=np.array([pos - vel * dt, pos]),
+                max_speed=float(np.hypot(*vel)),
+                speed_limit=limit,
+            )
+        )
+    v0 = limit_velocity(rng.uniform(-1.2, 1.2, 2), np.zeros(2), 1.0, np.inf, dt)
+    obs = Observation(0.0, RobotState(np.zeros(2), v0), tuple(objs), smap)
+    command = rng.uniform(-1.5, 1.5, 2)
+    return robot, dt, obs, command
+
+
+def _motion(first: np.ndarray, robot: RobotSpec, dt: float) -> list[np.ndarray]:
+    """Step velocities of executing ``first`` then braking, by the simulator's scalar
+    limit, until the robot stands."""
+    out = [first]
+    while np.hypot(*out[-1]) > 0:
+        out.append(limit_velocity(np.zeros(2), out[-1], np.inf, robot.a_max, dt))
+        if len(out) > 1000:  # pragma: no cover - braking always ends
+            raise AssertionError("braking does not end")
+    return out[:-1]
+
+
+def _least_margin(
+    robot: np.ndarray, a: np.ndarray, v: np.ndarray, t0: float, dt: float, obj, u: float
+) -> float:
+    """min over τ in [t0, t0 + dt] of dist(robot at a + (τ − t0)·v, obj) − u·τ, for a
+    convex robot and object (the distance is convex in τ, so is the margin)."""
+
+    def f(tau: float) -> float:
+        poly = shapely.Polygon(robot + a + (tau - t0) * v)
+        return float(shapely.distance(poly, obj)) - u * tau
+
+    lo, hi = t0, t0 + dt
+    g = (np.sqrt(5) - 1) / 2
+    x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+    f1, f2 = f(x1), f(x2)
+    while hi - lo > 1e-9:
+        if f1 > f2:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + g * (hi - lo)
+            f2 = f(x2)
+        else:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - g * (hi - lo)
+            f1 = f(x1)
+    return min(f1, f2, f(t0), f(t0 + dt))
+
+
+def _independent_check(robot: RobotSpec, dt: float, obs: Observation, v1: np.ndarray) -> None:
+    walls = shapely.union(obs.static_map.obstacles, bound_walls(obs.static_map.bounds))
+    pieces = [robot.shape]
+    p = np.asarray(obs.robot.position, dtype=float)
+    for j, v in enumerate(_motion(v1, robot, dt)):
+        # Walls and static things: no overlap of interiors over the step.
+        for o in obs.objects:
+            if o.speed_limit == 0:
+                f = first_contact(pieces, p, v * dt, shapely.Polygon(o.shape + o.position), 0 * v)
+                assert f is None, ("static object met", j)
+        assert first_contact(pieces, p, v * dt, walls, 0 * v) is None, ("wall met", j)
+        for o in obs.objects:
+            if o.speed_limit:
+                obj = shapely.Polygon(o.shape + o.position)
+                m = _least_margin(robot.shape, p, v, j * dt, dt, obj, o.speed_limit)
+                assert m >= -1e-7, ("reachable set met", o.id, j, m)
+        p = p + v * dt
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes())
+def test_an_admissible_shielded_command_keeps_the_moving_robot_out_of_every_reachable_set(
+    scene,
+):  # type: ignore[no-untyped-def]
+    robot, dt, obs, command = scene
+    shield = PassiveSafetyShield()
+    shield.reset(robot, dt)
+    verdict = shield.filter(obs, command)
+    v1 = verdict.velocity
+    # Always executable ...
+    assert np.hypot(*v1) <= robot.v_max + 1e-9
+    if np.isfinite(robot.a_max):
+        assert np.hypot(*(v1 - obs.robot.velocity)) <= robot.a_max * dt + 1e-9
+    if verdict.admissible:
+        _independent_check(robot, dt, obs, v1)
+    else:
+        # ... and when nothing passed, the hardest brake.
+        assert np.allclose(
+            v1, limit_velocity(np.zeros(2), obs.robot.velocity, np.inf, robot.a_max, dt)
+        )
+
+
+def test_a_command_that_passes_is_left_alone():
+    robot = RobotSpec(shape=disc_vertices(0.3, 12), v_max=1.0, a_max=2.0)
+    shield = PassiveSafetyShield()
+    shield.reset(robot, 0.25)
+    obs = Observation(
+        0.0, RobotState(np.zeros(2), np.zeros(2)), (), StaticMap(shapely.Polygon(), BOUNDS)
+    )
+    verdict = shield.filter(obs, np.array([0.4, 0.2]))
+    assert not verdict.overridden and verdict.admissible
+    assert np.allclose(verdict.velocity, [0.4, 0.2])
+
+
+def test_the_shield_stops_a_robot_driving_into_a_person_and_finds_a_way_past():
+    robot = RobotSpec(shape=disc_vertices(0.3, 12), v_max=1.0, a_max=np.inf)
+    person = TrackedObject(
+        0,
+        disc_vertices(0.3, 12),
+        np.array([1.0, 0.0]),
+        np.zeros(2),
+        ObjectKind.NONDETERMINISTIC,
+        np.array([[1.0, 0.0], [1.0, 0.0]]),
+        speed_limit=1.6,
+    )
+    obs = Observation(
+        0.0, RobotState(np.zeros(2), np.zeros(2)), (person,), StaticMap(shapely.Polygon(), BOUNDS)
+    )
+    shield = PassiveSafetyShield()
+    shield.reset(robot, 0.25)
+    verdict = shield.filter(obs, np.array([1.0, 0.0]))  # straight at the person, full speed
+    assert verdict.overridden and verdict.admissible
+    assert verdict.velocity[0] < 1.0  # not into them at full speed
+    _independent_check(robot, 0.25, obs, verdict.velocity)
+
+
+def test_braking_figures():
+    assert stopping(1.0, np.inf, 0.25) == (0.0, 0.0)
+    t, d = stopping(1.0, 1.0, 0.25)  # 0.75, 0.5, 0.25 m/s for a step each
+    assert t == pytest.approx(0.75) and d == pytest.approx(1.5 * 0.25)
+
+
+class _Straight:
+    """A reckless planner: full speed at the goal, whatever is in the way."""
+
+    name = "straight"
+
+    def reset(self, goal, static_map, robot, dt, rng=None):  # type: ignore[no-untyped-def]
+        self.goal, self.robot = np.asarray(goal, float), robot
+
+    def plan(self, obs):  # type: ignore[no-untyped-def]
+        d = self.goal - obs.robot.position
+        n = float(np.hypot(*d))
+        v = d / n * self.robot.v_max if n > 1e-9 else np.zeros(2)
+        return Decision(v, DecisionMode.NORMAL)
+
+    def config(self):  # type: ignore[no-untyped-def]
+        return {}
+
+
+def _crossing(a_max: float | None, speed: float) -> dict:
+    """People walking across the robot's straight line at ``speed`` m/s."""
+    objects = []
+    for i, (x, y, vy) in enumerate(
+        [(2.0, -3.0, 1), (3.5, 3.0, -1), (5.0, -2.0, 1), (6.5, 2.5, -1)]
+    ):
+        objects.append(
+            {
+                "name": f"p{i}",
+                "shape": {"type": "disc", "radius": 0.3},
+                "position": [x, y],
+                "motion": {"type": "constant_velocity", "velocity": [0.0, vy * speed]},
+                "max_speed": 1.6 if i != 2 else None,
+            }
+        )
+    robot = {"start": [0.0, 0.0], "goal": [8.0, 0.0], "v_max": 1.0}
+    if a_max is not None:
+        robot["a_max"] = a_max
+    return {
+        "dt": 0.25,
+        "time_limit": 30,
+        "bounds": [-2, -6, 10, 6],
+        "robot": robot,
+        "objects": objects,
+    }
+
+
+@pytest.mark.parametrize("a_max", [None, 1.0, 3.0])
+def test_a_reckless_planner_under_the_shield_is_never_moving_at_a_contact(a_max):
+    sc = build_scenario(spec_from_mapping(_crossing(a_max, 1.0), "crossing"), "crossing")
+    bare = run_episode(sc, _Straight())
+    assert str(bare.outcome) == "collision" and bare.contact.at_fault  # it drives into them
+    ep = run_episode(sc, ShieldedPlanner(_Straight()))
+    assert any(i["shielded"] for i in ep.infos)
+    if str(ep.outcome) == "collision":
+        assert not ep.contact.at_fault and ep.contact.robot_speed <= 0.05
+
+
+def test_shield_option_of_make_planner():
+    assert make_planner("safezone").config()["shield"] is True
+    assert "shield" not in make_planner("safezone", shield=False).config()
+    assert "shield" not in make_planner("paper").config()  # the paper's method, as written
+    assert make_planner("orca", shield=True).config()["shield"] is True
+    cfg = make_planner("dwa", shield={"substeps": 2}).config()["shield"]
+    assert cfg["substeps"] == 2
+    with pytest.raises(SafezoneError, match="shield"):
+        make_planner("dwa", shield="yes")
+    with pytest.raises(SafezoneError, match="substeps"):
+        make_planner("dwa", shield={"substeps": 0})
+    with pytest.raises(SafezoneError, match="unknown class"):
+        make_planner("dwa", shield={"max_speeds": {"cat": 1.0}})
