@@ -4,7 +4,9 @@
 
 Rows go to ``OUT/results.sqlite`` as they finish (an interrupted run resumes where it
 stopped); ``OUT/report.md`` holds one table per suite and the plots. ``--episodes N`` caps
-every suite at N episodes (a quick look); ``--suites`` and ``--planners`` select.
+every suite at N episodes (a quick look); ``--suites`` and ``--planners`` select;
+``--shield`` (default ``both``) runs every planner with and without the passive-safety
+shield.
 """
 
 from __future__ import annotations
@@ -31,13 +33,19 @@ def main() -> None:
     ap.add_argument("--engine", default="local", choices=["local", "dask"])
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--out", type=Path, default=Path("bench-results"))
+    ap.add_argument(
+        "--shield",
+        default="both",
+        choices=["default", "on", "off", "both"],
+        help="the passive-safety shield: every planner with and without it (default both)",
+    )
     args = ap.parse_args()
     planners = args.planners.split(",")
     tasks = []
     for name in args.suites.split(","):
         n = get_suite(name).default_episodes
         n = n if args.episodes is None else min(n, args.episodes)
-        tasks += make_tasks(name, planners, n, seed=args.seed)
+        tasks += make_tasks(name, planners, n, seed=args.seed, shield=args.shield)
     t0 = time.perf_counter()
     with ResultStore(args.out / "results.sqlite") as store:
         ran, skipped, rows = run_with_progress(

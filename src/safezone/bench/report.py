@@ -123,14 +123,48 @@ def declared_speeds(rows: Sequence[dict[str, Any]]) -> str:
     return "; ".join(parts)
 
 
-def markdown_table(stats: Sequence[dict[str, Any]]) -> str:
+#: Columns of the per-part tables of a suite (a pedestrian scene, a map).
+GROUP_TABLE: tuple[tuple[str, str, str], ...] = (
+    ("planner", "planner", "{}"),
+    ("episodes", "episodes", "{}"),
+    ("success", "success", "{:.3f}"),
+    ("collision", "collision", "{:.3f}"),
+    ("at_fault", "at fault", "{}"),
+    ("not_at_fault", "not at fault", "{}"),
+    ("timeout", "timeout", "{:.3f}"),
+    ("time_s", "time of successes (s)", "{:.2f}"),
+)
+
+
+def group_tables(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """Markdown lines of one table per part of a suite whose episodes fall into parts
+    (:attr:`safezone.bench.suites.Suite.group`); none for the others."""
+    from safezone.bench.suites import get_suite
+
+    if not rows:
+        return []
+    group = get_suite(rows[0]["suite"]).group
+    if group is None:
+        return []
+    parts: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        parts[group(int(r["episode"]))].append(r)
+    out = []
+    for name in sorted(parts):
+        out += [f"**{name}**", "", markdown_table(aggregate(parts[name]), GROUP_TABLE), ""]
+    return out
+
+
+def markdown_table(
+    stats: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str, str]] = TABLE
+) -> str:
     """A Markdown table of :func:`aggregate` rows (one suite)."""
-    head = "| " + " | ".join(h for _, h, _ in TABLE) + " |"
-    rule = "|" + "|".join("---" for _ in TABLE) + "|"
+    head = "| " + " | ".join(h for _, h, _ in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
     lines = [head, rule]
     for s in stats:
         cells = []
-        for key, _, fmt in TABLE:
+        for key, _, fmt in columns:
             v = s.get(key)
             cells.append("–" if v is None else fmt.format(v))
         lines.append("| " + " | ".join(cells) + " |")
@@ -166,6 +200,7 @@ def write_report(
             markdown_table(ss),
             "",
         ]
+        parts += group_tables([r for r in rows if r["suite"] == suite])
         suite_rows = [r for r in rows if r["suite"] == suite]
         for name, fn in (
             ("success", plot_success),

@@ -68,6 +68,9 @@ class Suite:
     description: str
     default_episodes: int
     generate: Callable[[np.random.Generator, int], dict[str, Any]]
+    #: The part of the suite an episode belongs to (a pedestrian scene, a map), for
+    #: reports that break results down; None: one part.
+    group: Callable[[int], str] | None = None
 
     def episode(self, index: int, seed: int = 0) -> EpisodeSpec:
         """Episode ``index`` of the run seeded ``seed``."""
@@ -535,8 +538,20 @@ _SUITES: dict[str, Suite] = {
         Suite(
             "runaway", "2–4 movers aimed at the robot (the paper's high-risk case)", 100, _runaway
         ),
-        Suite("maps", "static Moving AI maps (arena, lak303d), problems up to 40 m", 20, _maps),
-        Suite("pedestrians", "real people of ETH, HOTEL and UCY replayed", 100, _pedestrians),
+        Suite(
+            "maps",
+            "static Moving AI maps (arena, lak303d), problems up to 40 m",
+            20,
+            _maps,
+            group=lambda i: MAPS[i % len(MAPS)],
+        ),
+        Suite(
+            "pedestrians",
+            "real people of ETH, HOTEL and UCY replayed",
+            100,
+            _pedestrians,
+            group=lambda i: scene_names()[i % len(scene_names())],
+        ),
     )
 }
 

@@ -141,6 +141,9 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
         guard = PassiveSafetyShield(**(shield if isinstance(shield, dict) else {}))
     except TypeError as exc:
         raise SafezoneError(f"planner {name!r}: shield: {exc}") from None
+    attach = getattr(planner, "attach_shield", None)
+    if attach is not None:  # a planner that searches among the shield's commands itself
+        attach(guard)
     return ShieldedPlanner(planner, guard)
 
 

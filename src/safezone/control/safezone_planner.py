@@ -26,14 +26,17 @@ from numpy.typing import NDArray
 
 from safezone.control.base import limit_velocities, register
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
+from safezone.control.shield import PassiveSafetyShield, braking_plans
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import point_segment_distance
 from safezone.geometry.visibility import VisibilityGraph
+from safezone.prediction.conformal import ConformalCalibrator, motion_class
 from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
-from safezone.types import Decision, DecisionMode, Observation
+from safezone.types import Decision, DecisionMode, ObjectKind, Observation
+from safezone.world.speed_limits import ISO_13855_APPROACH_SPEED
 from safezone.world.world import bound_walls
 
 FloatArray = NDArray[np.float64]
@@ -59,6 +62,14 @@ class SafeZonePlanner(ZonePlannerBase):
     wary_steps
         A person who has stood still this many observed steps is standing, no longer
         "paused" (None: paused forever); see :class:`SafeZoneBuilder`.
+    calibrate
+        Calibrated zones (:mod:`safezone.prediction.conformal`): each person's zone at
+        step ``k`` is the disc of a radius learnt online, by adaptive conformal
+        prediction from every person's observed prediction errors, to hold the true
+        position with probability ``p``; a person's zones are the sectors until their class
+        has enough scores.
+    calibration_gamma
+        The step size of each person's adaptive level.
     **kwargs
         See :class:`~safezone.control.zone_planner.ZonePlannerBase`.
     """
@@ -71,6 +82,8 @@ class SafeZonePlanner(ZonePlannerBase):
         speeds: tuple[float, ...] = (1.0, 0.6, 0.3),
         standing_growth: int | None = 2,
         wary_steps: int | None = 7,
+        calibrate: bool = False,
+        calibration_gamma: float = 0.01,
         **kwargs: Any,
     ):
         kwargs.setdefault("n_directions", 48)
@@ -89,6 +102,39 @@ class SafeZonePlanner(ZonePlannerBase):
         if wary_steps is not None and int(wary_steps) < 1:
             raise SafezoneError(f"safezone: wary_steps must be >= 1 or None, got {wary_steps}")
         self.wary_steps = None if wary_steps is None else int(wary_steps)
+        self.calibrate = bool(calibrate)
+        if not 0 < calibration_gamma < 1:
+            raise SafezoneError(
+                f"safezone: calibration_gamma must be in (0, 1), got {calibration_gamma}"
+            )
+        self.calibration_gamma = float(calibration_gamma)
+        self._shield: PassiveSafetyShield | None = None
+        self._calib: ConformalCalibrator | None = None
+
+    def reset(self, goal, static_map, robot, dt, rng=None):  # type: ignore[no-untyped-def]
+        """See :class:`~safezone.control.base.Planner`."""
+        super().reset(goal, static_map, robot, dt, rng)
+        self._step = 0
+        self._calib = (
+            ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
+            if self.calibrate
+            else None
+        )
+
+    def attach_shield(self, shield: PassiveSafetyShield) -> None:
+        """Search only among commands ``shield`` passes (the planner and its shield
+        designed together): the best admissible target is then one the robot can brake
+        from, and the shield over the planner seldom has to override it."""
+        self._shield = shield
+
+    def _passes_shield(self, obs: Observation, x1: FloatArray, act: FloatArray) -> BoolArray:
+        """Whether the shield passes the first steps ``act → x1[i]`` (all True without
+        a shield)."""
+        if self._shield is None or len(x1) == 0:
+            return np.ones(len(x1), dtype=bool)
+        v1 = (x1 - act) / self.dt
+        r = self.robot
+        return self._shield.admissible(obs, braking_plans(v1, r.a_max, self.dt, r.v_max))
 
     def config(self) -> dict[str, Any]:
         """See :class:`~safezone.control.base.Planner`."""
@@ -98,6 +144,12 @@ class SafeZonePlanner(ZonePlannerBase):
             "speeds": list(self.speeds),
             "standing_growth": self.standing_growth,
             "wary_steps": self.wary_steps,
+            # (only when on, so that configurations without it keep their identity)
+            **(
+                {"calibrate": True, "calibration_gamma": self.calibration_gamma}
+                if self.calibrate
+                else {}
+            ),
         }
 
     def _make_builder(self) -> SafeZoneBuilder:
@@ -258,9 +310,11 @@ class SafeZonePlanner(ZonePlannerBase):
         stuck = self.unreachable(act, v0)
         if stuck is not None:
             return stuck
+        seen = obs  # every object: the shield's reachable sets are not the zones' horizon
         obs, raw = self._nearby(obs, ZonePlannerBase.forecasts(self, obs, 1))
         forecasts = self._wall_aware(obs, raw)
-        zs = self._builder.build(obs.objects, forecasts, self.dt, self.horizon)
+        calibrated = self._calibrated(seen, obs, forecasts)
+        zs = self._builder.build(obs.objects, forecasts, self.dt, self.horizon, calibrated)
         predicted = self.predicted(obs, forecasts, self.horizon)
         zones_out = [zs.geometry(k) for k in (1, self.horizon)]
         dist = geo.to_goal(self.goal)
@@ -300,10 +354,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 np.arange(len(q)),
                 np.linalg.norm(x1 - self.goal, axis=1) - tie,
                 lambda idx: sp_x1(idx) - tie[idx],
-                lambda idx: (
-                    self._first_violation(traj[idx], zs, segments=True, clear_only=True)
-                    > self.horizon
-                ),
+                lambda idx: self._admissible(seen, traj[idx], zs, act),
                 stop=self.over_budget,
             )
         )
@@ -318,9 +369,59 @@ class SafeZonePlanner(ZonePlannerBase):
             )
         if self.over_budget():
             raise BudgetExceeded
-        dec = self._evade(obs, act, v0, q, s, zs, dist, zones_out)
+        dec = self._evade(obs, act, v0, q, s, zs, dist, zones_out, seen)
         dec.info["predicted"] = predicted
         return dec
+
+    def _calibrated(
+        self, seen: Observation, obs: Observation, forecasts: list[Forecast | None]
+    ) -> dict[int, tuple[FloatArray, FloatArray]]:
+        """Score the earlier forecasts of everyone seen now, and the calibrated zones
+        (predicted positions and radii) of the nearby objects that have them."""
+        cal = self._calib
+        if cal is None:
+            return {}
+        step = self._step
+        self._step += 1
+        people = [o for o in seen.objects if o.kind == ObjectKind.NONDETERMINISTIC]
+        for o in people:
+            cal.observe(step, int(o.id), o.position)
+        if step % 50 == 0:
+            cal.forget({int(o.id) for o in people})
+        out: dict[int, tuple[FloatArray, FloatArray]] = {}
+        k = np.arange(1, self.horizon + 1)[:, None]
+        for i, (o, f) in enumerate(zip(obs.objects, forecasts, strict=True)):
+            if f is None or o.kind != ObjectKind.NONDETERMINISTIC:
+                continue
+            u = np.array([np.cos(f.heading[0]), np.sin(f.heading[0])])
+            pred = o.position + k * float(f.speed[0]) * self.dt * u
+            cls = motion_class("person", float(f.speed[0]))
+            radii = cal.forecast(step, cls, int(o.id), pred)
+            if np.isnan(radii).any():
+                continue
+            # Never beyond where the person could get at all (their declared speed).
+            limit = o.speed_limit if o.speed_limit is not None else ISO_13855_APPROACH_SPEED
+            cap = np.linalg.norm(pred - o.position, axis=1) + limit * self.dt * k[:, 0]
+            out[i] = (pred, np.minimum(radii, cap))
+        # Objects not nearby are forecast too, so that their scores keep coming.
+        near = {int(o.id) for o in obs.objects}
+        for o in people:
+            if int(o.id) not in near and len(o.history) >= 2:
+                v = (o.history[-1] - o.history[-2]) / self.dt
+                cls = motion_class("person", float(np.hypot(*v)))
+                cal.forecast(step, cls, int(o.id), o.position + k * v * self.dt)
+        return out
+
+    def _admissible(
+        self, seen: Observation, traj: FloatArray, zs: ZoneSet, act: FloatArray
+    ) -> BoolArray:
+        """Clear of the zones over the horizon (and of the walls), and passed by the
+        shield (tested only for the zone-clear ones)."""
+        ok = self._first_violation(traj, zs, segments=True, clear_only=True) > self.horizon
+        idx = np.flatnonzero(ok)
+        if len(idx) and self._shield is not None:
+            ok[idx] = self._passes_shield(seen, traj[idx, 1], act)
+        return ok
 
     def _first_contact_nominal(
         self, traj: FloatArray, obs: Observation, walls: BoolArray
@@ -360,10 +461,11 @@ class SafeZonePlanner(ZonePlannerBase):
         first[walls.any(axis=1)] = 0
         return first
 
-    def _evade(self, obs, act, v0, q, s, zs, dist, zones_out):  # type: ignore[no-untyped-def]
+    def _evade(self, obs, act, v0, q, s, zs, dist, zones_out, seen=None):  # type: ignore[no-untyped-def]
         """No admissible candidate: first stay clear of the objects' *nominal* motion (each
         swept along its predicted velocity, where contact is near certain) for as many steps
-        as possible, then of the cautious zones, then go the shortest way."""
+        as possible, then of the cautious zones, then go the shortest way. With a shield,
+        the motions it passes come first."""
         # One target per ray (the farthest of its samples) at each speed, and stopping.
         rel = q - act
         ang = np.round(np.arctan2(rel[:, 1], rel[:, 0]), 9)
@@ -384,10 +486,12 @@ class SafeZonePlanner(ZonePlannerBase):
         inside = np.zeros(len(traj), dtype=np.int64)
         for k in range(1, self.horizon + 1):
             inside += zs.contains_points(traj[:, k], k)
-        rank = np.lexsort((inside, -first, -first_nominal))
+        passes = self._passes_shield(seen if seen is not None else obs, traj[:, 1], act)
+        rank = np.lexsort((inside, -first, -first_nominal, ~passes))
         best = rank[0]
         top = rank[
-            (first_nominal[rank] == first_nominal[best])
+            (passes[rank] == passes[best])
+            & (first_nominal[rank] == first_nominal[best])
             & (first[rank] == first[best])
             & (inside[rank] == inside[best])
         ]

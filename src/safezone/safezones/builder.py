@@ -241,11 +241,23 @@ class SafeZoneBuilder:
         forecasts: Sequence[Forecast | None],
         dt: float,
         horizon: int = 1,
+        calibrated: dict[int, tuple[FloatArray, FloatArray]] | None = None,
     ) -> ZoneSet:
-        """Zones of every object for ``k = 1..horizon`` (configuration space, m)."""
+        """Zones of every object for ``k = 1..horizon`` (configuration space, m).
+
+        ``calibrated``: object index → ``(predicted, radii)``, its predicted positions
+        ``(horizon, 2)`` (m) and calibrated radii ``(horizon,)`` (m;
+        :mod:`safezone.prediction.conformal`). Its zone at step ``k`` is then the region
+        its configuration-space shape sweeps from the step ``k − 1`` prediction to the
+        step ``k`` one, grown by the larger of the two radii (it holds the whole step's
+        motion when both ends fall inside their discs), instead of ``shape ⊕ k·K``.
+        """
+        calibrated = calibrated or {}
         cs_all, base_all, still_all, own_base = [], [], [], []
         units = self._unit_displacements(objects, forecasts, dt)
         for i, (o, (base, standing)) in enumerate(zip(objects, units, strict=True)):
+            if i in calibrated:
+                continue
             for start, edges in self._prepared(o.shape):
                 for q in base:
                     cs_all.append((start + o.position, edges))
@@ -270,9 +282,40 @@ class SafeZoneBuilder:
             h = np.empty(len(own), dtype=object)
             h[~is_still] = sums_moving.polygons(float(k))
             h[is_still] = sums_still.polygons(float(k if cap is None else min(k, cap)))
-            hulls.append(h)
-            owners.append(own)
+            if calibrated:
+                extra, extra_own = self._calibrated_pieces(objects, calibrated, k)
+                h = np.concatenate([h, extra])
+                hulls.append(h)
+                owners.append(np.concatenate([own, extra_own]))
+            else:
+                hulls.append(h)
+                owners.append(own)
         return ZoneSet(hulls=hulls, owners=owners)
+
+    def _calibrated_pieces(
+        self,
+        objects: Sequence[TrackedObject],
+        calibrated: dict[int, tuple[FloatArray, FloatArray]],
+        k: int,
+    ) -> tuple[NDArray[np.object_], NDArray[np.int64]]:
+        """The step-``k`` pieces of the calibrated objects (see :meth:`build`)."""
+        hulls, radii, own = [], [], []
+        for i, (pred, rad) in calibrated.items():
+            o = objects[i]
+            a = o.position if k == 1 else pred[k - 2]
+            b = pred[k - 1]
+            r = float(max(rad[k - 1], 0.0 if k == 1 else rad[k - 2]))
+            for piece in self.cspace_pieces(o.shape):
+                hulls.append(np.vstack([piece + a, piece + b]))
+                radii.append(r)
+                own.append(i)
+        if not hulls:
+            return np.empty(0, dtype=object), np.zeros(0, dtype=np.int64)
+        m = max(len(h) for h in hulls)
+        pad = np.array([np.vstack([h, np.repeat(h[-1:], m - len(h), axis=0)]) for h in hulls])
+        swept = shapely.convex_hull(shapely.multipoints(pad))
+        grown = shapely.buffer(swept, np.array(radii), quad_segs=4)
+        return np.asarray(grown, dtype=object), np.array(own, dtype=np.int64)
 
 
 __all__ = ["SafeZoneBuilder", "ZoneSet"]
