@@ -1,7 +1,12 @@
-"""Compare planners on the same seeds of one scenario: success, collision, timeout, J, time.
+"""Compare planners on the same seeds of one scenario: success, collision (at fault or not),
+timeout, J, time.
 
 Run:  python benchmarks/compare_planners.py [--scenario default] [--seeds 100]
-      [--planners shortest-path,paper,safezone]
+      [--planners shortest-path,paper,paper+shield,safezone-shield,safezone]
+      [--perception perfect|lidar]
+
+``NAME+shield`` runs a planner under the passive-safety shield, ``NAME-shield`` without it,
+``NAME`` with its default (the shield on for safezone only).
 """
 
 from __future__ import annotations
@@ -17,7 +22,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="default")
     ap.add_argument("--seeds", type=int, default=100)
-    ap.add_argument("--planners", default="shortest-path,paper,safezone")
+    ap.add_argument(
+        "--planners", default="shortest-path,paper,paper+shield,safezone-shield,safezone"
+    )
+    ap.add_argument("--perception", default="perfect", choices=["perfect", "lidar"])
     args = ap.parse_args()
     sc = load_scenario(args.scenario)
     print(f"{args.scenario}, seeds 0..{args.seeds - 1}")
@@ -25,6 +33,8 @@ def main() -> None:
         "planner",
         "success",
         "collision",
+        "at fault",
+        "not at fault",
         "timeout",
         "mean J (successes)",
         "mean time of successes (s)",
@@ -32,19 +42,32 @@ def main() -> None:
         "plan ms p99",
     ]
     print("| " + " | ".join(cols) + " |")
-    print("|---|---|---|---|---|---|---|---|")
-    for name in args.planners.split(","):
-        rows = [summarize(run_episode(sc, make_planner(name), seed=s)) for s in range(args.seeds)]
+    print("|" + "---|" * len(cols))
+    for spec in args.planners.split(","):
+        name, kwargs = spec, {}
+        if spec.endswith("+shield"):
+            name, kwargs = spec[: -len("+shield")], {"shield": True}
+        elif spec.endswith("-shield"):
+            name, kwargs = spec[: -len("-shield")], {"shield": False}
+        rows = [
+            summarize(
+                run_episode(sc, make_planner(name, **kwargs), seed=s, perception=args.perception)
+            )
+            for s in range(args.seeds)
+        ]
         ok = [r for r in rows if r["success"]]
         ms = [r["plan_ms_median"] for r in rows]
         p99 = [r["plan_ms_p99"] for r in rows]
         rate = {k: np.mean([r[k] for r in rows]) for k in ("success", "collision", "timeout")}
         j = np.mean([r["cost_J"] for r in ok]) if ok else float("nan")
         t = np.mean([r["time_s"] for r in ok]) if ok else float("nan")
+        fault = sum(bool(r["at_fault"]) for r in rows if r["collision"])
         cells = [
-            name,
+            spec,
             f"{rate['success']:.2f}",
             f"{rate['collision']:.2f}",
+            str(fault),
+            str(sum(r["collision"] for r in rows) - fault),
             f"{rate['timeout']:.2f}",
             f"{j:.3f}",
             f"{t:.2f}",

@@ -51,6 +51,8 @@ def _one(job: tuple[str, str, int, str]) -> dict[str, object]:
         "seed": seed,
         "outcome": str(ep.outcome),
         "hit": ep.collided_with,
+        "at_fault": None if ep.contact is None else ep.contact.at_fault,
+        "robot_speed": None if ep.contact is None else ep.contact.robot_speed,
         "time": ep.end_time,
         "plan_ms": ep.plan_ms.tolist(),
         "perception_ms": [float(i.get("perception_ms", 0.0)) for i in ep.infos],
@@ -68,10 +70,10 @@ def main() -> None:
     args = ap.parse_args()
     print(f"{args.scenario}, {args.planner}, seeds 0..{args.seeds - 1}\n")
     print(
-        "| perception | success | collision | timeout | mean time of successes (s) "
+        "| perception | success | collision | at fault | timeout | mean time of successes (s) "
         "| plan ms median / p99 | perception ms median / p99 |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     confusions: Counter[tuple[object, ...]] = Counter()
     for perception in args.perceptions.split(","):
         jobs = [(args.scenario, args.planner, s, perception) for s in range(args.seeds)]
@@ -81,16 +83,20 @@ def main() -> None:
         ok = [float(r["time"]) for r in rows if r["outcome"] == "success"]  # type: ignore[arg-type]
         plan = np.concatenate([r["plan_ms"] for r in rows])  # type: ignore[misc]
         perc = np.concatenate([r["perception_ms"] for r in rows])  # type: ignore[misc]
+        fault = sum(bool(r["at_fault"]) for r in rows)
         print(
-            f"| {perception} | {out['success']} | {out['collision']} | {out['timeout']} | "
+            f"| {perception} | {out['success']} | {out['collision']} | {fault} | "
+            f"{out['timeout']} | "
             f"{np.mean(ok) if ok else float('nan'):.2f} | "
             f"{np.median(plan):.1f} / {np.percentile(plan, 99):.1f} | "
             f"{np.median(perc):.1f} / {np.percentile(perc, 99):.1f} |"
         )
         for r in rows:
             if r["outcome"] == "collision":
+                fault = "at fault" if r["at_fault"] else "not at fault"
                 print(
-                    f"|   collision: seed {r['seed']} with {r['hit']} at {r['time']:.2f} s |||||||"
+                    f"|   collision: seed {r['seed']} with {r['hit']} at {r['time']:.2f} s, "
+                    f"{fault}, robot at {r['robot_speed']:.2f} m/s ||||||||"
                 )
             confusions.update(r["pairs"])  # type: ignore[arg-type]
     if confusions:

@@ -7,13 +7,12 @@ conformal prediction, learnt online). The three scenes are replayed one after th
 the data's own 0.4 s step; each starts with an empty calibration.
 
     python benchmarks/zone_coverage.py                  # the table
-    python benchmarks/zone_coverage.py --json rows.json # and rows {predictor, calibrated, p, k, coverage, n}
+    python benchmarks/zone_coverage.py --json rows.json # and the rows as JSON
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections import defaultdict
 

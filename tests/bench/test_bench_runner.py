@@ -150,3 +150,41 @@ def test_report_has_a_table_per_suite_and_plots(tmp_path):
     for name in ("success", "time-vs-success", "latency"):
         png = tmp_path / f"runaway-{name}.png"
         assert png.stat().st_size > 1000
+
+
+def test_a_store_from_before_fault_accounting_is_migrated(tmp_path):
+    db = tmp_path / "old.sqlite"
+    # shortest-path on runaway: movers aimed at the robot, which it drives into.
+    tasks = make_tasks("runaway", ["shortest-path"], 3, seed=0)
+    rows_run = [run_task(t) for t in tasks]
+    hit = [r for r in rows_run if r["collision"]]
+    assert hit and all(r["at_fault"] is not None for r in hit)
+    fault_cols = (
+        "at_fault",
+        "robot_speed_at_contact_mps",
+        "object_speed_at_contact_mps",
+        "object_max_speed_mps",
+        "object_over_speed",
+        "appeared_in_contact",
+        "shielded_steps",
+        "max_speeds",
+    )
+    with ResultStore(db) as store:
+        store.add(rows_run[0])
+    conn = sqlite3.connect(db)
+    for c in fault_cols:
+        conn.execute(f"ALTER TABLE episodes DROP COLUMN {c}")
+    conn.commit()
+    conn.close()
+    with ResultStore(db) as store:
+        ran, skipped = run_benchmark(tasks, store)
+        assert (ran, skipped) == (2, 1)
+        rows = {r["episode"]: r for r in store.rows()}
+    assert rows[0]["at_fault"] is None and rows[0]["max_speeds"] is None
+    new = [rows[i] for i in (1, 2) if rows[i]["collision"]]
+    assert all(r["at_fault"] is not None for r in new)
+    stats = aggregate([rows[i] for i in (1, 2)])[0]
+    assert stats["at_fault"] + stats["not_at_fault"] == len(new)
+    # An old collision row without its fault leaves the two columns unknown ("–").
+    if rows[0]["collision"]:
+        assert aggregate(list(rows.values()))[0]["at_fault"] is None

@@ -168,6 +168,7 @@ class PassiveSafetyShield:
         self.dt = float(dt)
         self._pieces = convex_pieces(np.asarray(robot.shape, dtype=float))
         self._walls_of: tuple[StaticMap, shapely.Geometry] | None = None
+        self._cspace_of: dict[bytes, shapely.Geometry] = {}
 
     # ------------------------------------------------------------------ the test
 
@@ -249,21 +250,41 @@ class PassiveSafetyShield:
                 ok[np.unique(idx[0][hit])] = False
 
         # Moving objects: the piece ending at τ keeps a distance >= u·τ from the shape.
+        # The distance from the robot swept along a piece to the shape is the distance
+        # from the piece (a segment of the reference point) to the shape's configuration-
+        # space obstacle ``shape ⊕ (−R)``, exactly: no swept polygon is built.
         for i in np.flatnonzero(~still):
             o = obs.objects[i]
-            shape = shapely.Polygon(o.shape + o.position)
-            gap = float(shapely.distance(shape, here))
+            cspace = self._cspace(o.shape)
+            gap = float(shapely.distance(cspace, shapely.Point(p - o.position)))
             need = moving[:, :, None] & (gap - covered < u[i] * t_end[None] - 1e-12)
             need &= ok[:, None, None]
             idx = np.nonzero(need)
             if len(idx[0]) == 0:
                 continue
-            a = pts[idx[0], idx[1], idx[2]]
-            b = pts[idx[0], idx[1], idx[2] + 1]
-            d = shapely.distance(self._swept(a, b), shape).min(axis=1)
+            a = pts[idx[0], idx[1], idx[2]] - o.position
+            b = pts[idx[0], idx[1], idx[2] + 1] - o.position
+            d = shapely.distance(cspace, shapely.linestrings(np.stack([a, b], axis=1)))
             bad = d < u[i] * t_end[idx[1], idx[2]]
             ok[np.unique(idx[0][bad])] = False
         return ok
+
+    def _cspace(self, shape: FloatArray) -> shapely.Geometry:
+        """``shape ⊕ (−R)`` around the object's origin, exact (cached per shape)."""
+        key = np.ascontiguousarray(shape, dtype=float).tobytes()
+        hit = self._cspace_of.get(key)
+        if hit is None:
+            sums = []
+            for a in convex_pieces(np.asarray(shape, dtype=float)):
+                for b in self._pieces:
+                    pts = (a[:, None, :] - b[None, :, :]).reshape(-1, 2)
+                    sums.append(shapely.convex_hull(shapely.multipoints(pts)))
+            hit = sums[0] if len(sums) == 1 else shapely.union_all(sums)
+            shapely.prepare(hit)
+            if len(self._cspace_of) > 256:
+                self._cspace_of.clear()
+            self._cspace_of[key] = hit
+        return hit
 
     # ------------------------------------------------------------------ the filter
 
