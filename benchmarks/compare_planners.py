@@ -15,7 +15,8 @@ import argparse
 
 import numpy as np
 
-from safezone import load_scenario, make_planner, run_episode, summarize
+from safezone import load_scenario, run_episode, summarize
+from safezone.control.base import planner_from_spec
 
 
 def main() -> None:
@@ -44,15 +45,8 @@ def main() -> None:
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
     for spec in args.planners.split(","):
-        name, kwargs = spec, {}
-        if spec.endswith("+shield"):
-            name, kwargs = spec[: -len("+shield")], {"shield": True}
-        elif spec.endswith("-shield"):
-            name, kwargs = spec[: -len("-shield")], {"shield": False}
         rows = [
-            summarize(
-                run_episode(sc, make_planner(name, **kwargs), seed=s, perception=args.perception)
-            )
+            summarize(run_episode(sc, planner_from_spec(spec), seed=s, perception=args.perception))
             for s in range(args.seeds)
         ]
         ok = [r for r in rows if r["success"]]

@@ -15,6 +15,9 @@ frozen out of the garbage collector first (``--no-freeze`` leaves them in: a ful
 collection then costs about 40 ms on the step it falls on).
 
 Run:  python benchmarks/planner_latency.py [--objects 0,5,10,20,50] [--episodes 3]
+      [--planners shortest-path,paper,safezone-shield,safezone]
+
+(``NAME+shield``: under the passive-safety shield; ``NAME-shield``: without it.)
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ import gc  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from safezone import make_planner, run_episode  # noqa: E402
+from safezone import run_episode  # noqa: E402
+from safezone.control.base import planner_from_spec  # noqa: E402
 from safezone.scenario.loader import spec_from_mapping  # noqa: E402
 from safezone.scenario.scenario import build_scenario  # noqa: E402
 
@@ -78,7 +82,7 @@ def hall(n_objects: int, seed: int):  # type: ignore[no-untyped-def]
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--objects", default="0,5,10,20,50")
-    ap.add_argument("--planners", default="shortest-path,paper,safezone")
+    ap.add_argument("--planners", default="shortest-path,paper,safezone-shield,safezone")
     ap.add_argument("--episodes", type=int, default=3)
     ap.add_argument(
         "--no-freeze",
@@ -108,7 +112,7 @@ def main() -> None:
         for e in range(args.episodes):
             sc = hall(n, e)
             for p in planners:
-                ep = run_episode(sc, make_planner(p), seed=e)
+                ep = run_episode(sc, planner_from_spec(p), seed=e)
                 cpu[p].extend(ep.plan_cpu_ms.tolist())
                 wall[p].extend(ep.plan_ms.tolist())
 

@@ -147,6 +147,16 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
     return ShieldedPlanner(planner, guard)
 
 
+def planner_from_spec(spec: str) -> Planner:
+    """A planner from ``NAME``, ``NAME+shield`` (under the passive-safety shield) or
+    ``NAME-shield`` (without it), as benchmark scripts name them."""
+    if spec.endswith("+shield"):
+        return make_planner(spec[: -len("+shield")], shield=True)
+    if spec.endswith("-shield"):
+        return make_planner(spec[: -len("-shield")], shield=False)
+    return make_planner(spec)
+
+
 def timed_plan(planner: Planner, obs: Observation) -> tuple[Decision, float, float]:
     """``planner.plan(obs)`` with its wall time and the CPU time of the calling thread
     (ms): the second leaves out whatever else the machine did meanwhile (other processes,

@@ -21,14 +21,32 @@ def _save(fig: Any, path: str | Path) -> None:
 
 
 def plot_success(stats: Sequence[dict[str, Any]], path: str | Path, title: str = "") -> None:
-    """Stacked success / collision / timeout rates per planner."""
+    """Stacked success / collision (at fault, not at fault) / timeout rates per planner."""
     names = [s["planner"] for s in stats]
     x = np.arange(len(names))
     fig, ax = plt.subplots(figsize=(1.2 * len(names) + 2, 3.2))
     bottom = np.zeros(len(names))
-    for key, colour in (("success", "#2a9d8f"), ("collision", "#e63946"), ("timeout", "#adb5bd")):
-        v = np.array([s[key] for s in stats])
-        ax.bar(x, v, bottom=bottom, color=colour, label=key)
+    n = np.array([max(s["episodes"], 1) for s in stats], dtype=float)
+    known = all(s.get("at_fault") is not None for s in stats)
+    parts: list[tuple[np.ndarray, str, str, str | None]] = [
+        (np.array([s["success"] for s in stats]), "success", "#2a9d8f", None)
+    ]
+    if known:
+        fault = np.array([s["at_fault"] for s in stats]) / n
+        parts += [
+            (fault, "collision, at fault", "#e63946", None),
+            (
+                np.array([s["collision"] for s in stats]) - fault,
+                "collision, not at fault",
+                "#f4a3a8",
+                "//",
+            ),
+        ]
+    else:
+        parts.append((np.array([s["collision"] for s in stats]), "collision", "#e63946", None))
+    parts.append((np.array([s["timeout"] for s in stats]), "timeout", "#adb5bd", None))
+    for v, label, colour, hatch in parts:
+        ax.bar(x, v, bottom=bottom, color=colour, label=label, hatch=hatch, edgecolor="white")
         bottom += v
     ax.set_xticks(x, names, rotation=20, ha="right")
     ax.set_ylim(0, 1)
