@@ -486,15 +486,9 @@ class SafeZonePlanner(ZonePlannerBase):
         inside = np.zeros(len(traj), dtype=np.int64)
         for k in range(1, self.horizon + 1):
             inside += zs.contains_points(traj[:, k], k)
-        passes = self._passes_shield(seen if seen is not None else obs, traj[:, 1], act)
-        rank = np.lexsort((inside, -first, -first_nominal, ~passes))
-        best = rank[0]
-        top = rank[
-            (passes[rank] == passes[best])
-            & (first_nominal[rank] == first_nominal[best])
-            & (first[rank] == first[best])
-            & (inside[rank] == inside[best])
-        ]
+        top = self._best_passing(
+            seen if seen is not None else obs, traj, act, first_nominal, first, inside
+        )
         t = dist.distance(traj[top, -1])
         j = int(top[np.argmin(np.where(np.isfinite(t), t, np.inf))])
         v = (traj[j, 1] - act) / self.dt
@@ -505,6 +499,40 @@ class SafeZonePlanner(ZonePlannerBase):
             zones=zones_out,
             info={"steps_clear": int(first[j]) - 1},
         )
+
+    def _best_passing(
+        self,
+        obs: Observation,
+        traj: FloatArray,
+        act: FloatArray,
+        first_nominal: NDArray[np.int64],
+        first: NDArray[np.int64],
+        inside: NDArray[np.int64],
+    ) -> NDArray[np.int64]:
+        """The evasion's best motions: those the shield passes first, then the latest
+        nominal contact, the latest zone contact, the fewest steps inside; all tied ones,
+        in index order. The shield is asked in rank order until one passes (and then for
+        the motions tied with it), not for every motion: the same answer as ranking them
+        all."""
+        order = np.lexsort((inside, -first, -first_nominal))
+        keys = np.stack([first_nominal, first, inside], axis=1)
+        passes = np.zeros(len(traj), dtype=bool)
+        tested = np.zeros(len(traj), dtype=bool)
+        hit = -1
+        for lo in range(0, len(order), 16):
+            idx = order[lo : lo + 16]
+            ok = self._passes_shield(obs, traj[idx, 1], act)
+            passes[idx], tested[idx] = ok, True
+            if ok.any():
+                hit = int(idx[int(np.argmax(ok))])
+                break
+        if hit < 0:  # nothing passes: the best by the other keys, as without a shield
+            return order[(keys[order] == keys[order[0]]).all(axis=1)]
+        same = order[(keys[order] == keys[hit]).all(axis=1)]
+        rest = same[~tested[same]]
+        if len(rest):
+            passes[rest] = self._passes_shield(obs, traj[rest, 1], act)
+        return same[passes[same]]
 
 
 def _blocked_by_walls(graph: VisibilityGraph, a: FloatArray, b: FloatArray) -> BoolArray:
