@@ -93,3 +93,30 @@ def test_navigator_scan_input_is_checked() -> None:
         nav.step_scan([0.5, 0.5], [0, 0], [0.0, 1.0], [1.0], 5.0)
     with pytest.raises(SafezoneError, match="max_range"):
         nav.step_scan([0.5, 0.5], [0, 0], [0.0], [1.0], 0.0)
+
+
+def test_shield_and_declared_speeds_through_the_api():
+    import pytest
+
+    from safezone.api import Navigator, Obstacle
+    from safezone.errors import SafezoneError
+
+    nav = Navigator("orca", shield=True, max_speeds={"person": 1.0})
+    nav.reset(goal=(8.0, 0.0), bounds=(-1, -3, 10, 3))
+    # A person 0.2 m ahead, coming at 1 m/s: ORCA's own sidestep is too slow to be proven
+    # safe; the shield replaces it with one that is, and says so.
+    d = nav.step((0, 0), (0, 0), [Obstacle((0.8, 0.0), velocity=(-1.0, 0.0), radius=0.3)])
+    assert d.info["shielded"] and d.info["planner_velocity"] != list(d.velocity)
+    assert d.velocity[0] < 0  # away from the person
+    assert (
+        Navigator("safezone").options == {} and "shield" in Navigator("safezone")._planner.config()
+    )
+    assert "shield" not in Navigator("safezone", shield=False)._planner.config()
+    with pytest.raises(SafezoneError, match="max_speeds: unknown kind"):
+        Navigator(max_speeds={"cat": 1.0})
+    with pytest.raises(SafezoneError, match="max_speeds"):
+        Navigator(max_speeds={"person": float("inf")})
+    with pytest.raises(SafezoneError, match="shield"):
+        Navigator(shield="yes")  # type: ignore[arg-type]
+    with pytest.raises(SafezoneError, match=r"obstacles\[0\].max_speed"):
+        nav.step((0, 0), (0, 0), [Obstacle((3, 0), radius=0.3, max_speed=-1.0)])

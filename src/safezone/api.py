@@ -132,6 +132,25 @@ def _speed(value: object, name: str, none_ok: bool = False) -> float | None:
     return v
 
 
+def speed_table(max_speeds: dict[str, float | None] | None) -> dict[str, float | None]:
+    """Class → declared maximum speed (m/s; None: the largest observed), from a kind →
+    speed mapping over the defaults (:data:`safezone.world.speed_limits.DEFAULT_MAX_SPEEDS`).
+
+    Raises
+    ------
+    SafezoneError
+        For an unknown kind or a speed that is not a finite number >= 0.
+    """
+    table = dict(DEFAULT_MAX_SPEEDS)
+    if max_speeds is not None and not isinstance(max_speeds, dict):
+        raise SafezoneError(f"max_speeds: expected a mapping kind -> m/s, got {max_speeds!r}")
+    for k, val in (max_speeds or {}).items():
+        if k not in _KINDS:
+            raise SafezoneError(f"max_speeds: unknown kind {k!r}; valid: {', '.join(_KINDS)}")
+        table[str(_KINDS[k])] = _speed(val, f"max_speeds[{k!r}]", none_ok=True)
+    return table
+
+
 def static_map(
     walls: Sequence[ArrayLike] | shapely.Geometry | None = None,
     bounds: tuple[float, float, float, float] | None = None,
@@ -217,11 +236,7 @@ def make_observation(
     for obstacles without their own ``max_speed`` (default: people 1.6 m/s after ISO
     13855, static 0, deterministic ones their largest observed speed).
     """
-    table = dict(DEFAULT_MAX_SPEEDS)
-    for k, val in (max_speeds or {}).items():
-        if k not in _KINDS:
-            raise SafezoneError(f"max_speeds: unknown kind {k!r}; valid: {', '.join(_KINDS)}")
-        table[str(_KINDS[k])] = _speed(val, f"max_speeds[{k!r}]", none_ok=True)
+    table = speed_table(max_speeds)
     objs = []
     for i, ob in enumerate(obstacles):
         p = _point(ob.position, f"obstacles[{i}].position")
@@ -332,14 +347,7 @@ class Navigator:
         if self.shield is not None:
             opts["shield"] = self.shield
         self._planner: Planner = make_planner(self.planner, **opts)
-        make_observation(
-            (0, 0),
-            (0, 0),
-            [],
-            StaticMap(shapely.Polygon(), (0, 0, 1, 1)),
-            1.0,
-            max_speeds=self.max_speeds,
-        )  # checks max_speeds now
+        speed_table(self.max_speeds)  # refused now, not at the first step
         self._map: StaticMap | None = None
 
     def reset(
