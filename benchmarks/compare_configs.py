@@ -25,8 +25,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--config", action="append", default=None)
     args = ap.parse_args()
-    print("| config | success | collision | timeout | time of successes (s) |")
-    print("|---|---|---|---|---|")
+    print("| config | success | collision | at fault | timeout | time of successes (s) |")
+    print("|---|---|---|---|---|---|")
     for cfg in args.config or [""]:
         kwargs = parse_assignments([c for c in cfg.split(",") if c.strip()])
         tasks = make_tasks(
@@ -37,6 +37,7 @@ def main() -> None:
         print(
             f"| {cfg or 'defaults'} | {np.mean([r['success'] for r in rows]):.3f} | "
             f"{np.mean([r['collision'] for r in rows]):.3f} | "
+            f"{sum(bool(r['at_fault']) for r in rows)} | "
             f"{np.mean([r['timeout'] for r in rows]):.3f} | "
             f"{np.mean(times) if times else float('nan'):.2f} |"
         )

@@ -99,3 +99,18 @@ def test_run_movingai_builtin(tmp_path, capsys):
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["scenario"] == "movingai/arena#120" and s["success"]
     assert s["path_length_m"] >= s["shortest_path_m"] - 0.1 - 1e-9
+
+
+def test_shield_and_max_speed_flags(tmp_path, capsys):
+    args = ["run", "runaway-skip", "--perception", "perfect", "--no-animation", "--quiet"]
+    out = tmp_path / "a"
+    assert main([*args, "--out", str(out), "--max-speed", "person=1.2", "--no-shield"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["max_speeds"]["nondeterministic"] == 1.2 and "shield" not in s["planner_config"]
+    out = tmp_path / "b"
+    assert main([*args, "--out", str(out), "--planner", "paper", "--shield"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["planner_config"]["shield"] is True and s["max_speeds"]["nondeterministic"] == 0.9
+    assert main([*args, "--out", str(tmp_path / "c"), "--max-speed", "cat=1"]) == 2
+    assert "--max-speed" in capsys.readouterr().err
+    assert main([*args, "--out", str(tmp_path / "c"), "--max-speed", "person=-1"]) == 2

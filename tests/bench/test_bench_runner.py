@@ -188,3 +188,15 @@ def test_a_store_from_before_fault_accounting_is_migrated(tmp_path):
     # An old collision row without its fault leaves the two columns unknown ("–").
     if rows[0]["collision"]:
         assert aggregate(list(rows.values()))[0]["at_fault"] is None
+
+
+def test_tasks_with_and_without_the_shield():
+    both = make_tasks("runaway", ["orca", "safezone"], 2, shield="both")
+    assert len(both) == 8 and len({t.key for t in both}) == 8
+    cfgs = {(t.planner, t.config_json) for t in both}
+    assert ("orca", '{"shield": true}') in cfgs and ("safezone", '{"shield": false}') in cfgs
+    default = make_tasks("runaway", ["orca", "safezone"], 1)
+    keys = {t.key for t in both}
+    assert all(t.key in keys for t in default)  # the defaults are one of the two
+    with pytest.raises(SafezoneError, match="shield"):
+        make_tasks("runaway", ["orca"], 1, shield="sometimes")

@@ -42,13 +42,31 @@ def test_online_radii_reach_the_target_coverage():
 
 
 def test_adaptive_level_recovers_after_the_errors_grow():
-    # The errors triple half-way: a fixed quantile of the old scores would cover far less;
-    # the adaptive level (and the window of recent scores) brings coverage back.
+    # The errors triple half-way and the pool keeps every old score: a fixed quantile of
+    # the pool would cover far less of the new errors; the adaptive level brings it back.
     rng = np.random.default_rng(2)
-    calib = ConformalCalibrator(p=0.9, horizon=1, window=500)
+    calib = ConformalCalibrator(p=0.9, horizon=1, window=100_000, gamma=0.02)
     hits = _walk(calib, 8000, lambda s: 0.05 if s < 4000 else 0.15, rng)
-    late = hits[-3000:]
-    assert abs(late.mean() - 0.9) < 0.02, late.mean()
+    late = hits[-2000:]
+    assert abs(late.mean() - 0.9) < 0.03, late.mean()
+    frozen = ConformalCalibrator(p=0.9, horizon=1, window=100_000, gamma=1e-9)
+    stuck = _walk(frozen, 8000, lambda s: 0.05 if s < 4000 else 0.15, np.random.default_rng(2))
+    assert stuck[-2000:].mean() < 0.8  # without adapting, the old scores undercover
+
+
+def test_the_radius_is_the_conformal_quantile_of_the_scores():
+    # Scores 1..100 m (the forecast stays at the origin, the object is 1..100 m away):
+    # the radius is the ceil(101 · p)-th smallest (91 m at p = 0.9).
+    for p, expected in ((0.9, 91.0), (0.8, 81.0), (0.5, 51.0)):
+        # No radius is used while the scores come (too few), so the level stays 1 - p.
+        calib = ConformalCalibrator(p=p, horizon=1, min_scores=1000)
+        for step in range(101):
+            if step:
+                calib.observe(step, 0, np.array([float(step), 0.0]))
+            calib.forecast(step, "person-walking", 0, np.zeros((1, 2)))
+        calib.min_scores = 10
+        assert calib.radii("person-walking", 0)[0] == pytest.approx(expected), p
+        assert np.isnan(calib.radii("person-standing", 0)[0])  # another class: no scores
 
 
 def test_no_radius_before_enough_scores_and_bad_parameters():

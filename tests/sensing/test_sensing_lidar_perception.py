@@ -52,3 +52,35 @@ def test_replay_shows_what_the_robot_sensed(default_scenario) -> None:  # type: 
         "deterministic",
         "nondeterministic",
     }
+
+
+def test_tracks_carry_the_bound_of_the_fastest_moving_class() -> None:
+    import numpy as np
+
+    from safezone.scenario import load_scenario
+    from safezone.sensing.lidar_perception import LidarPerception
+    from safezone.types import ObjectKind, RobotState, TrackedObject
+
+    sc = load_scenario("default")
+    sensor = LidarPerception(sc.world, max_speeds={"nondeterministic": 1.3, "deterministic": 2.0})
+    states = sc.world.initial_states(sc.initial_positions)
+    obs = None
+    for k in range(6):
+        obs = sensor.observe(k * sc.dt, RobotState(sc.start, np.zeros(2)), states, sc.dt)
+        states = sc.world.step(states, k * sc.dt, sc.dt, np.random.default_rng(k))
+    assert obs is not None and obs.objects
+    assert all(o.speed_limit == 2.0 for o in obs.objects)  # people here: the fastest class
+
+    def track(kind: ObjectKind, seen_speed: float) -> TrackedObject:
+        z = np.zeros(2)
+        return TrackedObject(0, np.eye(3)[:, :2], z, z, kind, np.zeros((2, 2)), seen_speed)
+
+    wall, moved, door = sensor.with_speed_limits(
+        [
+            track(ObjectKind.STATIC, 0.0),
+            track(ObjectKind.STATIC, 0.4),
+            track(ObjectKind.DETERMINISTIC, 0.0),
+        ]
+    )
+    assert wall.speed_limit is None  # a wall to the shield
+    assert moved.speed_limit == 2.0 and door.speed_limit == 2.0  # its class may be wrong

@@ -137,3 +137,30 @@ def test_no_collision_no_fault():
     ep = run_episode(_scenario([]), _Fixed((0.5, 0.5)))
     s = summarize(ep)
     assert s["at_fault"] is None and s["robot_speed_at_contact_mps"] is None
+
+
+def test_the_speed_at_contact_is_that_of_the_contact_step():
+    # Accelerating under a_max into a wall: the speed over the step of the contact, not
+    # the one before it.
+    wall = {
+        "name": "w",
+        "shape": {"type": "polygon", "vertices": [[2, -1], [3, -1], [3, 1], [2, 1]]},
+    }
+    doc_robot = {"start": [0.0, 0.0], "goal": [4.0, 4.0], "v_max": 1.0, "a_max": 0.25}
+    sc = build_scenario(
+        spec_from_mapping(
+            {
+                "dt": 0.25,
+                "time_limit": 10,
+                "bounds": [-5, -5, 5, 5],
+                "robot": doc_robot,
+                "objects": [wall],
+            },
+            "t",
+        ),
+        "t",
+    )
+    ep = run_episode(sc, _Fixed((1.0, 0.0)))
+    speeds = np.linalg.norm(ep.robot_velocities, axis=1)
+    assert ep.collided_with == "wall" and speeds[-1] > speeds[-2] > 0
+    assert ep.contact.robot_speed == pytest.approx(speeds[-1])

@@ -121,6 +121,16 @@ class LidarPerception:
         self._wall_edges = geometry_edges(world.walls)
         self._object_edges = [geometry_edges(shapely.Polygon(o.shape)) for o in world.objects]
 
+    def with_speed_limits(self, objects: list[TrackedObject]) -> list[TrackedObject]:
+        """The tracks labelled with their declared speed (see the class): the fastest
+        moving class's bound, none for a track classed static and never seen moving."""
+        return [
+            o
+            if o.kind == ObjectKind.STATIC and o.max_speed <= 0
+            else replace(o, speed_limit=self.moving_bound)
+            for o in objects
+        ]
+
     @property
     def static_map(self) -> StaticMap:
         """The static map as published so far."""
@@ -144,12 +154,7 @@ class LidarPerception:
         ranges, which = self.lidar.scan_indexed(robot.position, edges, 0.0, self.rng)
         angles = self.lidar.angles(0.0)
         res = self.estimator.update(t, robot.position, angles, ranges, self.lidar.max_range)
-        objects = [
-            o
-            if o.kind == ObjectKind.STATIC and o.max_speed <= 0
-            else replace(o, speed_limit=self.moving_bound)
-            for o in self.estimator.objects(t)
-        ]
+        objects = self.with_speed_limits(self.estimator.objects(t))
         if self.keep:
             owner = np.where(which[res.beam] >= 0, owners[np.maximum(which[res.beam], 0)], WALL)
             seen = []
