@@ -16,6 +16,7 @@ from safezone.bench.report import aggregate, write_report
 from safezone.bench.runner import make_tasks, run_benchmark, run_task, success_interval
 from safezone.bench.store import ResultStore
 from safezone.errors import SafezoneError
+from safezone.metrics.summary import FAULT_FIELDS
 
 
 def test_tasks_share_episodes_across_planners_and_rows_are_complete(tmp_path):
@@ -38,19 +39,25 @@ def test_tasks_share_episodes_across_planners_and_rows_are_complete(tmp_path):
         assert again == (0, 4)
 
 
+def _older_store(db, row, dropped):  # type: ignore[no-untyped-def]
+    """A store holding ``row``, as an earlier version without the ``dropped`` columns
+    wrote it."""
+    with ResultStore(db) as store:
+        store.add(row)
+    conn = sqlite3.connect(db)
+    for c in dropped:
+        conn.execute(f"ALTER TABLE episodes DROP COLUMN {c}")
+    conn.commit()
+    conn.close()
+
+
 def test_a_store_from_before_the_cpu_times_is_resumed_not_refused(tmp_path):
     db = tmp_path / "old.sqlite"
     tasks = make_tasks("runaway", ["shortest-path"], 2, seed=5)
     old = run_task(tasks[0])
     new_cols = ("plan_cpu_ms_median", "plan_cpu_ms_p99", "plan_cpu_ms")
-    with ResultStore(db) as store:
-        store.add(old)
     # Make it the earlier version's file: the same table without the CPU-time columns.
-    conn = sqlite3.connect(db)
-    for c in new_cols:
-        conn.execute(f"ALTER TABLE episodes DROP COLUMN {c}")
-    conn.commit()
-    conn.close()
+    _older_store(db, old, new_cols)
     with ResultStore(db) as store:
         ran, skipped = run_benchmark(tasks, store)
         assert (ran, skipped) == (1, 1)
@@ -159,23 +166,7 @@ def test_a_store_from_before_fault_accounting_is_migrated(tmp_path):
     rows_run = [run_task(t) for t in tasks]
     hit = [r for r in rows_run if r["collision"]]
     assert hit and all(r["at_fault"] is not None for r in hit)
-    fault_cols = (
-        "at_fault",
-        "robot_speed_at_contact_mps",
-        "object_speed_at_contact_mps",
-        "object_max_speed_mps",
-        "object_over_speed",
-        "appeared_in_contact",
-        "shielded_steps",
-        "max_speeds",
-    )
-    with ResultStore(db) as store:
-        store.add(rows_run[0])
-    conn = sqlite3.connect(db)
-    for c in fault_cols:
-        conn.execute(f"ALTER TABLE episodes DROP COLUMN {c}")
-    conn.commit()
-    conn.close()
+    _older_store(db, rows_run[0], (*FAULT_FIELDS, "shielded_steps", "max_speeds"))
     with ResultStore(db) as store:
         ran, skipped = run_benchmark(tasks, store)
         assert (ran, skipped) == (2, 1)

@@ -119,10 +119,10 @@ def make_tasks(
     if shield not in SHIELD_CHOICES:
         raise SafezoneError(f"shield: one of {', '.join(SHIELD_CHOICES)}, got {shield!r}")
     configs = configs or {}
+    flags = {"default": [None], "on": [True], "off": [False], "both": [False, True]}[shield]
     variants: list[tuple[str, dict[str, Any]]] = []
     for p in planners:
         base = dict(configs.get(p, {}))
-        flags = {"default": [None], "on": [True], "off": [False], "both": [False, True]}[shield]
         for f in flags:
             cfg = base if f is None else {**base, "shield": f}
             make_planner(p, **cfg)  # validates names and parameters now

@@ -46,7 +46,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from safezone.control.base import Planner, limit_velocities, limit_velocity
 from safezone.errors import SafezoneError
-from safezone.geometry.minkowski import convex_pieces
+from safezone.geometry.minkowski import (
+    configuration_space,
+    convex_pieces,
+    hull_sums,
+    stacked_pieces,
+)
 from safezone.types import Decision, DecisionMode, Observation, RobotSpec, StaticMap
 from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
 from safezone.world.world import bound_walls
@@ -79,11 +84,12 @@ def stopping(speed: float, a_max: float, dt: float) -> tuple[float, float]:
     ``speed`` (m/s) at a step boundary (0 and 0 with unlimited acceleration)."""
     if not np.isfinite(a_max) or speed <= 0:
         return 0.0, 0.0
-    dv = a_max * dt
-    n = int(np.ceil(speed / dv - 1e-12)) - 1  # steps of positive speed after this one
-    speeds = speed - dv * np.arange(1, n + 1)
-    speeds = speeds[speeds > 0]
-    return float(len(speeds) * dt), float(speeds.sum() * dt)
+    first_brake = max(speed - a_max * dt, 0.0)
+    steps = np.linalg.norm(
+        braking_plans(np.array([[first_brake, 0.0]]), a_max, dt, speed)[0], axis=1
+    )
+    steps = steps[steps > 0]
+    return float(len(steps) * dt), float(steps.sum() * dt)
 
 
 @dataclass(frozen=True)
@@ -103,6 +109,20 @@ class ShieldVerdict:
     velocity: FloatArray
     overridden: bool
     admissible: bool
+
+
+@dataclass(frozen=True)
+class _Scene:
+    """One observation as the shield's test sees it: each object's speed bound (m/s),
+    which cannot move, the walls with them, the distance (m) from the robot to those (None:
+    it overlaps them) and from its reference point to each moving object's
+    configuration-space obstacle."""
+
+    bounds: FloatArray
+    still: BoolArray
+    hard: shapely.Geometry
+    wall_gap: float | None
+    gaps: FloatArray
 
 
 class PassiveSafetyShield:
@@ -167,8 +187,10 @@ class PassiveSafetyShield:
         self.robot = robot
         self.dt = float(dt)
         self._pieces = convex_pieces(np.asarray(robot.shape, dtype=float))
+        self._stacked = stacked_pieces(self._pieces)
         self._walls_of: tuple[StaticMap, shapely.Geometry] | None = None
         self._cspace_of: dict[bytes, shapely.Geometry] = {}
+        self._scene_of: tuple[Observation, _Scene] | None = None
 
     # ------------------------------------------------------------------ the test
 
@@ -193,11 +215,8 @@ class PassiveSafetyShield:
 
     def _swept(self, a: FloatArray, b: FloatArray) -> NDArray[np.object_]:
         """``(K, P)`` convex hulls of each robot piece swept from ``a[k]`` to ``b[k]`` (m)."""
-        out = np.empty((len(a), len(self._pieces)), dtype=object)
-        for j, piece in enumerate(self._pieces):
-            pts = np.concatenate([a[:, None, :] + piece, b[:, None, :] + piece], axis=1)
-            out[:, j] = shapely.convex_hull(shapely.multipoints(pts))
-        return out
+        segments = np.stack([a, b], axis=1)  # (K, 2, 2): each a two-point convex piece
+        return hull_sums(self._stacked, segments).reshape(len(self._pieces), len(a)).T
 
     def admissible(self, obs: Observation, plans: FloatArray) -> BoolArray:
         """Whether each plan ``(M, n, 2)`` (step velocities, m/s, from
@@ -224,22 +243,10 @@ class PassiveSafetyShield:
             1 - frac[None, None, 1:]
         )  # (M, n, sub)
         t_end = (np.arange(n)[:, None] + frac[None, 1:]) * dt  # (n, sub)
-        here = shapely.polygons(self.robot.shape + p)
-
-        u = self.speed_bounds(obs)
-        still = u <= 0
-        # Walls, and objects that cannot move: no overlap of interiors while moving.
-        walls = self.walls(obs.static_map)
-        solid = [walls] + [
-            shapely.Polygon(o.shape + o.position)
-            for o, s in zip(obs.objects, still, strict=True)
-            if s
-        ]
-        hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
-        # A map grown onto the robot (lidar) cannot be trusted where it stands: the walls
-        # it already overlaps are left to the planner, which steps out of them.
-        if not bool(shapely.relate_pattern(hard, here, _INTERIORS)):
-            gap = float(shapely.distance(hard, here))
+        scene = self._scene(obs)
+        u, still, hard = scene.bounds, scene.still, scene.hard
+        if scene.wall_gap is not None:
+            gap = scene.wall_gap
             reach = np.cumsum(speed * dt, axis=1)  # (M, n): path length at each step's end
             need = moving & (reach >= gap - 1e-9)
             idx = np.nonzero(need)
@@ -255,8 +262,7 @@ class PassiveSafetyShield:
         # space obstacle ``shape ⊕ (−R)``, exactly: no swept polygon is built.
         for i in np.flatnonzero(~still):
             o = obs.objects[i]
-            cspace = self._cspace(o.shape)
-            gap = float(shapely.distance(cspace, shapely.Point(p - o.position)))
+            cspace, gap = self._cspace(o.shape), float(scene.gaps[i])
             need = moving[:, :, None] & (gap - covered < u[i] * t_end[None] - 1e-12)
             need &= ok[:, None, None]
             idx = np.nonzero(need)
@@ -269,17 +275,41 @@ class PassiveSafetyShield:
             ok[np.unique(idx[0][bad])] = False
         return ok
 
+    def _scene(self, obs: Observation) -> _Scene:
+        """What :meth:`admissible` needs of ``obs`` whatever the plans (computed once per
+        observation: a planner asks about several rounds of candidates each step)."""
+        if self._scene_of is not None and self._scene_of[0] is obs:
+            return self._scene_of[1]
+        p = np.asarray(obs.robot.position, dtype=float)
+        here = shapely.polygons(self.robot.shape + p)
+        u = self.speed_bounds(obs)
+        still = u <= 0
+        # Walls, and objects that cannot move: no overlap of interiors while moving.
+        solid = [self.walls(obs.static_map)] + [
+            shapely.Polygon(o.shape + o.position)
+            for o, s in zip(obs.objects, still, strict=True)
+            if s
+        ]
+        hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
+        # A map grown onto the robot (lidar) cannot be trusted where it stands: the walls
+        # it already overlaps are left to the planner, which steps out of them.
+        overlap = bool(shapely.relate_pattern(hard, here, _INTERIORS))
+        gaps = np.full(len(obs.objects), np.inf)
+        for i in np.flatnonzero(~still):
+            o = obs.objects[i]
+            gaps[i] = shapely.distance(self._cspace(o.shape), shapely.Point(p - o.position))
+        scene = _Scene(
+            u, still, hard, None if overlap else float(shapely.distance(hard, here)), gaps
+        )
+        self._scene_of = (obs, scene)
+        return scene
+
     def _cspace(self, shape: FloatArray) -> shapely.Geometry:
         """``shape ⊕ (−R)`` around the object's origin, exact (cached per shape)."""
         key = np.ascontiguousarray(shape, dtype=float).tobytes()
         hit = self._cspace_of.get(key)
         if hit is None:
-            sums = []
-            for a in convex_pieces(np.asarray(shape, dtype=float)):
-                for b in self._pieces:
-                    pts = (a[:, None, :] - b[None, :, :]).reshape(-1, 2)
-                    sums.append(shapely.convex_hull(shapely.multipoints(pts)))
-            hit = sums[0] if len(sums) == 1 else shapely.union_all(sums)
+            hit = configuration_space([np.asarray(shape, dtype=float)], self.robot.shape)
             shapely.prepare(hit)
             if len(self._cspace_of) > 256:
                 self._cspace_of.clear()

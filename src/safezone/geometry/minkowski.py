@@ -62,8 +62,9 @@ def _ccw(ring: FloatArray) -> FloatArray:
     return ring if area >= 0 else ring[::-1].copy()
 
 
-def _stack(pieces: Sequence[FloatArray]) -> FloatArray:
-    """Pad convex pieces to one vertex count (repeating a vertex does not change a hull)."""
+def stacked_pieces(pieces: Sequence[FloatArray]) -> FloatArray:
+    """Convex pieces padded to one array ``(n, k, 2)`` (m), as :func:`hull_sums` takes them
+    (repeating a vertex does not change a hull)."""
     m = max(len(p) for p in pieces)
     out = np.empty((len(pieces), m, 2))
     for i, p in enumerate(pieces):
@@ -113,7 +114,7 @@ def minkowski_sum(
     pb = _as_pieces(b)
     if not pa or not pb:
         return shapely.Polygon()
-    hulls = hull_sums(_stack(pa), _stack(pb))
+    hulls = hull_sums(stacked_pieces(pa), stacked_pieces(pb))
     return shapely.union_all(hulls, grid_size=grid_size)
 
 
@@ -161,7 +162,7 @@ def swept_pieces(pieces: Sequence[FloatArray], displacement: FloatArray) -> NDAr
     Their union is the region the pieces sweep when translated linearly by the displacement.
     """
     seg = np.array([[0.0, 0.0], np.asarray(displacement, dtype=float)])[None]
-    return hull_sums(_stack(pieces), seg)
+    return hull_sums(stacked_pieces(pieces), seg)
 
 
 def _edges_from_lowest(piece: FloatArray, ccw: bool = False) -> tuple[FloatArray, FloatArray]:

@@ -11,6 +11,17 @@ from safezone.metrics.cost import cost_j
 from safezone.planning.geodesic import geodesic_map
 from safezone.sim.episode import Episode, Outcome
 
+#: The fault accounting of the first contact (None without a collision): see
+#: :mod:`safezone.sim.fault`.
+FAULT_FIELDS = (
+    "at_fault",
+    "robot_speed_at_contact_mps",
+    "object_speed_at_contact_mps",
+    "object_max_speed_mps",
+    "object_over_speed",
+    "appeared_in_contact",
+)
+
 #: Fields every summary holds, in order.
 SUMMARY_FIELDS = (
     "scenario",
@@ -21,12 +32,7 @@ SUMMARY_FIELDS = (
     "collision",
     "timeout",
     "collided_with",
-    "at_fault",
-    "robot_speed_at_contact_mps",
-    "object_speed_at_contact_mps",
-    "object_max_speed_mps",
-    "object_over_speed",
-    "appeared_in_contact",
+    *FAULT_FIELDS,
     "steps",
     "time_s",
     "path_length_m",

@@ -255,8 +255,7 @@ def with_max_speeds(scenario: Scenario, speeds: dict[str, float]) -> Scenario:
     if scenario.spec is None:
         raise ScenarioError("a scenario without its spec cannot be rebuilt", source=scenario.source)
     spec = scenario.spec
-    merged = spec.max_speeds.model_copy(update=speeds)
-    new = spec.model_copy(update={"max_speeds": type(spec.max_speeds)(**merged.model_dump())})
-    built = build_scenario(new, scenario.source)
-    built.grid, built.cell_size = scenario.grid, scenario.cell_size
-    return built
+    merged = type(spec.max_speeds)(**{**spec.max_speeds.model_dump(), **speeds})
+    source = Path(scenario.source)
+    base_dir = source.parent if source.is_file() else None  # a map file beside the YAML
+    return build_scenario(spec.model_copy(update={"max_speeds": merged}), scenario.source, base_dir)
