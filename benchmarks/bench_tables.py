@@ -46,6 +46,16 @@ def fault_table(rows: list[dict], suites: list[str]) -> str:  # type: ignore[typ
             hits = round(st["collision"] * st["episodes"])
             cells.append(f"{st['at_fault']} / {hits}")
         lines.append(f"| {p} | " + " | ".join(cells) + " |")
+    shielded = [r for r in rows if r["collision"] and r["planner_config"].get("shield")]
+    moving = [r for r in shielded if (r.get("robot_speed_at_contact_mps") or 0) > 0.05]
+    over = sum(bool(r.get("object_over_speed")) for r in moving)
+    appeared = sum(bool(r.get("appeared_in_contact")) for r in moving)
+    lines += [
+        "",
+        f"Shielded planners: {len(shielded)} collisions, {len(moving)} of them with the robot "
+        f"moving ({over} with an object faster than declared, {appeared} with one that "
+        "appeared in contact).",
+    ]
     return "\n".join(lines)
 
 

@@ -1,0 +1,55 @@
+"""A hash of safezone's trajectories and commands on fixed episodes, with its planning CPU
+time: run it on two versions to show that a speed-up left every decision as it was.
+
+    python benchmarks/decisions_hash.py                       # this checkout
+    PYTHONPATH=/path/to/other/checkout/src python benchmarks/decisions_hash.py
+
+The episodes: ``default`` seeds 0–7 and the first episodes of ``crowdnav-circle`` (15),
+``pedestrians`` (15), ``paper-world`` (30), ``runaway`` (8) and ``crowd-20`` (4), 80 in
+all, perfect perception, the planner as it is built by default (shielded).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+
+import numpy as np
+
+from safezone import load_scenario, make_planner, run_episode
+from safezone.bench.suites import get_suite
+
+SUITES = (
+    ("crowdnav-circle", 15),
+    ("pedestrians", 15),
+    ("paper-world", 30),
+    ("runaway", 8),
+    ("crowd-20", 4),
+)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--planner", default="safezone")
+    args = ap.parse_args()
+    h = hashlib.sha1()
+    cpu: list[float] = []
+    runs = [(load_scenario("default"), s) for s in range(8)]
+    for name, n in SUITES:
+        suite = get_suite(name)
+        runs += [(e.scenario(), e.sim_seed) for e in (suite.episode(i) for i in range(n))]
+    for sc, seed in runs:
+        ep = run_episode(sc, make_planner(args.planner), seed=seed)
+        h.update(ep.robot_positions.tobytes())
+        h.update(ep.commands.tobytes())
+        cpu.extend(ep.plan_cpu_ms.tolist())
+    c = np.asarray(cpu)
+    print(f"{len(runs)} episodes, {len(c)} steps: hash {h.hexdigest()}")
+    print(
+        f"planning CPU: {c.sum() / 1e3:.1f} s in all, median {np.median(c):.2f} ms, "
+        f"p99 {np.percentile(c, 99):.1f} ms"
+    )
+
+
+if __name__ == "__main__":
+    main()
