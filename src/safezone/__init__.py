@@ -18,6 +18,20 @@ from safezone.types import Decision, DecisionMode, Observation, RobotSpec, Robot
 
 __version__ = "0.1.0"
 
+
+def _register_gymnasium() -> None:
+    """Register ``safezone/Navigation-v0`` when gymnasium is installed (gymnasium 1.x has
+    no plugin entry points, so packages register on their own import)."""
+    from importlib.util import find_spec
+
+    if find_spec("gymnasium") is not None:
+        from safezone.envs import register_envs
+
+        register_envs()
+
+
+_register_gymnasium()
+
 __all__ = [
     "Decision",
     "DecisionMode",

@@ -16,21 +16,25 @@ See ``docs/api.md`` for the whole of it.
 
 from __future__ import annotations
 
-import dataclasses
+import gc
+import numbers
+import reprlib
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from safezone.control.base import Planner, make_planner, timed_plan
+from safezone.control.base import Planner, limit_velocity, make_planner, timed_plan
 from safezone.errors import GeometryError, SafezoneError
-from safezone.geometry.shapes import disc_vertices, validate_vertices
+from safezone.geometry.shapes import MAX_COORDINATE, disc_vertices, validate_vertices
 from safezone.types import (
     Decision,
+    DecisionMode,
     ObjectKind,
     Observation,
     RobotSpec,
@@ -59,14 +63,138 @@ _KINDS = {
 }
 
 
-def _point(value: ArrayLike, name: str) -> FloatArray:
+#: Most past positions an obstacle's ``history`` may hold.
+MAX_HISTORY = 10_000
+#: Most obstacles in one observation.
+MAX_OBSTACLES = 100_000
+#: Largest speed (m/s) and control period (s) accepted.
+MAX_SPEED = 1e3
+MAX_DT = 60.0
+
+_short = reprlib.Repr()
+_short.maxstring = _short.maxother = 60
+_short.maxlist = _short.maxtuple = 4
+
+
+def _show(value: object) -> str:
+    """A short, safe ``repr`` of a (possibly huge or hostile) value for a message."""
     try:
-        p = np.asarray(value, dtype=float).reshape(2)
-    except (ValueError, TypeError):
-        raise SafezoneError(f"{name}: expected a point [x, y], got {value!r}") from None
-    if not np.all(np.isfinite(p)):
-        raise SafezoneError(f"{name}: must be finite, got {p.tolist()}")
-    return p
+        return _short.repr(value)
+    except Exception:  # a repr that fails is the user's, not ours to raise
+        return f"<{type(value).__name__}>"
+
+
+def _number(
+    value: object,
+    name: str,
+    *,
+    low: float | None = None,
+    strict: bool = False,
+    high: float = MAX_COORDINATE,
+    inf_ok: bool = False,
+) -> float:
+    """``value`` as a float, or a :class:`SafezoneError` naming ``name`` and the value:
+    a real number (not a bool, not a string), finite unless ``inf_ok`` (then only
+    ``+inf``), ``>= low`` (``> low`` if ``strict``) and ``<= high`` when finite."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise SafezoneError(f"{name}: expected a number, got {_show(value)}")
+    try:
+        v = float(value)
+    except (OverflowError, ValueError):
+        raise SafezoneError(f"{name}: expected a number, got {_show(value)}") from None
+    if np.isnan(v) or (np.isinf(v) and not (inf_ok and v > 0)):
+        raise SafezoneError(f"{name}: must be finite, got {v}")
+    if low is not None and (v <= low if strict else v < low):
+        raise SafezoneError(f"{name}: must be {'>' if strict else '>='} {low:g}, got {v:g}")
+    if np.isfinite(v) and abs(v) > high:
+        raise SafezoneError(f"{name}: must be within ±{high:g}, got {v:g}")
+    return v
+
+
+def _points(value: object, name: str, n: int | None = None, most: int = MAX_HISTORY) -> FloatArray:
+    """``(k, 2)`` finite points (m) within the coordinate limit; exactly ``n`` if given,
+    else 1 to ``most`` of them."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (ValueError, TypeError, OverflowError):
+        raise SafezoneError(f"{name}: expected [x, y] points, got {_show(value)}") from None
+    if n is not None and a.shape == (2,):
+        a = a.reshape(1, 2)
+    if a.ndim != 2 or a.shape[1] != 2 or not 1 <= len(a) <= (most if n is None else n):
+        what = "a point [x, y]" if n == 1 else f"a list of 1 to {most} [x, y] points"
+        raise SafezoneError(f"{name}: expected {what}, got {_show(value)}")
+    if n is not None and len(a) != n:
+        raise SafezoneError(f"{name}: expected {n} points, got {len(a)}")
+    if not np.all(np.isfinite(a)):
+        raise SafezoneError(f"{name}: must be finite, got {_show(a.tolist())}")
+    if np.abs(a).max() > MAX_COORDINATE:
+        raise SafezoneError(
+            f"{name}: coordinates must be within ±{MAX_COORDINATE:g} m, got {_show(a.tolist())}"
+        )
+    return a
+
+
+def _point(value: ArrayLike, name: str) -> FloatArray:
+    return _points(value, name, n=1)[0]
+
+
+def _identifier(value: object, name: str) -> int:
+    """An obstacle id: an integer (or a float with an integral value)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise SafezoneError(f"{name}: expected an integer, got {_show(value)}")
+    try:
+        i = int(value)
+    except (OverflowError, ValueError):
+        raise SafezoneError(f"{name}: expected an integer, got {_show(value)}") from None
+    if i != value or abs(i) >= 2**63:
+        raise SafezoneError(f"{name}: expected an integer below 2**63, got {_show(value)}")
+    return i
+
+
+def _ids(obstacles: Sequence[object]) -> dict[int, int]:
+    """Id → index of the obstacles given an id; each checked, a shared one refused."""
+    seen: dict[int, int] = {}
+    for i, ob in enumerate(obstacles):
+        if not isinstance(ob, Obstacle):
+            raise SafezoneError(f"obstacles[{i}]: expected an Obstacle, got {_show(ob)}")
+        if ob.id is None:
+            continue
+        ident = _identifier(ob.id, f"obstacles[{i}].id")
+        if ident in seen:
+            raise SafezoneError(
+                f"obstacles[{i}].id: {ident} is also obstacles[{seen[ident]}]'s "
+                "(each obstacle needs its own id)"
+            )
+        seen[ident] = i
+    return seen
+
+
+def _free_id(i: int, given: dict[int, int]) -> int:
+    """The id of the ``i``-th obstacle given without one: ``i``, unless another obstacle
+    was given that id (then a negative one of its own)."""
+    return i if i not in given else -(i + 1)
+
+
+@lru_cache(maxsize=256)
+def _disc(radius: float) -> FloatArray:
+    """The 16-gon of a disc obstacle (m), built once per radius (read-only)."""
+    v = disc_vertices(radius, 16)
+    v.setflags(write=False)
+    return v
+
+
+def _bounds(value: object) -> tuple[float, float, float, float]:
+    """``(xmin, ymin, xmax, ymax)`` (m), finite, within the coordinate limit, non-empty."""
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray):
+        raise SafezoneError(f"bounds: expected (xmin, ymin, xmax, ymax), got {_show(value)}")
+    if len(value) != 4:
+        raise SafezoneError(
+            f"bounds: expected 4 numbers (xmin, ymin, xmax, ymax), got {len(value)}: {_show(value)}"
+        )
+    xmin, ymin, xmax, ymax = (_number(v, f"bounds[{i}]") for i, v in enumerate(value))
+    if not (xmin < xmax and ymin < ymax):
+        raise SafezoneError(f"bounds: need xmin < xmax and ymin < ymax, got {_show(value)}")
+    return xmin, ymin, xmax, ymax
 
 
 @dataclass
@@ -111,25 +239,21 @@ class Obstacle:
         if (self.radius is None) == (self.polygon is None):
             raise SafezoneError(f"{where}: give exactly one of radius or polygon")
         if self.radius is not None:
-            if not np.isfinite(self.radius) or self.radius <= 0:
-                raise SafezoneError(f"{where}.radius: must be > 0 m, got {self.radius}")
-            return disc_vertices(float(self.radius), 16)
+            return _disc(_number(self.radius, f"{where}.radius", low=0.0, strict=True))
         try:
             return validate_vertices(self.polygon)
         except GeometryError as exc:
             raise SafezoneError(f"{where}.polygon: {exc}") from None
+        except Exception:
+            raise SafezoneError(
+                f"{where}.polygon: expected a list of [x, y] vertices, got {_show(self.polygon)}"
+            ) from None
 
 
 def _speed(value: object, name: str, none_ok: bool = False) -> float | None:
     if value is None and none_ok:
         return None
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise SafezoneError(f"{name}: expected a speed in m/s, got {value!r}") from None
-    if not (np.isfinite(v) and v >= 0):
-        raise SafezoneError(f"{name}: must be a finite speed >= 0 m/s, got {value!r}")
-    return v
+    return _number(value, f"{name} (m/s)", low=0.0, high=MAX_SPEED)
 
 
 def speed_table(max_speeds: dict[str, float | None] | None) -> dict[str, float | None]:
@@ -188,11 +312,15 @@ def static_map(
             except GeometryError as exc:
                 raise SafezoneError(f"walls[{i}]: {exc}") from None
     if grid is not None:
-        g = np.asarray(grid, dtype=float)
+        try:
+            g = np.asarray(grid, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise SafezoneError(
+                f"grid: expected a 2-D array of numbers, got {_show(grid)}"
+            ) from None
         if g.ndim != 2:
             raise SafezoneError(f"grid: expected a 2-D array, got shape {g.shape}")
-        if not cell_size > 0:
-            raise SafezoneError(f"cell_size: must be > 0 m, got {cell_size}")
+        cell_size = _number(cell_size, "cell_size (m)", low=0.0, strict=True)
         o = _point(origin, "origin")
         rows, cols = np.nonzero(g > 0.5)
         if len(rows):
@@ -214,10 +342,7 @@ def static_map(
             raise SafezoneError("bounds: give the map's bounds (there are no walls to infer them)")
         b = np.array(boxes)
         bounds = (b[:, 0].min() - 1, b[:, 1].min() - 1, b[:, 2].max() + 1, b[:, 3].max() + 1)
-    xmin, ymin, xmax, ymax = (float(v) for v in bounds)
-    if not (xmin < xmax and ymin < ymax):
-        raise SafezoneError(f"bounds: need xmin < xmax and ymin < ymax, got {bounds}")
-    return StaticMap(obstacles=obstacles, bounds=(xmin, ymin, xmax, ymax), version=version)
+    return StaticMap(obstacles=obstacles, bounds=_bounds(bounds), version=int(version))
 
 
 def make_observation(
@@ -237,11 +362,18 @@ def make_observation(
     13855, static 0, deterministic ones their largest observed speed).
     """
     table = speed_table(max_speeds)
+    dt = _number(dt, "dt (s)", low=0.0, strict=True, high=MAX_DT)
+    time = _number(time, "time (s)")
+    if isinstance(obstacles, str | bytes) or not isinstance(obstacles, Sequence):
+        raise SafezoneError(f"obstacles: expected a list of Obstacle, got {_show(obstacles)}")
+    if len(obstacles) > MAX_OBSTACLES:
+        raise SafezoneError(f"obstacles: at most {MAX_OBSTACLES}, got {len(obstacles)}")
     objs = []
+    seen = _ids(obstacles)
     for i, ob in enumerate(obstacles):
         p = _point(ob.position, f"obstacles[{i}].position")
-        hist = None if ob.history is None else np.asarray(ob.history, dtype=float).reshape(-1, 2)
-        if hist is not None and not np.allclose(hist[-1], p):
+        hist = None if ob.history is None else _points(ob.history, f"obstacles[{i}].history")
+        if hist is not None and np.abs(hist[-1] - p).max() > 1e-9:
             hist = np.vstack([hist, p])  # the history ends where the obstacle is now
         if ob.velocity is not None:
             v = _point(ob.velocity, f"obstacles[{i}].velocity")
@@ -251,8 +383,10 @@ def make_observation(
             v = np.zeros(2)
         if hist is None or len(hist) < 2:
             hist = np.array([p - v * dt, p])
-        if ob.kind not in _KINDS:
-            raise SafezoneError(f"obstacles[{i}].kind: one of {', '.join(_KINDS)}, got {ob.kind!r}")
+        if not isinstance(ob.kind, str) or ob.kind not in _KINDS:
+            raise SafezoneError(
+                f"obstacles[{i}].kind: one of {', '.join(_KINDS)}, got {_show(ob.kind)}"
+            )
         speeds = np.linalg.norm(np.diff(hist, axis=0), axis=1) / dt if len(hist) > 1 else [0.0]
         limit = (
             _speed(ob.max_speed, f"obstacles[{i}].max_speed")
@@ -261,7 +395,7 @@ def make_observation(
         )
         objs.append(
             TrackedObject(
-                id=i if ob.id is None else int(ob.id),
+                id=_free_id(i, seen) if ob.id is None else int(ob.id),
                 shape=ob.shape(i),
                 position=p,
                 velocity=v,
@@ -296,9 +430,12 @@ class Navigator:
     robot_shape
         The robot's polygon around its reference point, m.
     v_max, a_max
-        Speed (m/s) and acceleration (m/s²) limits.
+        Speed (m/s, finite) and acceleration (m/s²; None or inf: unlimited) limits. Every
+        command is one the robot can execute from its reported velocity: within
+        ``a_max·dt`` of it and at most ``v_max`` (a robot reported faster than ``v_max``
+        slows as hard as ``a_max`` allows, whatever the planner).
     dt
-        Control period, s: call :meth:`step` once per period.
+        Control period, s: call :meth:`step` once per period (or pass its time ``t``).
     history
         Past positions kept per obstacle id.
     options
@@ -311,18 +448,36 @@ class Navigator:
         Kind (``person``, ``deterministic``, ``static``) → the most such obstacles can
         move, m/s, for obstacles without their own ``max_speed``: what the shield assumes
         (default: people 1.6 m/s, the human approach speed of ISO 13855).
+    goal_tolerance
+        Within this distance of the goal (m) the robot has arrived: mode ``at_goal``, and
+        the command brakes to a stop.
+    forget_after
+        An obstacle id unseen for this long (s) loses its history (a new object may take
+        its id; memory stays bounded however many ids come and go).
+    open_margin
+        Open space (``reset`` without walls or bounds): the map's box is kept at least
+        this far (m) beyond the robot, the goal and every obstacle, growing as they move.
+    freeze_gc
+        At each :meth:`reset`, collect garbage once and freeze what exists then
+        (``gc.freeze()``): the imported modules' tens of thousands of objects are never
+        scanned again, so no step pays a full collection (~40 ms). It acts on your whole
+        process; turn it off if you manage the garbage collector yourself.
     """
 
     planner: str = "safezone"
     robot_radius: float | None = 0.3
     robot_shape: ArrayLike | None = None
     v_max: float = 1.0
-    a_max: float = float("inf")
+    a_max: float | None = float("inf")
     dt: float = 0.25
     history: int = 8
     options: dict[str, Any] = field(default_factory=dict)
     shield: bool | None = None
     max_speeds: dict[str, float | None] | None = None
+    goal_tolerance: float = 0.05
+    forget_after: float = 5.0
+    open_margin: float = 20.0
+    freeze_gc: bool = True
 
     def __post_init__(self) -> None:
         if self.robot_shape is not None:
@@ -330,25 +485,49 @@ class Navigator:
                 shape = validate_vertices(self.robot_shape)
             except GeometryError as exc:
                 raise SafezoneError(f"robot_shape: {exc}") from None
-        elif self.robot_radius is not None and self.robot_radius > 0:
-            shape = disc_vertices(float(self.robot_radius), 16)
+            except Exception:
+                got = _show(self.robot_shape)
+                raise SafezoneError(
+                    f"robot_shape: expected a list of [x, y] vertices, got {got}"
+                ) from None
         else:
-            raise SafezoneError(f"robot_radius: must be > 0 m, got {self.robot_radius}")
-        if not self.v_max > 0:
-            raise SafezoneError(f"v_max: must be > 0 m/s, got {self.v_max}")
-        if not self.a_max > 0:
-            raise SafezoneError(f"a_max: must be > 0 m/s², got {self.a_max}")
-        if not self.dt > 0:
-            raise SafezoneError(f"dt: must be > 0 s, got {self.dt}")
-        self.robot = RobotSpec(shape=shape, v_max=float(self.v_max), a_max=float(self.a_max))
+            if self.robot_radius is None:
+                raise SafezoneError("robot_radius: give a radius (m) or a robot_shape")
+            shape = disc_vertices(
+                _number(self.robot_radius, "robot_radius (m)", low=0, strict=True), 16
+            )
+        v_max = _number(self.v_max, "v_max (m/s)", low=0.0, strict=True, high=MAX_SPEED)
+        a_max = (
+            np.inf
+            if self.a_max is None
+            else _number(self.a_max, "a_max (m/s²)", low=0.0, strict=True, inf_ok=True)
+        )
+        self.dt = _number(self.dt, "dt (s)", low=0.0, strict=True, high=MAX_DT)
+        if (
+            isinstance(self.history, bool)
+            or not isinstance(self.history, int)
+            or not (2 <= self.history <= MAX_HISTORY)
+        ):
+            raise SafezoneError(
+                f"history: expected an integer from 2 to {MAX_HISTORY}, got {_show(self.history)}"
+            )
+        self.goal_tolerance = _number(self.goal_tolerance, "goal_tolerance (m)", low=0.0)
+        self.forget_after = _number(self.forget_after, "forget_after (s)", low=0.0, strict=True)
+        self.open_margin = _number(self.open_margin, "open_margin (m)", low=0.0, strict=True)
+        self.robot = RobotSpec(shape=shape, v_max=v_max, a_max=float(a_max))
         if self.shield is not None and not isinstance(self.shield, bool):
-            raise SafezoneError(f"shield: expected True, False or None, got {self.shield!r}")
+            raise SafezoneError(f"shield: expected True, False or None, got {_show(self.shield)}")
+        if not isinstance(self.options, dict):
+            raise SafezoneError(
+                f"options: expected a mapping of planner options, got {_show(self.options)}"
+            )
         opts = dict(self.options)
         if self.shield is not None:
             opts["shield"] = self.shield
         self._planner: Planner = make_planner(self.planner, **opts)
         speed_table(self.max_speeds)  # refused now, not at the first step
         self._map: StaticMap | None = None
+        self.invalid_commands = 0
 
     def reset(
         self,
@@ -357,20 +536,72 @@ class Navigator:
         bounds: tuple[float, float, float, float] | None = None,
         seed: int = 0,
     ) -> None:
-        """Start toward ``goal`` (m) with the known walls (polygons or a :class:`StaticMap`)."""
+        """Start toward ``goal`` (m) with the known walls (polygons or a :class:`StaticMap`).
+
+        Without walls and bounds the robot is in open space: the map is a box around
+        everything, grown as needed (see ``open_margin``).
+        """
         g = _point(goal, "goal")
+        self._open = False
         if isinstance(walls, StaticMap):
             smap = walls
+        elif bounds is None and walls is None:
+            self._open = True
+            m = self.open_margin
+            smap = StaticMap(
+                obstacles=shapely.Polygon(), bounds=(g[0] - m, g[1] - m, g[0] + m, g[1] + m)
+            )
         else:
-            if bounds is None and walls is None:
-                raise SafezoneError("bounds: give the map's bounds or some walls")
             smap = static_map(walls, bounds=bounds)
+        self._goal = g
         self._map = smap
         self._given = smap
         self._estimator: Any = None
-        self._t = 0.0
-        self._hist: dict[int, deque[FloatArray]] = {}
+        self._t: float | None = None
+        self._hist: dict[int, deque[tuple[float, FloatArray]]] = {}
+        self._last_seen: dict[int, float] = {}
         self._planner.reset(g, smap, self.robot, self.dt, np.random.default_rng(seed))
+        if self.freeze_gc:
+            gc.collect()
+            gc.freeze()
+
+    def _clock(self, t: float | None) -> float:
+        """This step's time (s): ``t`` if given (it must increase), else one ``dt`` on."""
+        if t is None:
+            return 0.0 if self._t is None else self._t + self.dt
+        now = _number(t, "t (s)")
+        if self._t is not None and now <= self._t:
+            raise SafezoneError(f"t: must increase from step to step, got {now} after {self._t}")
+        return now
+
+    def _cover(self, points: FloatArray) -> None:
+        """Open space: grow the map's box so that it keeps ``open_margin`` beyond
+        ``points`` (m) and the goal (a new map version when it grows)."""
+        m = self.open_margin
+        pts = np.vstack([points, self._goal[None]])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        b = self._map.bounds  # type: ignore[union-attr]
+        if (
+            lo[0] - b[0] >= m / 2
+            and lo[1] - b[1] >= m / 2
+            and b[2] - hi[0] >= m / 2
+            and b[3] - hi[1] >= m / 2
+        ):
+            return
+        box = (float(lo[0] - m), float(lo[1] - m), float(hi[0] + m), float(hi[1] + m))
+        self._map = StaticMap(
+            obstacles=shapely.Polygon(),
+            bounds=_bounds(box),
+            version=self._map.version + 1,  # type: ignore[union-attr]
+        )
+
+    def _inside(self, p: FloatArray, name: str) -> None:
+        b = self._map.bounds  # type: ignore[union-attr]
+        if not (b[0] <= p[0] <= b[2] and b[1] <= p[1] <= b[3]):
+            raise SafezoneError(
+                f"{name}: {p.tolist()} is outside the map's bounds {list(b)} "
+                "(reset with bounds that hold the robot, or none for open space)"
+            )
 
     def update_map(self, new_map: StaticMap) -> None:
         """Replace the static map (give it a higher ``version``)."""
@@ -383,6 +614,7 @@ class Navigator:
         angles: ArrayLike,
         ranges: ArrayLike,
         max_range: float,
+        t: float | None = None,
     ) -> Decision:
         """One decision from a lidar scan instead of a list of obstacles.
 
@@ -400,19 +632,25 @@ class Navigator:
             ``max_range`` or more means no return.
         max_range
             The sensor's range, m.
+        t
+            The scan's time, s (see :meth:`step`).
         """
         if self._map is None:
             raise SafezoneError("call reset(goal, ...) before step_scan()")
-        a = np.asarray(angles, dtype=float).reshape(-1)
-        r = np.asarray(ranges, dtype=float).reshape(-1)
+        try:
+            a = np.asarray(angles, dtype=float).reshape(-1)
+            r = np.asarray(ranges, dtype=float).reshape(-1)
+        except (TypeError, ValueError, OverflowError):
+            raise SafezoneError(
+                f"angles, ranges: expected arrays of numbers, got {_show(angles)}, {_show(ranges)}"
+            ) from None
         if a.shape != r.shape or len(a) == 0:
             raise SafezoneError(
                 f"ranges: need one range per angle, got {len(r)} ranges for {len(a)} angles"
             )
         if not np.all(np.isfinite(a)) or np.any(np.isnan(r)) or np.any(r < 0):
             raise SafezoneError("ranges: angles must be finite and ranges >= 0 m (inf: none)")
-        if not max_range > 0:
-            raise SafezoneError(f"max_range: must be > 0 m, got {max_range}")
+        max_range = _number(max_range, "max_range (m)", low=0.0, strict=True)
         if self._estimator is None:
             from safezone.sensing.lidar_perception import default_cell
             from safezone.tracking.estimator import EstimatorParams, LidarEstimator
@@ -421,7 +659,9 @@ class Navigator:
                 self._map.bounds, EstimatorParams(cell=default_cell(self._map.bounds))
             )
         p = _point(position, "position")
-        self._estimator.update(self._t, p, a, np.minimum(r, max_range), float(max_range))
+        now = self._clock(t)
+        self._inside(p, "position")
+        self._estimator.update(now, p, a, np.minimum(r, max_range), float(max_range))
         sensed = self._estimator.static_map
         # Walls given at reset stay known; the grid adds what the scans showed.
         smap = StaticMap(
@@ -430,15 +670,16 @@ class Navigator:
             version=sensed.version,
             grid=sensed.grid if self._given.obstacles.is_empty else None,
         )
+        v0 = _point(velocity, "velocity")
         obs = Observation(
-            time=self._t,
-            robot=RobotState(p, _point(velocity, "velocity")),
-            objects=tuple(self._estimator.objects(self._t)),
+            time=now,
+            robot=RobotState(p, v0),
+            objects=tuple(self._estimator.objects(now)),
             static_map=smap,
         )
-        dec = self._timed_plan(obs)
+        self._t = now
+        dec = self._command(self._timed_plan(obs), v0)
         dec.info["tracks"] = len(obs.objects)
-        self._t += self.dt
         return dec
 
     def _timed_plan(self, obs: Observation) -> Decision:
@@ -447,27 +688,102 @@ class Navigator:
         return dec
 
     def step(
-        self, position: ArrayLike, velocity: ArrayLike, obstacles: Sequence[Obstacle] = ()
+        self,
+        position: ArrayLike,
+        velocity: ArrayLike,
+        obstacles: Sequence[Obstacle] = (),
+        t: float | None = None,
     ) -> Decision:
         """One decision: the velocity command for the next ``dt``, with diagnostics.
 
+        ``t`` is the time of this observation (s, increasing; default: one ``dt`` after
+        the last step): obstacles' velocities are estimated from their positions at the
+        times they were seen, so a late or missed period does not skew them.
+
         ``decision.velocity`` (m/s), ``decision.mode``, ``decision.target`` (Q, m),
         ``decision.zones`` (shapely geometries) and ``decision.info["plan_ms"]`` (wall
-        time, ms) and ``["plan_cpu_ms"]`` (CPU time of the calling thread, ms).
+        time, ms) and ``["plan_cpu_ms"]`` (CPU time of the calling thread, ms). A planner
+        command that is not a number is replaced by braking, with
+        ``info["invalid_command"]`` set and :attr:`invalid_commands` counted.
         """
         if self._map is None:
             raise SafezoneError("call reset(goal, ...) before step()")
-        obs_list = []
-        for i, ob in enumerate(obstacles):
-            if ob.id is not None and ob.history is None:
-                h = self._hist.setdefault(int(ob.id), deque(maxlen=self.history))
-                h.append(_point(ob.position, f"obstacles[{i}].position"))
-                if len(h) >= 2:
-                    ob = dataclasses.replace(ob, history=np.array(h))
-            obs_list.append(ob)
-        obs = make_observation(
-            position, velocity, obs_list, self._map, self.dt, self._t, self.max_speeds
-        )
-        dec = self._timed_plan(obs)
-        self._t += self.dt
+        now = self._clock(t)
+        p = _point(position, "position")
+        v0 = _point(velocity, "velocity")
+        if isinstance(obstacles, str | bytes) or not isinstance(obstacles, Sequence):
+            raise SafezoneError(f"obstacles: expected a list of Obstacle, got {_show(obstacles)}")
+        ids = _ids(obstacles)
+        if self._open:
+            where = [p[None]] + [
+                _point(ob.position, f"obstacles[{i}].position")[None]
+                for i, ob in enumerate(obstacles)
+            ]
+            self._cover(np.vstack(where))
+        self._inside(p, "position")
+        obs_list = [self._with_history(i, ob, now) for i, ob in enumerate(obstacles)]
+        self._forget(now, set(ids))
+        self._t = now
+        if np.hypot(*(self._goal - p)) <= self.goal_tolerance:
+            stop = limit_velocity(np.zeros(2), v0, np.inf, self.robot.a_max, self.dt)
+            return Decision(stop, DecisionMode.AT_GOAL, target=self._goal.copy())
+        obs = make_observation(p, v0, obs_list, self._map, self.dt, now, self.max_speeds)
+        return self._command(self._timed_plan(obs), v0)
+
+    def _with_history(self, i: int, ob: Obstacle, now: float) -> Obstacle:
+        """``ob`` with the history its id has gathered, resampled every ``dt`` back from
+        ``now`` (s) from the times it was seen (as given when steps are ``dt`` apart)."""
+        if ob.id is None or ob.history is not None:
+            return ob
+        ident = int(ob.id)
+        h = self._hist.setdefault(ident, deque(maxlen=self.history))
+        h.append((now, _point(ob.position, f"obstacles[{i}].position")))
+        self._last_seen[ident] = now
+        if len(h) < 2:
+            return ob
+        times = np.array([x[0] for x in h])
+        pts = np.array([x[1] for x in h])
+        gaps = np.diff(times)
+        if np.all(np.abs(gaps - self.dt) <= 1e-9 * max(1.0, self.dt)):
+            return _replace(ob, pts)
+        k = np.arange(int(np.floor((now - times[0]) / self.dt + 1e-9)), -1, -1)
+        at = now - k * self.dt
+        hist = np.column_stack([np.interp(at, times, pts[:, 0]), np.interp(at, times, pts[:, 1])])
+        return _replace(ob, hist if len(hist) >= 2 else pts[-2:])
+
+    def _forget(self, now: float, present: set[int]) -> None:
+        """Drop the histories of ids unseen for longer than ``forget_after``."""
+        old = [
+            i
+            for i, seen in self._last_seen.items()
+            if i not in present and now - seen > self.forget_after
+        ]
+        for i in old:
+            del self._last_seen[i]
+            self._hist.pop(i, None)
+
+    def _command(self, dec: Decision, v0: FloatArray) -> Decision:
+        """The decision with a command the robot can execute from ``v0`` (m/s)."""
+        cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
+        if not np.all(np.isfinite(cmd)):
+            self.invalid_commands += 1
+            dec.info["invalid_command"] = True
+            dec.info["planner_velocity"] = [float(x) for x in cmd]
+            cmd = np.zeros(2)
+            dec.mode = DecisionMode.BRAKE
+        r = self.robot
+        dec.velocity = limit_velocity(cmd, v0, r.v_max, r.a_max, self.dt)
         return dec
+
+
+def _replace(ob: Obstacle, history: FloatArray) -> Obstacle:
+    return Obstacle(
+        position=ob.position,
+        velocity=ob.velocity,
+        radius=ob.radius,
+        polygon=ob.polygon,
+        history=history,
+        id=ob.id,
+        kind=ob.kind,
+        max_speed=ob.max_speed,
+    )

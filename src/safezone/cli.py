@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -245,6 +246,15 @@ def _progress(console: Console) -> Progress:
     )
 
 
+def _freeze_gc() -> None:
+    """Collect once and freeze what exists (the imported modules): no step of the run then
+    pays a full garbage collection, which would show in its planning time."""
+    import gc
+
+    gc.collect()
+    gc.freeze()
+
+
 def cmd_run(args: argparse.Namespace, console: Console) -> int:
     """``safezone run``."""
     from safezone.control import make_planner
@@ -264,9 +274,10 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     planner = make_planner(args.planner, **_planner_kwargs(args))
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
+    _freeze_gc()
     t0 = time.perf_counter()
     with _progress(console) as prog:
-        task = prog.add_task(f"simulating {scenario.name}", total=scenario.max_steps)
+        task = prog.add_task(f"simulating {escape(scenario.name)}", total=scenario.max_steps)
         sim = Simulator(
             scenario, planner, seed=args.seed, keep_decisions=True, perception=args.perception
         )
@@ -305,13 +316,15 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         f"J {'n/a' if j is None else f'{j:.3f}'}, clearance {summary['min_clearance_m']:.3f} m, "
         f"plan {summary['plan_ms_median']:.2f} ms median / {summary['plan_ms_p99']:.2f} ms p99"
     )
-    console.print(line, highlight=False, soft_wrap=True)
+    console.print(line, highlight=False, markup=False, soft_wrap=True)
     if not args.quiet:
         files = ["summary.json", "episode.json", "plot.png", "replay.html"] + (
             [] if args.no_animation else ["animation.gif"]
         )
         console.print(
-            f"wrote {', '.join(str(out / f) for f in files)} in {wall:.1f} s", highlight=False
+            f"wrote {', '.join(str(out / f) for f in files)} in {wall:.1f} s",
+            highlight=False,
+            markup=False,
         )
     return 0
 
@@ -330,9 +343,10 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
     scenario = load_scenario(args.scenario or "movingai/arena", scen_line=args.scen_line)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
+    _freeze_gc()
     t0 = time.perf_counter()
     with _progress(console) as prog:
-        task = prog.add_task(f"exploring {scenario.name}", total=None)
+        task = prog.add_task(f"exploring {escape(scenario.name)}", total=None)
         result = run_explore(
             scenario,
             args.planner,
@@ -349,12 +363,14 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
         f"{s['coverage']:.3f}, {outcome}, path {s['path_length_m']:.1f} m in {s['time_s']:.1f} s "
         f"(explored in {s['explore_time_s']:.1f} s)",
         highlight=False,
+        markup=False,
         soft_wrap=True,
     )
     if not args.quiet:
         console.print(
             f"wrote {out / 'summary.json'}, {out / 'map.png'} in {time.perf_counter() - t0:.1f} s",
             highlight=False,
+            markup=False,
         )
     return 0
 
@@ -385,6 +401,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     )
     out: Path = args.out
     db = args.db or out / "results.sqlite"
+    _freeze_gc()
     t0 = time.perf_counter()
     with ResultStore(db) as store:
         ran, skipped, rows = run_with_progress(
@@ -393,14 +410,15 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
             workers=args.workers,
             engine=args.engine,
             scheduler=args.scheduler,
-            label=suite.name,
+            label=escape(suite.name),
             show=not args.quiet,
         )
     report = write_report(rows, out, title=f"safezone bench {suite.name}")
-    console.print(markdown_table(aggregate(rows)), highlight=False, soft_wrap=True)
+    console.print(markdown_table(aggregate(rows)), highlight=False, markup=False, soft_wrap=True)
     console.print(
         f"{ran} run, {skipped} already in {db}; wrote {report} in {time.perf_counter() - t0:.1f} s",
         highlight=False,
+        markup=False,
     )
     return 0
 
@@ -417,7 +435,7 @@ def cmd_plot(args: argparse.Namespace, console: Console) -> int:
     if not rows:
         raise SafezoneError(f"db: no rows{' of suite ' + args.suite if args.suite else ''}")
     report = write_report(rows, args.out or args.db.parent, title="safezone benchmark")
-    console.print(f"wrote {report} and its plots", highlight=False)
+    console.print(f"wrote {report} and its plots", highlight=False, markup=False)
     return 0
 
 
@@ -432,7 +450,9 @@ def cmd_view(args: argparse.Namespace, console: Console) -> int:
         )
     url = page.resolve().as_uri()
     opened = webbrowser.open(url)
-    console.print(f"{'opened' if opened else 'open this in a browser:'} {url}", highlight=False)
+    console.print(
+        f"{'opened' if opened else 'open this in a browser:'} {url}", highlight=False, markup=False
+    )
     return 0
 
 

@@ -92,35 +92,9 @@ def test_wilson_interval():
 
 def test_killed_benchmark_resumes_with_every_episode_exactly_once(tmp_path):
     db = tmp_path / "r.sqlite"
-    cmd = [
-        sys.executable,
-        "-m",
-        "safezone.cli",
-        "bench",
-        "runaway",
-        "--planners",
-        "shortest-path",
-        "--episodes",
-        "12",
-        "--db",
-        str(db),
-        "--out",
-        str(tmp_path),
-        "--quiet",
-    ]
+    cmd = _bench_cmd(db, tmp_path, episodes=12, planner="shortest-path")
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    n = 0
-    while time.time() < deadline and proc.poll() is None:
-        time.sleep(0.2)
-        if db.exists():
-            try:
-                with sqlite3.connect(db, timeout=5) as c:
-                    n = c.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
-            except sqlite3.OperationalError:
-                n = 0
-            if n >= 2:
-                break
+    _wait_for_rows(db, 2, proc)
     if proc.poll() is None:
         os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
@@ -191,3 +165,105 @@ def test_tasks_with_and_without_the_shield():
     assert all(t.key in keys for t in default)  # the defaults are one of the two
     with pytest.raises(SafezoneError, match="shield"):
         make_tasks("runaway", ["orca"], 1, shield="sometimes")
+
+
+def _bench_cmd(db, out, workers=1, episodes=40, planner="safezone"):  # type: ignore[no-untyped-def]
+    return [
+        sys.executable,
+        "-m",
+        "safezone.cli",
+        "bench",
+        "runaway",
+        "--planners",
+        planner,
+        "--episodes",
+        str(episodes),
+        "--workers",
+        str(workers),
+        "--db",
+        str(db),
+        "--out",
+        str(out),
+        "--quiet",
+    ]
+
+
+def _wait_for_rows(db, n, proc, timeout=120.0):  # type: ignore[no-untyped-def]
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+        if db.exists():
+            try:
+                with sqlite3.connect(db, timeout=5) as c:
+                    if c.execute("SELECT COUNT(*) FROM episodes").fetchone()[0] >= n:
+                        return
+            except sqlite3.OperationalError:
+                pass
+
+
+def test_a_second_benchmark_on_the_same_database_refuses_while_the_first_runs(tmp_path):
+    db = tmp_path / "r.sqlite"
+    first = subprocess.Popen(
+        _bench_cmd(db, tmp_path), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    try:
+        _wait_for_rows(db, 1, first)
+        assert first.poll() is None, "the first run ended too soon to test"
+        second = subprocess.run(
+            _bench_cmd(db, tmp_path), capture_output=True, text=True, timeout=120
+        )
+        assert second.returncode == 2
+        assert "being written by another benchmark" in second.stderr
+        assert f"pid {first.pid}" in second.stderr and "Traceback" not in second.stderr
+    finally:
+        first.kill()
+        first.wait()
+    # The lock died with its process: a rerun resumes.
+    again = subprocess.run(
+        _bench_cmd(db, tmp_path, episodes=2, planner="shortest-path"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert again.returncode == 0, again.stderr
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(d))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="Linux /proc needed")
+def test_killing_the_benchmark_ends_its_workers(tmp_path):
+    db = tmp_path / "r.sqlite"
+    proc = subprocess.Popen(
+        _bench_cmd(db, tmp_path, workers=2, episodes=60),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    _wait_for_rows(db, 1, proc)
+    workers = _children(proc.pid)
+    assert len(workers) >= 2, workers  # the two workers (and the resource tracker)
+    proc.kill()
+    proc.wait()
+    deadline = time.time() + 15
+    while time.time() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.2)
+    assert not any(_alive(w) for w in workers), [w for w in workers if _alive(w)]

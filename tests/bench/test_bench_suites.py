@@ -121,3 +121,66 @@ def test_pedestrian_episodes_replay_real_people_interpolated():
     p, _ = obj.model.at(mid)
     assert np.allclose(p, 0.5 * (points[0] + points[1]))
     assert scene.name in {"eth", "hotel", "univ"}
+
+
+def _entry_gaps(data):  # type: ignore[no-untyped-def]
+    """Distance (m) from the robot's straight line to where each person enters."""
+    from safezone.geometry.shapes import point_segment_distance
+
+    st, gl = np.array(data["robot"]["start"]), np.array(data["robot"]["goal"])
+    ent = [o["motion"]["points"][0] for o in data["objects"] if o["motion"]["times"][0] > 0]
+    return point_segment_distance(np.array(ent), st, gl) if ent else np.array([np.inf])
+
+
+def test_pedestrians_enter_away_from_the_robots_line_where_the_data_allows():
+    from safezone.bench.suites import ENTRY_CORRIDOR
+
+    suite = get_suite("pedestrians")
+    gaps = {i: float(_entry_gaps(suite.episode(i, 0).data).min()) for i in range(12)}
+    # Never next to the line (the robot's and a person's radii and the discomfort distance).
+    assert min(gaps.values()) >= 0.8
+    # ETH (every third episode from 0) has windows with nobody entering in the corridor.
+    assert all(gaps[i] >= ENTRY_CORRIDOR for i in range(0, 12, 3))
+    # UNIV (2, 5, ...) has none: the window drawn is the best of those tried.
+    assert all(0.8 <= gaps[i] < ENTRY_CORRIDOR for i in range(2, 12, 3))
+
+
+def test_a_suite_version_keys_its_rows_and_hides_stale_ones(tmp_path):
+    from dataclasses import replace
+
+    import safezone.bench.suites as suites
+    from safezone.bench.runner import make_tasks, run_task
+    from safezone.bench.store import ResultStore
+
+    task = make_tasks("runaway", ["shortest-path"], 1, seed=3)[0]
+    row = run_task(task)
+    assert row["suite_version"] == 1
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        store.add(row)
+        assert task.key in store.keys() and len(store.rows()) == 1
+        bumped = replace(suites._SUITES["runaway"], version=2)
+        old = suites._SUITES["runaway"]
+        suites._SUITES["runaway"] = bumped
+        try:
+            # The same task under the new version is another row: it is not "done" ...
+            assert task.key not in store.keys()
+            # ... and the old version's row is left out of the tables (kept in the file).
+            assert store.rows() == [] and len(store.rows(stale=True)) == 1
+        finally:
+            suites._SUITES["runaway"] = old
+
+
+def test_pedestrian_starts_are_clear_at_first_and_goals_not_taken():
+    from safezone.bench.suites import GOAL_BLOCKED_S, START_CLEAR_S
+
+    suite = get_suite("pedestrians")
+    for i in range(9):
+        d = suite.episode(i, 0).data
+        start, goal = np.array(d["robot"]["start"]), np.array(d["robot"]["goal"])
+        for o in d["objects"]:
+            t, xy = np.array(o["motion"]["times"]), np.array(o["motion"]["points"])
+            early = (t >= 0) & (t <= START_CLEAR_S)
+            assert np.all(np.linalg.norm(xy[early] - start, axis=1) >= 0.8)
+            inside = (t >= 0) & (t <= 40.0)
+            near = np.linalg.norm(xy[inside] - goal, axis=1) < 0.8
+            assert near.sum() * 0.4 <= GOAL_BLOCKED_S

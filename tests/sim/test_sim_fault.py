@@ -164,3 +164,27 @@ def test_the_speed_at_contact_is_that_of_the_contact_step():
     speeds = np.linalg.norm(ep.robot_velocities, axis=1)
     assert ep.collided_with == "wall" and speeds[-1] > speeds[-2] > 0
     assert ep.contact.robot_speed == pytest.approx(speeds[-1])
+
+
+def test_a_command_that_is_not_a_number_is_recorded_and_counted_never_zeroed():
+    from safezone.control.shortest_path import ShortestPathPlanner
+    from safezone.scenario.builtin import load_builtin_scenario
+    from safezone.sim.simulator import Simulator
+
+    class Broken(ShortestPathPlanner):
+        def plan(self, obs):  # type: ignore[no-untyped-def]
+            dec = super().plan(obs)
+            if 3 <= round(obs.time / 0.25) < 6:
+                dec.velocity = np.array([np.nan, 0.5])
+            return dec
+
+    sc = load_builtin_scenario("default")
+    ep = Simulator(sc, Broken(), seed=0).run()
+    assert np.isnan(ep.commands[3:6, 0]).all()  # as the planner gave it
+    assert sum(bool(i.get("invalid_command")) for i in ep.infos) == 3
+    assert summarize(ep)["invalid_commands"] == 3
+    # The robot braked meanwhile (the scenario's a_max allowing).
+    assert np.all(np.isfinite(ep.robot_positions))
+    from safezone.bench.soak import _violations
+
+    assert _violations(ep) >= 3

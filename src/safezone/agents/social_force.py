@@ -45,8 +45,23 @@ def load() -> ModuleType:
 
 def _warm_up(psf: ModuleType) -> None:
     """Compile pysocialforce's numba functions now, not inside the first planning step
-    (whose time would otherwise include seconds of JIT compilation)."""
+    (whose time would otherwise include seconds of JIT compilation), and cache what they
+    compile on disk: pysocialforce's ``@njit`` has no ``cache=True``, so without this every
+    new process spent ~10 s compiling them again."""
+    import sys
+
     import numpy as np
+    from numba.core.dispatcher import Dispatcher
+
+    for name, module in list(sys.modules.items()):
+        if name.split(".")[0] != "pysocialforce" or module is None:
+            continue
+        for f in vars(module).values():
+            if isinstance(f, Dispatcher):
+                try:
+                    f.enable_caching()
+                except Exception:  # no writable cache location: compile as before
+                    pass
 
     state = np.array([[0.0, 0.0, 0.1, 0.0, 1.0, 0.0], [1.0, 1.0, 0.0, 0.1, 0.0, 0.0]])
     su = psf.utils.stateutils

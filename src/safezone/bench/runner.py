@@ -15,6 +15,7 @@ daemon of its own, and its ``Client.submit``/``as_completed`` map one to one ont
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -60,6 +61,7 @@ class Task:
             self.planner,
             _full_config(self.planner, self.config_json),
             self.perception,
+            get_suite(self.suite).version,
         )
 
 
@@ -93,11 +95,20 @@ def run_task(task: Task) -> dict[str, Any]:
         "episode": task.index,
         "planner_config": config,
         "n_objects": len(scenario.world.objects),
+        "suite_version": get_suite(task.suite).version,
         "plan_ms": [round(float(x), 4) for x in episode.plan_ms],
         "plan_cpu_ms": [round(float(x), 4) for x in episode.plan_cpu_ms],
         "wall_s": time.perf_counter() - t0,
     }
-    row["key"] = row_key(task.suite, task.seed, task.index, task.planner, config, task.perception)
+    row["key"] = row_key(
+        task.suite,
+        task.seed,
+        task.index,
+        task.planner,
+        config,
+        task.perception,
+        get_suite(task.suite).version,
+    )
     return row
 
 
@@ -166,13 +177,14 @@ def run_benchmark(
         raise SafezoneError(f"unknown engine {engine!r}; valid: {', '.join(ENGINES)}")
     if int(workers) < 1:
         raise SafezoneError(f"workers must be >= 1, got {workers}")
-    done = store.keys()
-    todo = [t for t in tasks if t.key not in done]
-    skipped = len(tasks) - len(todo)
-    for row in _execute(todo, int(workers), engine, scheduler):
-        store.add(row)
-        if progress is not None:
-            progress(row)
+    with store.writing():
+        done = store.keys()
+        todo = [t for t in tasks if t.key not in done]
+        skipped = len(tasks) - len(todo)
+        for row in _execute(todo, int(workers), engine, scheduler):
+            store.add(row)
+            if progress is not None:
+                progress(row)
     return len(todo), skipped
 
 
@@ -190,7 +202,12 @@ def _execute(
         return
     import multiprocessing as mp
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=mp.get_context("spawn"),
+        initializer=_worker_start,
+        initargs=(os.getpid(),),
+    ) as pool:
         futures: list[Future[dict[str, Any]]] = [pool.submit(run_task, t) for t in tasks]
         try:
             for f in as_completed(futures):
@@ -199,6 +216,25 @@ def _execute(
             for f in futures:
                 f.cancel()
             raise
+
+
+def _worker_start(parent: int) -> None:
+    """In each worker process: end when the benchmark's process ends, however it ends (a
+    killed parent would otherwise leave its workers running their episodes for nobody),
+    and keep the garbage collector's pauses out of the planning times: what is imported
+    by now is frozen (never scanned again)."""
+    import gc
+    import threading
+
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    gc.freeze()
+
+
+def _watch_parent(parent: int, period: float = 0.5) -> None:
+    while True:
+        time.sleep(period)
+        if os.getppid() != parent:
+            os._exit(1)
 
 
 def _dask(tasks: Sequence[Task], workers: int, scheduler: str | None) -> Iterator[dict[str, Any]]:

@@ -3,17 +3,22 @@
 Each row is written in its own transaction, so a killed benchmark leaves only whole rows
 and a rerun skips what is already there (the key is the episode's identity, the planner,
 its configuration and the perception used). Only the process that drives a benchmark
-writes; workers return rows to it.
+writes; workers return rows to it; a second benchmark on the same file refuses while the
+first runs (:meth:`ResultStore.writing`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import sqlite3
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
+
+from safezone.errors import SafezoneError
 
 #: Columns of ``episodes`` besides ``key``, in order, with their SQL types.
 COLUMNS: tuple[tuple[str, str], ...] = (
@@ -51,14 +56,26 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("appeared_in_contact", "INTEGER"),
     ("shielded_steps", "INTEGER"),
     ("max_speeds", "TEXT"),
+    ("suite_version", "INTEGER"),
+    ("invalid_commands", "INTEGER"),
 )
 
 
 def row_key(
-    suite: str, seed: int, episode: int, planner: str, config: dict[str, Any], perception: str
+    suite: str,
+    seed: int,
+    episode: int,
+    planner: str,
+    config: dict[str, Any],
+    perception: str,
+    suite_version: int = 1,
 ) -> str:
-    """The identity of one result row."""
-    text = json.dumps([suite, int(seed), int(episode), planner, config, perception], sort_keys=True)
+    """The identity of one result row (a suite's version enters it from 2 on, so that the
+    keys of rows stored before versions existed stay valid)."""
+    ident: list[Any] = [suite, int(seed), int(episode), planner, config, perception]
+    if int(suite_version) != 1:
+        ident.append(int(suite_version))
+    text = json.dumps(ident, sort_keys=True)
     return hashlib.sha1(text.encode()).hexdigest()
 
 
@@ -99,6 +116,34 @@ class ResultStore:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    @contextlib.contextmanager
+    def writing(self) -> Iterator[None]:
+        """Hold the database for one benchmark run: a second run on the same file refuses
+        at once (rather than both running every episode). The lock is the operating
+        system's on ``<db>.lock`` (``fcntl.flock``), so it ends with its process however
+        that process ends; where ``fcntl`` is missing (Windows) nothing is locked."""
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover (Windows)
+            yield
+            return
+        lock_path = self.path.with_name(self.path.name + ".lock")
+        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+                raise SafezoneError(
+                    f"db: {str(self.path)!r} is being written by another benchmark (pid "
+                    f"{holder}); wait for it to finish, or give another --db"
+                ) from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, str(os.getpid()).encode(), 0)
+            yield
+        finally:
+            os.close(fd)  # (releases the lock)
+
     def keys(self) -> set[str]:
         """Keys of the rows already stored."""
         return {k for (k,) in self._conn.execute("SELECT key FROM episodes")}
@@ -116,9 +161,16 @@ class ResultStore:
         return cur.rowcount == 1
 
     def rows(
-        self, suite: str | None = None, planners: Iterable[str] | None = None
+        self,
+        suite: str | None = None,
+        planners: Iterable[str] | None = None,
+        stale: bool = False,
     ) -> list[dict[str, Any]]:
-        """Stored rows (optionally of one suite and some planners), as dicts."""
+        """Stored rows (optionally of one suite and some planners), as dicts.
+
+        Rows of an earlier version of a registered suite (other episodes than it draws
+        now) are left out unless ``stale``.
+        """
         sql, args = "SELECT * FROM episodes", []
         where = []
         if suite is not None:
@@ -144,8 +196,23 @@ class ResultStore:
                 r[b] = bool(r[b])
             for b in ("at_fault", "object_over_speed", "appeared_in_contact"):
                 r[b] = None if r[b] is None else bool(r[b])
+            r["suite_version"] = r["suite_version"] or 1
+            now = _current_version(r["suite"])
+            if not stale and now is not None and r["suite_version"] != now:
+                continue
             out.append(r)
         return out
+
+
+def _current_version(suite: str) -> int | None:
+    """The registered suite's version (None for a suite not registered here)."""
+    from safezone.bench.suites import get_suite  # (the suites import the scenarios: lazily)
+    from safezone.errors import UnknownNameError
+
+    try:
+        return get_suite(suite).version
+    except UnknownNameError:
+        return None
 
 
 def _sql(v: Any) -> Any:

@@ -14,15 +14,23 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from safezone.errors import ScenarioError, UnknownNameError
 from safezone.geometry.shapes import point_segment_distance
 from safezone.scenario.builtin import movingai_scenario_data
 from safezone.scenario.loader import spec_from_mapping
 from safezone.scenario.movingai import load_builtin
-from safezone.scenario.pedestrians import load_scene, scene_names
+from safezone.scenario.pedestrians import (
+    SAMPLE_PERIOD,
+    PedestrianScene,
+    load_scene,
+    scene_names,
+)
 from safezone.scenario.scenario import Scenario, build_scenario
 from safezone.world.crowd import orca_crowd
+
+FloatArray = NDArray[np.float64]
 
 #: Draws of an episode before the generator is declared broken.
 _ATTEMPTS = 50
@@ -71,6 +79,9 @@ class Suite:
     #: The part of the suite an episode belongs to (a pedestrian scene, a map), for
     #: reports that break results down; None: one part.
     group: Callable[[int], str] | None = None
+    #: Bumped whenever the suite draws different episodes for the same (seed, index), so
+    #: that a results store never mixes rows of the old episodes with the new ones.
+    version: int = 1
 
     def episode(self, index: int, seed: int = 0) -> EpisodeSpec:
         """Episode ``index`` of the run seeded ``seed``."""
@@ -427,17 +438,31 @@ def _maps(rng: np.random.Generator, index: int) -> dict[str, Any]:
 
 #: Length of a pedestrian episode, s.
 PEDESTRIAN_WINDOW = 40.0
+#: Half-width (m) of the corridor about the robot's straight line in which nobody should
+#: enter the recording during the window (the robot's path strays from the line); where no
+#: window of a scene allows it, the window whose entries keep farthest from the line, and
+#: never nearer than the robot's and a person's radii and the discomfort distance.
+ENTRY_CORRIDOR = 2.0
+#: Windows tried per episode.
+_WINDOW_TRIES = 200
+#: Nobody comes within the robot's and a person's radii and the discomfort distance of the
+#: robot's start over this long from the window's beginning, s.
+START_CLEAR_S = 2.0
+#: Longest time (s) one person may stay next to the goal during the window.
+GOAL_BLOCKED_S = 4.0
 
 
 def _pedestrians(rng: np.random.Generator, index: int) -> dict[str, Any]:
     """Real people replayed as discs of radius 0.3 m (interpolated between the 0.4 s
     samples, not reacting to the robot). A time window of the scene is drawn; the robot
     crosses the busy part of it (the 10–90 % box of the people's positions), from one side
-    to the other, its start kept clear of everyone at time 0."""
+    to the other, its start kept clear of everyone at time 0, and people entering the
+    recording kept out of a corridor about its line (:data:`ENTRY_CORRIDOR`)."""
     scenes = scene_names()
     scene = load_scene(scenes[index % len(scenes)])
     radius, clear = 0.3, 0.3 + 0.3 + DISCOMFORT_DIST
-    for _ in range(200):
+    best: tuple[float, dict[str, Any]] | None = None
+    for _ in range(_WINDOW_TRIES):
         t0 = float(rng.uniform(0.0, max(scene.duration - PEDESTRIAN_WINDOW, 0.0)))
         t1 = t0 + PEDESTRIAN_WINDOW
         who = scene.present(t0, t1)
@@ -454,56 +479,107 @@ def _pedestrians(rng: np.random.Generator, index: int) -> dict[str, Any]:
         u = np.array([np.cos(ang), np.sin(ang)])
         half = max(3.0, 0.5 * float(ext[axis]))
         start, goal = centre - half * u, centre + half * u
-        at0 = []
+        # The start is clear of everyone over the first START_CLEAR_S seconds (a person
+        # walking through it at once would hit a robot that had no time to move).
+        early = []
         for i in who:
             t, xy = scene.tracks[i]
-            if t[0] <= t0 <= t[-1]:
-                at0.append([np.interp(t0, t, xy[:, 0]), np.interp(t0, t, xy[:, 1])])
-        if at0 and np.min(np.linalg.norm(np.array(at0) - start, axis=1)) < clear:
+            at = np.concatenate([[t0], t[(t > t0) & (t <= t0 + START_CLEAR_S)]])
+            at = at[(at >= t[0]) & (at <= t[-1])]
+            if len(at):
+                early.append(
+                    np.column_stack([np.interp(at, t, xy[:, 0]), np.interp(at, t, xy[:, 1])])
+                )
+        if early and np.min(np.linalg.norm(np.vstack(early) - start, axis=1)) < clear:
             continue
-        # Nobody may appear (enter the recording) next to the robot's line: the robot could
-        # not have seen them coming (counted as "appeared in contact", not as its fault).
+        # The goal is not taken by someone who stands there (nobody within ``clear`` of it
+        # for more than GOAL_BLOCKED_S of the window): no robot could arrive.
+        if _blocked_for(scene, who, t0, t1, goal, clear) > GOAL_BLOCKED_S:
+            continue
+        # Nobody should appear (enter the recording) next to the robot's way: it could not
+        # have seen them coming (counted as "appeared in contact", not as its fault).
         entries = [scene.tracks[i][1][0] for i in who if t0 < scene.tracks[i][0][0] <= t1]
-        if entries and float(point_segment_distance(np.array(entries), start, goal).min()) < clear:
+        gap = (
+            float(point_segment_distance(np.array(entries), start, goal).min())
+            if entries
+            else np.inf
+        )
+        if gap < clear or (best is not None and gap <= best[0]):
             continue
-        objects = []
-        for i in who:
-            t, xy = scene.tracks[i]
-            sel = (t >= t0 - 0.4) & (t <= t1 + 0.4)
-            if sel.sum() < 2:
-                continue
-            objects.append(
-                {
-                    "name": f"{scene.name}-{i}",
-                    "shape": _disc(radius),
-                    "motion": {
-                        "type": "trajectory",
-                        "times": np.round(t[sel] - t0, 6).tolist(),
-                        "points": np.round(xy[sel], 4).tolist(),
-                        "outside": "absent",
-                    },
-                }
-            )
-        allp = np.vstack([pts, start, goal])
-        lo_b, hi_b = allp.min(axis=0) - 2.0, allp.max(axis=0) + 2.0
-        return {
-            "description": f"real pedestrians of {scene.name}, t = {t0:.1f} s + window",
-            "dt": 0.25,
-            "time_limit": PEDESTRIAN_WINDOW,
-            "bounds": np.round([*lo_b, *hi_b], 3).tolist(),
-            "robot": {
-                "shape": _disc(0.3),
-                "start": np.round(start, 4).tolist(),
-                "goal": np.round(goal, 4).tolist(),
-                "v_max": 1.0,
-                "goal_tolerance": 0.3,
-            },
-            "objects": objects,
-            # Real people are not bounded by ISO 13855's 1.6 m/s (ETH's walk at 1.47 m/s
-            # median): the scene's 99th percentile of speed is what they can really do.
-            "max_speeds": {"nondeterministic": round(scene.speed_percentile(99.0), 3)},
-        }
-    raise ScenarioError(f"no episode could be drawn from scene {scene.name}", source="pedestrians")
+        best = (gap, _pedestrian_document(scene, t0, who, pts, start, goal, radius))
+        if gap >= ENTRY_CORRIDOR:
+            break
+    if best is None:
+        raise ScenarioError(
+            f"no episode could be drawn from scene {scene.name}", source="pedestrians"
+        )
+    return best[1]
+
+
+def _blocked_for(
+    scene: PedestrianScene, who: list[int], t0: float, t1: float, p: FloatArray, r: float
+) -> float:
+    """The longest time (s) any one of ``who`` spends within ``r`` (m) of ``p`` in
+    ``[t0, t1]``, counted on the recording's samples."""
+    longest = 0.0
+    for i in who:
+        t, xy = scene.tracks[i]
+        sel = (t >= t0) & (t <= t1)
+        if sel.any():
+            near = np.linalg.norm(xy[sel] - p, axis=1) < r
+            longest = max(longest, float(near.sum()) * SAMPLE_PERIOD)
+    return longest
+
+
+def _pedestrian_document(
+    scene: PedestrianScene,
+    t0: float,
+    who: list[int],
+    pts: FloatArray,
+    start: FloatArray,
+    goal: FloatArray,
+    radius: float,
+) -> dict[str, Any]:
+    """The scenario document of a window ``[t0, t0 + PEDESTRIAN_WINDOW]`` (s) of ``scene``
+    with the people ``who`` (their positions ``pts`` in it, m) and the robot's crossing."""
+    t1 = t0 + PEDESTRIAN_WINDOW
+    objects = []
+    for i in who:
+        t, xy = scene.tracks[i]
+        sel = (t >= t0 - 0.4) & (t <= t1 + 0.4)
+        if sel.sum() < 2:
+            continue
+        objects.append(
+            {
+                "name": f"{scene.name}-{i}",
+                "shape": _disc(radius),
+                "motion": {
+                    "type": "trajectory",
+                    "times": np.round(t[sel] - t0, 6).tolist(),
+                    "points": np.round(xy[sel], 4).tolist(),
+                    "outside": "absent",
+                },
+            }
+        )
+    allp = np.vstack([pts, start, goal])
+    lo_b, hi_b = allp.min(axis=0) - 2.0, allp.max(axis=0) + 2.0
+    return {
+        "description": f"real pedestrians of {scene.name}, t = {t0:.1f} s + window",
+        "dt": 0.25,
+        "time_limit": PEDESTRIAN_WINDOW,
+        "bounds": np.round([*lo_b, *hi_b], 3).tolist(),
+        "robot": {
+            "shape": _disc(0.3),
+            "start": np.round(start, 4).tolist(),
+            "goal": np.round(goal, 4).tolist(),
+            "v_max": 1.0,
+            "goal_tolerance": 0.3,
+        },
+        "objects": objects,
+        # Real people are not bounded by ISO 13855's 1.6 m/s (ETH's walk at 1.47 m/s
+        # median): the scene's 99th percentile of speed is what they can really do.
+        "max_speeds": {"nondeterministic": round(scene.speed_percentile(99.0), 3)},
+    }
 
 
 # --------------------------------------------------------------------------- registry
@@ -551,6 +627,10 @@ _SUITES: dict[str, Suite] = {
             100,
             _pedestrians,
             group=lambda i: scene_names()[i % len(scene_names())],
+            # 2: people entering the recording kept out of a 2 m corridor (was 0.8 m);
+            # 3: the start clear of everyone over the first 2 s (was: at time 0), and
+            # the goal not taken by someone standing there
+            version=3,
         ),
     )
 }

@@ -7,6 +7,7 @@ once per episode, then asked for one :class:`~safezone.types.Decision` per step.
 
 from __future__ import annotations
 
+import inspect
 import time
 from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
@@ -130,7 +131,17 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
     try:
         planner = factory(**kwargs)
     except TypeError as exc:
-        raise SafezoneError(f"planner {name!r}: {exc}") from None
+        # The message of a TypeError names the internal class that refused the keyword:
+        # name the planner's own options instead.
+        valid = planner_options(factory)
+        unknown = sorted(set(kwargs) - set(valid))
+        if valid and unknown:
+            raise SafezoneError(
+                f"planner {name!r}: unknown option{'s' if len(unknown) > 1 else ''} "
+                f"{', '.join(map(repr, unknown))}; valid: {', '.join(valid)}, shield"
+            ) from None
+        given = ", ".join(f"{k}={v!r}"[:80] for k, v in kwargs.items())
+        raise SafezoneError(f"planner {name!r}: {exc} (options given: {given})") from None
     except (ValueError, KeyError) as exc:
         raise SafezoneError(f"planner {name!r}: {exc}") from None
     if shield is False:
@@ -145,6 +156,25 @@ def make_planner(name: str, **kwargs: Any) -> Planner:
     if attach is not None:  # a planner that searches among the shield's commands itself
         attach(guard)
     return ShieldedPlanner(planner, guard)
+
+
+def planner_options(factory: Callable[..., Any]) -> list[str]:
+    """The keyword options a planner class takes (its own ``__init__`` and those it
+    passes ``**kwargs`` on to), sorted."""
+    names: set[str] = set()
+    for cls in getattr(factory, "__mro__", (factory,)):
+        init = cls.__dict__.get("__init__") if isinstance(cls, type) else cls
+        if init is None or init is object.__init__:
+            continue
+        params = inspect.signature(init).parameters.values()
+        names |= {
+            p.name
+            for p in params
+            if p.name != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
+        }
+        if not any(p.kind == p.VAR_KEYWORD for p in params):
+            break
+    return sorted(names)
 
 
 def planner_from_spec(spec: str) -> Planner:
@@ -183,6 +213,11 @@ def limit_velocity(
 ) -> FloatArray:
     """A velocity near ``desired`` within ``|v| <= v_max`` and ``|v - current| <= a_max·dt``.
 
+    When ``current`` is so far above ``v_max`` that no velocity meets both (a robot
+    reported faster than its limit), the acceleration limit wins: the robot slows along
+    its velocity as hard as ``a_max`` allows, whatever ``desired`` is, so that every
+    planner treats such a robot alike.
+
     Parameters
     ----------
     desired, current
@@ -199,6 +234,9 @@ def limit_velocity(
     if speed > v_max:
         v = v * (v_max / speed)
     if np.isfinite(a_max):
+        c = float(np.hypot(current[0], current[1]))
+        if c - a_max * dt > v_max:
+            return np.asarray(current, dtype=float) * ((c - a_max * dt) / c)
         dv = v - current
         n = float(np.hypot(dv[0], dv[1]))
         lim = a_max * dt
@@ -257,4 +295,8 @@ def limit_velocities(
         s = np.linalg.norm(v, axis=1)
         over = s > v_max
         v[over] *= (v_max / s[over])[:, None]
+        c = np.linalg.norm(current, axis=1)
+        fast = c - lim > v_max
+        if fast.any():
+            v[fast] = current[fast] * ((c[fast] - lim) / c[fast])[:, None]
     return v

@@ -1,9 +1,9 @@
 """Gymnasium environments (the optional ``gym`` extra: ``pip install 'safezone[gym]'``).
 
-Importing this module registers ``safezone/Navigation-v0``::
+``import safezone`` registers ``safezone/Navigation-v0`` when gymnasium is installed::
 
     import gymnasium as gym
-    import safezone.envs  # noqa: F401  (or gym.make("safezone.envs:safezone/Navigation-v0"))
+    import safezone  # noqa: F401
 
     env = gym.make("safezone/Navigation-v0", scenario="default")
 """

@@ -45,6 +45,7 @@ SUMMARY_FIELDS = (
     "plan_cpu_ms_median",
     "plan_cpu_ms_p99",
     "shielded_steps",
+    "invalid_commands",
     "max_speeds",
 )
 
@@ -148,6 +149,8 @@ def summarize(ep: Episode) -> dict[str, Any]:
         "plan_cpu_ms_median": float(np.median(cpu)) if len(cpu) else 0.0,
         "plan_cpu_ms_p99": float(np.percentile(cpu, 99)) if len(cpu) else 0.0,
         "shielded_steps": int(sum(bool(i.get("shielded")) for i in ep.infos)),
+        # Steps whose command was not a number (the planner failed; the robot braked).
+        "invalid_commands": int(sum(bool(i.get("invalid_command")) for i in ep.infos)),
         "max_speeds": dict(sc.max_speeds),
         "planner_config": ep.planner_config,
     }

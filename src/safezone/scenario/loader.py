@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import reprlib
 from pathlib import Path
 from typing import Any
 
@@ -9,6 +10,7 @@ import yaml
 from pydantic import ValidationError
 
 from safezone.errors import GeometryError, ScenarioError
+from safezone.io import MAX_SCENARIO_BYTES, read_text_limited
 from safezone.scenario.scenario import Scenario, build_scenario
 from safezone.scenario.schema import ScenarioSpec
 
@@ -42,9 +44,70 @@ def format_location(loc: tuple[int | str, ...]) -> str:
     return out
 
 
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 4
+_REPR.maxlevel = 3
+
+#: Most values (scalars, lists and mappings, counted as YAML aliases expand them) and the
+#: deepest nesting a scenario document may have.
+MAX_VALUES = 1_000_000
+MAX_DEPTH = 64
+#: Most lines and flow-list items of a scenario text (counted before it is parsed, so
+#: that a huge document is refused in milliseconds rather than parsed for minutes).
+MAX_ITEMS = 300_000
+#: libyaml's parser when PyYAML has it (about 5 times faster; it refuses nesting deeper
+#: than 1,000 levels itself), else PyYAML's own.
+_BASE_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _YAMLLoader(_BASE_LOADER):  # type: ignore[misc,valid-type]
+    """The safe loader, with integers too long for Python (over 4,300 digits) kept as
+    their text, so that validation names the field that holds one."""
+
+
+def _int_or_text(loader: Any, node: Any) -> Any:
+    try:
+        return yaml.SafeLoader.construct_yaml_int(loader, node)
+    except ValueError:
+        return str(node.value)[:40] + "..."
+
+
+_YAMLLoader.add_constructor("tag:yaml.org,2002:int", _int_or_text)
+_YAML_LOADER = _YAMLLoader
+
+
 def _short(value: Any, limit: int = 60) -> str:
-    text = repr(value)
+    # reprlib: bounded work and output whatever the value (a YAML alias bomb is a small
+    # graph of shared lists whose full repr would be astronomically long).
+    text = _REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def check_size(data: Any, source: str) -> None:
+    """Refuse a document of more than :data:`MAX_VALUES` values or nested deeper than
+    :data:`MAX_DEPTH` (counted as aliases expand: bounded work, whatever the input)."""
+    stack: list[tuple[Any, int]] = [(data, 0)]
+    n = 0
+    while stack:
+        v, depth = stack.pop()
+        n += 1
+        if n > MAX_VALUES:
+            raise ScenarioError(
+                f"the document holds more than {MAX_VALUES:,} values (the limit; YAML "
+                "aliases count once per use)",
+                source=source,
+            )
+        if isinstance(v, dict | list):
+            if depth >= MAX_DEPTH:
+                raise ScenarioError(
+                    f"the document is nested deeper than {MAX_DEPTH} levels (the limit)",
+                    source=source,
+                )
+            items = v.values() if isinstance(v, dict) else v
+            stack.extend((x, depth + 1) for x in items)
+            if isinstance(v, dict):
+                n += len(v)  # the keys
 
 
 def spec_from_mapping(data: Any, source: str) -> ScenarioSpec:
@@ -61,6 +124,7 @@ def spec_from_mapping(data: Any, source: str) -> ScenarioSpec:
         raise ScenarioError(
             f"the top level must be a mapping of fields, got {type(data).__name__}", source=source
         )
+    check_size(data, source)
     try:
         return ScenarioSpec.model_validate(data)
     except ValidationError as exc:
@@ -84,27 +148,37 @@ def load_scenario_file(path: str | Path) -> Scenario:
         If the file cannot be read or parsed, or any field is invalid.
     """
     p = Path(path)
-    src = str(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError("no such file", source=src) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"cannot read the file ({exc})", source=src) from None
-    return load_scenario_text(text, source=src, base_dir=p.parent)
+    text = read_text_limited(p, MAX_SCENARIO_BYTES, "scenario file")
+    return load_scenario_text(text, source=str(path), base_dir=p.parent)
 
 
 def load_scenario_text(
     text: str, source: str = "<string>", base_dir: Path | None = None
 ) -> Scenario:
     """Load a scenario from YAML text (see :func:`load_scenario_file`)."""
+    if len(text) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(
+            f"the scenario is over the limit of {MAX_SCENARIO_BYTES / 2**20:.0f} MB", source=source
+        )
+    items = text.count(",") + text.count("\n")
+    if items > MAX_ITEMS:
+        raise ScenarioError(
+            f"the document has {items:,} lines and list items; the limit is {MAX_ITEMS:,}",
+            source=source,
+        )
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_YAML_LOADER)  # a safe loader (C or Python)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or "invalid YAML"
         raise ScenarioError(f"YAML syntax error{where}: {problem}", source=source) from None
+    except RecursionError:
+        raise ScenarioError(
+            f"the document is nested deeper than {MAX_DEPTH} levels (the limit)", source=source
+        ) from None
+    except ValueError as exc:  # e.g. an integer beyond Python's 4300-digit conversion limit
+        raise ScenarioError(f"a value cannot be read: {str(exc)[:120]}", source=source) from None
     spec = spec_from_mapping(data, source)
     try:
         return build_scenario(spec, source=source, base_dir=base_dir)

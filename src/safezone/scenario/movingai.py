@@ -16,10 +16,14 @@ import shapely
 from numpy.typing import NDArray
 
 from safezone.errors import ScenarioError
+from safezone.io import MAX_MAP_BYTES, read_text_limited
 from safezone.mapping.occupancy import cell_runs
 
 #: Characters of passable cells (the format's ``.``, ``G`` and swamp ``S``).
 PASSABLE = frozenset(".GS")
+#: Longest side of a map read, cells (Moving AI's benchmark maps have at most 1024; a
+#: larger grid is refused before it is parsed).
+MAX_MAP_SIDE = 2048
 
 
 @dataclass(frozen=True)
@@ -90,10 +94,7 @@ def read_map(path: str | Path, text: str | None = None) -> GridMap:
     """
     src = str(path)
     if text is None:
-        try:
-            text = Path(path).read_text()
-        except OSError as exc:
-            raise ScenarioError(f"cannot read map file ({exc.strerror})", source=src) from None
+        text = read_text_limited(path, MAX_MAP_BYTES, "map file")
     lines = text.splitlines()
     header: dict[str, str] = {}
     i = 0
@@ -106,6 +107,11 @@ def read_map(path: str | Path, text: str | None = None) -> GridMap:
         h, w = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
         raise ScenarioError("map header needs 'height H' and 'width W'", source=src) from None
+    if not (0 < h <= MAX_MAP_SIDE and 0 < w <= MAX_MAP_SIDE):
+        raise ScenarioError(
+            f"map is {h} × {w} cells; each side must be 1 to {MAX_MAP_SIDE} (the limit)",
+            source=src,
+        )
     rows = [ln.rstrip("\r\n") for ln in lines[i + 1 : i + 1 + h]]
     if len(rows) != h or any(len(r) < w for r in rows):
         raise ScenarioError(f"map grid must have {h} rows of {w} characters", source=src)
@@ -118,7 +124,7 @@ def read_scen(path: str | Path, text: str | None = None) -> list[ScenLine]:
     """Read a Moving AI ``.map.scen`` file (version 1)."""
     src = str(path)
     if text is None:
-        text = Path(path).read_text()
+        text = read_text_limited(path, MAX_MAP_BYTES, "scen file")
     out: list[ScenLine] = []
     for k, ln in enumerate(text.splitlines()[1:], start=2):
         parts = ln.split("\t") if "\t" in ln else ln.split()

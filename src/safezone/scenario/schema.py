@@ -22,6 +22,12 @@ Point = tuple[Finite, Finite]
 #: Shortest step (s) and most steps of an episode: a scenario must end in reasonable time.
 MIN_DT = 1e-3
 MAX_STEPS = 1_000_000
+#: Most objects of a scenario, vertices of one polygon, points of one motion, and
+#: vertices of all the objects' shapes together (discs count their resolution).
+MAX_OBJECTS = 5_000
+MAX_VERTICES = 10_000
+MAX_MOTION_POINTS = 100_000
+MAX_TOTAL_VERTICES = 200_000
 
 
 class _Model(BaseModel):
@@ -48,7 +54,7 @@ class PolygonShape(_Model):
     """A simple polygon (non-convex allowed): ``vertices`` as ``[x, y]`` pairs, m."""
 
     type: Literal["polygon"]
-    vertices: list[Point]
+    vertices: Annotated[list[Point], Field(max_length=MAX_VERTICES)]
 
     @field_validator("vertices")
     @classmethod
@@ -80,7 +86,7 @@ class WaypointsMotion(_Model):
     """Along ``points`` at ``speed`` m/s: a loop, or back and forth."""
 
     type: Literal["waypoints"]
-    points: Annotated[list[Point], Field(min_length=2)]
+    points: Annotated[list[Point], Field(min_length=2, max_length=MAX_MOTION_POINTS)]
     speed: Positive
     back_and_forth: bool = False
 
@@ -122,9 +128,10 @@ class TrajectoryMotion(_Model):
 
     type: Literal["trajectory"]
     times: Annotated[
-        list[Annotated[float, Field(ge=-1e6, le=1e6, allow_inf_nan=False)]], Field(min_length=2)
+        list[Annotated[float, Field(ge=-1e6, le=1e6, allow_inf_nan=False)]],
+        Field(min_length=2, max_length=MAX_MOTION_POINTS),
     ]
-    points: Annotated[list[Point], Field(min_length=2)]
+    points: Annotated[list[Point], Field(min_length=2, max_length=MAX_MOTION_POINTS)]
     outside: Literal["absent", "hold"] = "absent"
     kind: Literal["deterministic", "nondeterministic"] = "nondeterministic"
 
@@ -149,6 +156,14 @@ Motion = Annotated[
     | TrajectoryMotion,
     Field(discriminator="type"),
 ]
+
+
+def _vertex_count(shape: DiscShape | RectangleShape | PolygonShape) -> int:
+    if isinstance(shape, DiscShape):
+        return shape.resolution
+    if isinstance(shape, RectangleShape):
+        return 4
+    return len(shape.vertices)
 
 
 class ObjectSpec(_Model):
@@ -219,8 +234,19 @@ class ScenarioSpec(_Model):
     bounds: tuple[Finite, Finite, Finite, Finite] | None = None
     map: MapSpec | None = None
     robot: RobotSpecModel
-    objects: list[ObjectSpec] = []
+    objects: Annotated[list[ObjectSpec], Field(max_length=MAX_OBJECTS)] = []
     max_speeds: MaxSpeedsSpec = MaxSpeedsSpec()
+
+    @field_validator("objects")
+    @classmethod
+    def _total_vertices(cls, v: list[ObjectSpec]) -> list[ObjectSpec]:
+        total = sum(_vertex_count(o.shape) for o in v)
+        if total > MAX_TOTAL_VERTICES:
+            raise ValueError(
+                f"the objects' shapes have {total:,} vertices together; the limit is "
+                f"{MAX_TOTAL_VERTICES:,}"
+            )
+        return v
 
     @field_validator("bounds")
     @classmethod

@@ -135,7 +135,9 @@ class Episode:
                     ],
                     **(
                         {
-                            "command": self.commands[k].tolist(),
+                            "command": [
+                                float(c) if np.isfinite(c) else None for c in self.commands[k]
+                            ],
                             "mode": self.modes[k],
                             "target": None
                             if np.isnan(self.targets[k]).any()

@@ -133,9 +133,12 @@ class Simulator:
             t1 = time.perf_counter()
             dec, ms, cpu_ms = timed_plan(self.planner, obs)
             cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
-            if not np.all(np.isfinite(cmd)):
-                cmd = np.zeros(2)
-            v_new = limit_velocity(cmd, v, sc.robot.v_max, sc.robot.a_max, dt)
+            # A command that is not a number is the planner's failure: recorded as given
+            # and counted (``invalid_command``), while the robot brakes as a drive would.
+            invalid = not bool(np.all(np.isfinite(cmd)))
+            v_new = limit_velocity(
+                np.zeros(2) if invalid else cmd, v, sc.robot.v_max, sc.robot.a_max, dt
+            )
             p_new = p + v_new * dt
             new_states = world.step(states, t, dt, world_rng)
 
@@ -168,6 +171,8 @@ class Simulator:
             plan_ms.append(ms)
             plan_cpu_ms.append(cpu_ms)
             info = dict(dec.info)
+            if invalid:
+                info["invalid_command"] = True
             if self.perception == "lidar":
                 info["perception_ms"] = round((t1 - t0) * 1e3, 3)
                 info["map_version"] = obs.static_map.version
