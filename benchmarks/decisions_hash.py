@@ -31,11 +31,20 @@ SUITES = (
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--planner", default="safezone")
+    ap.add_argument(
+        "--skip",
+        default="",
+        help="comma-separated suites to leave out (one whose episodes changed between the "
+        "versions compared)",
+    )
     args = ap.parse_args()
+    skip = set(filter(None, args.skip.split(",")))
     h = hashlib.sha1()
     cpu: list[float] = []
     runs = [(load_scenario("default"), s) for s in range(8)]
     for name, n in SUITES:
+        if name in skip:
+            continue
         suite = get_suite(name)
         runs += [(e.scenario(), e.sim_seed) for e in (suite.episode(i) for i in range(n))]
     for sc, seed in runs:

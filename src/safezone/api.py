@@ -17,6 +17,7 @@ See ``docs/api.md`` for the whole of it.
 from __future__ import annotations
 
 import gc
+import math
 import numbers
 import reprlib
 from collections import deque
@@ -135,6 +136,19 @@ def _points(value: object, name: str, n: int | None = None, most: int = MAX_HIST
 
 
 def _point(value: ArrayLike, name: str) -> FloatArray:
+    # The common case (a pair of plain numbers) checked without numpy's per-call overhead
+    # (a navigator checks a few points per obstacle per step); anything else goes the
+    # general way, which names what is wrong.
+    if type(value) in (tuple, list) and len(value) == 2:  # type: ignore[arg-type]
+        x, y = value  # type: ignore[misc]
+        if (
+            isinstance(x, float | int)
+            and isinstance(y, float | int)
+            and not (isinstance(x, bool) or isinstance(y, bool))
+        ):
+            if math.isfinite(x) and math.isfinite(y):
+                if abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE:
+                    return np.array((float(x), float(y)))
     return _points(value, name, n=1)[0]
 
 
@@ -372,7 +386,13 @@ def make_observation(
     seen = _ids(obstacles)
     for i, ob in enumerate(obstacles):
         p = _point(ob.position, f"obstacles[{i}].position")
-        hist = None if ob.history is None else _points(ob.history, f"obstacles[{i}].history")
+        hist = (
+            None
+            if ob.history is None
+            else np.asarray(ob.history)
+            if isinstance(ob, _Tracked)
+            else _points(ob.history, f"obstacles[{i}].history")
+        )
         if hist is not None and np.abs(hist[-1] - p).max() > 1e-9:
             hist = np.vstack([hist, p])  # the history ends where the obstacle is now
         if ob.velocity is not None:
@@ -741,11 +761,11 @@ class Navigator:
         self._last_seen[ident] = now
         if len(h) < 2:
             return ob
-        times = np.array([x[0] for x in h])
         pts = np.array([x[1] for x in h])
-        gaps = np.diff(times)
-        if np.all(np.abs(gaps - self.dt) <= 1e-9 * max(1.0, self.dt)):
+        tol = 1e-9 * max(1.0, self.dt)
+        if all(abs(b[0] - a[0] - self.dt) <= tol for a, b in zip(h, list(h)[1:], strict=False)):
             return _replace(ob, pts)
+        times = np.array([x[0] for x in h])
         k = np.arange(int(np.floor((now - times[0]) / self.dt + 1e-9)), -1, -1)
         at = now - k * self.dt
         hist = np.column_stack([np.interp(at, times, pts[:, 0]), np.interp(at, times, pts[:, 1])])
@@ -776,8 +796,13 @@ class Navigator:
         return dec
 
 
+class _Tracked(Obstacle):
+    """An obstacle whose history the navigator built from positions it already checked
+    (not checked again)."""
+
+
 def _replace(ob: Obstacle, history: FloatArray) -> Obstacle:
-    return Obstacle(
+    return _Tracked(
         position=ob.position,
         velocity=ob.velocity,
         radius=ob.radius,

@@ -69,3 +69,16 @@ def test_any_scenario_file_can_be_the_world(tmp_path):
         total += r
         done = term or trunc
     assert info["outcome"] == "success" and total == SUCCESS_REWARD
+
+
+def test_import_safezone_registers_the_environment():
+    import subprocess
+    import sys
+
+    code = (
+        "import safezone, gymnasium\n"
+        "env = gymnasium.make('safezone/Navigation-v0', scenario='default')\n"
+        "print(env.reset(seed=0)[0].shape)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
