@@ -34,6 +34,13 @@ def main() -> None:
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--out", type=Path, default=Path("bench-results"))
     ap.add_argument(
+        "--perception",
+        default="perfect",
+        choices=["perfect", "lidar"],
+        help="perfect (the default here: the README's tables measure planning apart from "
+        "perception) or lidar (safezone's own default)",
+    )
+    ap.add_argument(
         "--shield",
         default="both",
         choices=["default", "on", "off", "both"],
@@ -45,7 +52,9 @@ def main() -> None:
     for name in args.suites.split(","):
         n = get_suite(name).default_episodes
         n = n if args.episodes is None else min(n, args.episodes)
-        tasks += make_tasks(name, planners, n, seed=args.seed, shield=args.shield)
+        tasks += make_tasks(
+            name, planners, n, seed=args.seed, shield=args.shield, perception=args.perception
+        )
     t0 = time.perf_counter()
     with ResultStore(args.out / "results.sqlite") as store:
         ran, skipped, rows = run_with_progress(

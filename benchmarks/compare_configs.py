@@ -30,7 +30,12 @@ def main() -> None:
     for cfg in args.config or [""]:
         kwargs = parse_assignments([c for c in cfg.split(",") if c.strip()])
         tasks = make_tasks(
-            args.suite, [args.planner], args.episodes, args.seed, configs={args.planner: kwargs}
+            args.suite,
+            [args.planner],
+            args.episodes,
+            args.seed,
+            configs={args.planner: kwargs},
+            perception="perfect",
         )
         rows = [run_task(t) for t in tasks]
         times = [r["time_s"] for r in rows if r["success"]]

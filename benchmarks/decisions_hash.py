@@ -48,7 +48,7 @@ def main() -> None:
         suite = get_suite(name)
         runs += [(e.scenario(), e.sim_seed) for e in (suite.episode(i) for i in range(n))]
     for sc, seed in runs:
-        ep = run_episode(sc, make_planner(args.planner), seed=seed)
+        ep = run_episode(sc, make_planner(args.planner), seed=seed, perception="perfect")
         h.update(ep.robot_positions.tobytes())
         h.update(ep.commands.tobytes())
         cpu.extend(ep.plan_cpu_ms.tolist())

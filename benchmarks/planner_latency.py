@@ -112,7 +112,7 @@ def main() -> None:
         for e in range(args.episodes):
             sc = hall(n, e)
             for p in planners:
-                ep = run_episode(sc, planner_from_spec(p), seed=e)
+                ep = run_episode(sc, planner_from_spec(p), seed=e, perception="perfect")
                 cpu[p].extend(ep.plan_cpu_ms.tolist())
                 wall[p].extend(ep.plan_ms.tolist())
 

@@ -50,7 +50,7 @@ def main() -> None:
     args = ap.parse_args()
     sc = load_scenario(args.scenario)
     rec = _Recorder(make_planner(args.planner, shield=True))
-    ep = run_episode(sc, rec, seed=args.seed)
+    ep = run_episode(sc, rec, seed=args.seed, perception="perfect")
     if not rec.kept:
         raise SystemExit("the shield never overrode the planner in this episode")
 

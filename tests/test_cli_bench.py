@@ -53,7 +53,7 @@ def test_bench_records_the_perception(tmp_path):
     db = tmp_path / "r.sqlite"
     args = ["bench", "runaway", "--planners", "shortest-path", "--episodes", "1"]
     args += ["--db", str(db), "--out", str(tmp_path / "a"), "--quiet"]
-    assert main([*args, "--perception", "lidar"]) == 0
-    assert main(args) == 0  # perfect: another row, not a resumed one
+    assert main([*args, "--perception", "perfect"]) == 0
+    assert main(args) == 0  # lidar, the default: another row, not a resumed one
     with ResultStore(db) as store:
         assert sorted(r["perception"] for r in store.rows()) == ["lidar", "perfect"]

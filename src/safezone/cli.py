@@ -75,7 +75,14 @@ def _parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         metavar="N",
-        help="for movingai/<map>: the 0-based problem index in the map's .scen file",
+        help="the 0-based problem of the map's .scen file (movingai/<map>, a .map file, or "
+        "a YAML scenario whose map has a scen)",
+    )
+    r.add_argument(
+        "--scen",
+        default=None,
+        metavar="FILE",
+        help="for a .map file: its problems (default: <map>.scen beside it)",
     )
     r.add_argument(
         "--perception",
@@ -121,7 +128,11 @@ def _parser() -> argparse.ArgumentParser:
         "rows go to an SQLite database as they finish, a rerun resumes, and OUT/report.md "
         "holds the table and plots.",
     )
-    b.add_argument("suite", help="suite name (see 'safezone suites')")
+    b.add_argument(
+        "suite",
+        help="suite name (see 'safezone suites'; also those installed packages add through "
+        "the 'safezone.suites' entry points) or a YAML suite file (scenarios: [files])",
+    )
     b.add_argument(
         "--planners",
         default="safezone,paper,orca,dwa,social-force,shortest-path",
@@ -137,11 +148,27 @@ def _parser() -> argparse.ArgumentParser:
     )
     b.add_argument("--out", type=Path, default=Path("safezone-bench"), help="report folder")
     b.add_argument(
+        "--data",
+        nargs="+",
+        default=None,
+        metavar="FILE",
+        help="pedestrians only: your own recordings (ETH/UCY 'frame id x y' text, metres) "
+        "instead of the shipped scenes",
+    )
+    b.add_argument(
+        "--frame-period",
+        type=float,
+        default=None,
+        help="with --data: seconds per unit of the frame column (default: the most common "
+        "frame step is one 0.4 s sample, as in ETH/UCY)",
+    )
+    b.add_argument(
         "--perception",
-        default="perfect",
-        choices=["perfect", "lidar"],
-        help="perception of every episode (default perfect: planning measured apart from "
-        "perception); recorded with each row",
+        default="lidar",
+        choices=["lidar", "perfect"],
+        help="perception of every episode (default lidar, as for 'safezone run' and the "
+        "Python API; perfect: the true scene, planning measured apart from perception); "
+        "recorded with each row",
     )
     b.add_argument(
         "--shield",
@@ -265,7 +292,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
 
     if args.seed < 0:
         raise SafezoneError(f"--seed: must be >= 0, got {args.seed}")
-    scenario = load_scenario(args.scenario, scen_line=args.scen_line)
+    scenario = load_scenario(args.scenario, scen_line=args.scen_line, scen=args.scen)
     speeds = parse_max_speeds(args.max_speeds)
     if speeds:
         from safezone.scenario.scenario import with_max_speeds
@@ -382,7 +409,21 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     from safezone.bench.store import ResultStore
     from safezone.bench.suites import get_suite
 
-    suite = get_suite(args.suite)
+    own = Path(args.suite).suffix.lower() in (".yaml", ".yml")
+    if own:
+        from safezone.bench.suites import load_suite_file
+
+        suite = load_suite_file(args.suite)
+    else:
+        suite = get_suite(args.suite)
+    if args.data:
+        if suite.name != "pedestrians":
+            raise SafezoneError(f"--data applies to the pedestrians suite, not {suite.name!r}")
+        from safezone.bench.suites import pedestrian_suite
+
+        suite = pedestrian_suite(args.data, args.frame_period)
+    elif args.frame_period is not None:
+        raise SafezoneError("--frame-period applies only with --data")
     episodes = suite.default_episodes if args.episodes is None else args.episodes
     if episodes < 1:
         raise SafezoneError(f"--episodes: must be >= 1, got {episodes}")
@@ -392,7 +433,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
     if not planners:
         raise SafezoneError("--planners: give at least one planner name")
     tasks = make_tasks(
-        suite.name,
+        suite if (args.data or own) else suite.name,
         planners,
         episodes,
         seed=args.seed,

@@ -20,7 +20,7 @@ from safezone.metrics.summary import FAULT_FIELDS
 
 
 def test_tasks_share_episodes_across_planners_and_rows_are_complete(tmp_path):
-    tasks = make_tasks("runaway", ["shortest-path", "orca"], 2, seed=5)
+    tasks = make_tasks("runaway", ["shortest-path", "orca"], 2, seed=5, perception="perfect")
     assert len(tasks) == 4
     with ResultStore(tmp_path / "r.sqlite") as store:
         ran, skipped = run_benchmark(tasks, store)
@@ -53,7 +53,7 @@ def _older_store(db, row, dropped):  # type: ignore[no-untyped-def]
 
 def test_a_store_from_before_the_cpu_times_is_resumed_not_refused(tmp_path):
     db = tmp_path / "old.sqlite"
-    tasks = make_tasks("runaway", ["shortest-path"], 2, seed=5)
+    tasks = make_tasks("runaway", ["shortest-path"], 2, seed=5, perception="perfect")
     old = run_task(tasks[0])
     new_cols = ("plan_cpu_ms_median", "plan_cpu_ms_p99", "plan_cpu_ms")
     # Make it the earlier version's file: the same table without the CPU-time columns.
@@ -69,7 +69,7 @@ def test_a_store_from_before_the_cpu_times_is_resumed_not_refused(tmp_path):
 
 
 def test_a_task_is_reproducible():
-    t = make_tasks("runaway", ["shortest-path"], 1, seed=1)[0]
+    t = make_tasks("runaway", ["shortest-path"], 1, seed=1, perception="perfect")[0]
     a, b = run_task(t), run_task(t)
     for k in ("success", "collision", "time_s", "path_length_m", "key"):
         assert a[k] == b[k]
@@ -77,7 +77,7 @@ def test_a_task_is_reproducible():
 
 def test_bad_names_and_counts_are_refused():
     with pytest.raises(SafezoneError, match="planner"):
-        make_tasks("runaway", ["nope"], 1)
+        make_tasks("runaway", ["nope"], 1, perception="perfect")
     with pytest.raises(SafezoneError, match="workers"):
         run_benchmark([], None, workers=0)  # type: ignore[arg-type]
     with pytest.raises(SafezoneError, match="engine"):
@@ -112,14 +112,14 @@ def test_killed_benchmark_resumes_with_every_episode_exactly_once(tmp_path):
 
 def test_dask_engine_on_a_local_cluster(tmp_path):
     pytest.importorskip("distributed")
-    tasks = make_tasks("runaway", ["shortest-path"], 2, seed=0)
+    tasks = make_tasks("runaway", ["shortest-path"], 2, seed=0, perception="perfect")
     with ResultStore(tmp_path / "d.sqlite") as store:
         assert run_benchmark(tasks, store, workers=1, engine="dask") == (2, 0)
         assert len(store.rows()) == 2
 
 
 def test_report_has_a_table_per_suite_and_plots(tmp_path):
-    tasks = make_tasks("runaway", ["shortest-path", "orca"], 2, seed=0)
+    tasks = make_tasks("runaway", ["shortest-path", "orca"], 2, seed=0, perception="perfect")
     rows = [run_task(t) for t in tasks]
     for r in rows:
         r["perception"] = "perfect"
@@ -136,7 +136,7 @@ def test_report_has_a_table_per_suite_and_plots(tmp_path):
 def test_a_store_from_before_fault_accounting_is_migrated(tmp_path):
     db = tmp_path / "old.sqlite"
     # shortest-path on runaway: movers aimed at the robot, which it drives into.
-    tasks = make_tasks("runaway", ["shortest-path"], 3, seed=0)
+    tasks = make_tasks("runaway", ["shortest-path"], 3, seed=0, perception="perfect")
     rows_run = [run_task(t) for t in tasks]
     hit = [r for r in rows_run if r["collision"]]
     assert hit and all(r["at_fault"] is not None for r in hit)
@@ -156,15 +156,15 @@ def test_a_store_from_before_fault_accounting_is_migrated(tmp_path):
 
 
 def test_tasks_with_and_without_the_shield():
-    both = make_tasks("runaway", ["orca", "safezone"], 2, shield="both")
+    both = make_tasks("runaway", ["orca", "safezone"], 2, shield="both", perception="perfect")
     assert len(both) == 8 and len({t.key for t in both}) == 8
     cfgs = {(t.planner, t.config_json) for t in both}
     assert ("orca", '{"shield": true}') in cfgs and ("safezone", '{"shield": false}') in cfgs
-    default = make_tasks("runaway", ["orca", "safezone"], 1)
+    default = make_tasks("runaway", ["orca", "safezone"], 1, perception="perfect")
     keys = {t.key for t in both}
     assert all(t.key in keys for t in default)  # the defaults are one of the two
     with pytest.raises(SafezoneError, match="shield"):
-        make_tasks("runaway", ["orca"], 1, shield="sometimes")
+        make_tasks("runaway", ["orca"], 1, shield="sometimes", perception="perfect")
 
 
 def _bench_cmd(db, out, workers=1, episodes=40, planner="safezone"):  # type: ignore[no-untyped-def]

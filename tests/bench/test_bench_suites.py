@@ -152,7 +152,7 @@ def test_a_suite_version_keys_its_rows_and_hides_stale_ones(tmp_path):
     from safezone.bench.runner import make_tasks, run_task
     from safezone.bench.store import ResultStore
 
-    task = make_tasks("runaway", ["shortest-path"], 1, seed=3)[0]
+    task = make_tasks("runaway", ["shortest-path"], 1, seed=3, perception="perfect")[0]
     row = run_task(task)
     assert row["suite_version"] == 1
     with ResultStore(tmp_path / "r.sqlite") as store:

@@ -99,7 +99,7 @@ def test_dwa_drives_around_a_pillar_to_the_goal():
         "objects": [{"shape": {"type": "disc", "radius": 0.5}, "position": [3, 0.2]}],
     }
     sc = build_scenario(spec_from_mapping(data, "t"), "t")
-    ep = run_episode(sc, make_planner("dwa"))
+    ep = run_episode(sc, make_planner("dwa"), perception="perfect")
     assert str(ep.outcome) == "success"
 
 

@@ -33,14 +33,20 @@ objects:
 
 @pytest.mark.parametrize("planner", ["shortest-path", "paper", "safezone"])
 def test_rectangular_robot_passes_a_gap_lengthwise(planner):
-    s = summarize(run_episode(load_scenario_text(LENGTHWISE), make_planner(planner), seed=0))
+    s = summarize(
+        run_episode(
+            load_scenario_text(LENGTHWISE), make_planner(planner), seed=0, perception="perfect"
+        )
+    )
     assert s["success"] and not s["collision"]
     assert s["shortest_path_m"] is not None and s["cost_J"] < 1.1
 
 
 @pytest.mark.parametrize("planner", ["shortest-path", "paper", "safezone"])
 def test_rectangular_robot_is_refused_a_gap_that_does_not_fit(planner):
-    ep = run_episode(load_scenario_text(SIDEWAYS), make_planner(planner), seed=0)
+    ep = run_episode(
+        load_scenario_text(SIDEWAYS), make_planner(planner), seed=0, perception="perfect"
+    )
     s = summarize(ep)
     assert s["shortest_path_m"] is None  # no path in configuration space
     assert s["timeout"] and not s["collision"]

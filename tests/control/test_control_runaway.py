@@ -14,7 +14,7 @@ GIVEN_SIGMA = {"sigma_d_min": 1.0, "sigma_v_min": 0.3}  # the paper takes σ as 
 def test_with_a_skip_zone_the_paper_steps_into_it_and_escapes():
     sc = load_scenario("runaway-skip")
     for seed in SEEDS:
-        ep = run_episode(sc, make_planner("paper"), seed=seed)
+        ep = run_episode(sc, make_planner("paper"), seed=seed, perception="perfect")
         assert ep.modes[0] == "skip_zone"
         # It starts inside both zones, steps sideways (the free direction) ...
         assert abs(ep.robot_positions[1, 1]) > 0.3
@@ -25,7 +25,7 @@ def test_with_a_skip_zone_the_paper_steps_into_it_and_escapes():
 def test_without_a_skip_zone_the_paper_takes_the_least_probable_step():
     sc = load_scenario("runaway-trapped")
     for seed in SEEDS:
-        ep = run_episode(sc, make_planner("paper", **GIVEN_SIGMA), seed=seed)
+        ep = run_episode(sc, make_planner("paper", **GIVEN_SIGMA), seed=seed, perception="perfect")
         assert ep.modes[0] == "least_probability"
         step = ep.robot_positions[1] - ep.robot_positions[0]
         # Between two movers (the diagonal), toward the goal (north-east), at full reach.
@@ -39,14 +39,16 @@ def test_safezone_without_its_shield_escapes_both_cases_without_collision(name):
     sc = load_scenario(name)
     kwargs = GIVEN_SIGMA if name == "runaway-trapped" else {}
     for seed in SEEDS:
-        ep = run_episode(sc, make_planner("safezone", shield=False, **kwargs), seed=seed)
+        ep = run_episode(
+            sc, make_planner("safezone", shield=False, **kwargs), seed=seed, perception="perfect"
+        )
         assert str(ep.outcome) == "success", (name, seed, ep.collided_with)
 
 
 def test_shielded_safezone_escapes_the_skip_case():
     sc = load_scenario("runaway-skip")
     for seed in SEEDS:
-        ep = run_episode(sc, make_planner("safezone"), seed=seed)
+        ep = run_episode(sc, make_planner("safezone"), seed=seed, perception="perfect")
         assert str(ep.outcome) == "success", (seed, ep.collided_with)
 
 
@@ -55,7 +57,9 @@ def test_shielded_safezone_trapped_is_hit_standing_never_moving():
     # so passive safety brakes, and the movers walk into a robot that stands still.
     sc = load_scenario("runaway-trapped")
     for seed in SEEDS:
-        ep = run_episode(sc, make_planner("safezone", **GIVEN_SIGMA), seed=seed)
+        ep = run_episode(
+            sc, make_planner("safezone", **GIVEN_SIGMA), seed=seed, perception="perfect"
+        )
         if str(ep.outcome) == "collision":
             assert ep.contact is not None and not ep.contact.at_fault, seed
             assert ep.contact.robot_speed == 0.0

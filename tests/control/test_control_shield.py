@@ -256,9 +256,9 @@ def _crossing(a_max: float | None, speed: float) -> dict:
 @pytest.mark.parametrize("a_max", [None, 1.0, 3.0])
 def test_a_reckless_planner_under_the_shield_is_never_moving_at_a_contact(a_max):
     sc = build_scenario(spec_from_mapping(_crossing(a_max, 1.0), "crossing"), "crossing")
-    bare = run_episode(sc, _Straight())
+    bare = run_episode(sc, _Straight(), perception="perfect")
     assert str(bare.outcome) == "collision" and bare.contact.at_fault  # it drives into them
-    ep = run_episode(sc, ShieldedPlanner(_Straight()))
+    ep = run_episode(sc, ShieldedPlanner(_Straight()), perception="perfect")
     assert any(i["shielded"] for i in ep.infos)
     if str(ep.outcome) == "collision":
         assert not ep.contact.at_fault and ep.contact.robot_speed <= 0.05

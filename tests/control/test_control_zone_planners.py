@@ -111,7 +111,7 @@ objects:
 @pytest.mark.parametrize("planner", ["paper", "safezone"])
 def test_static_map_progress_never_reverses_and_cost_is_near_one(planner):
     sc = load_scenario_text(ROOM)
-    ep = run_episode(sc, make_planner(planner), seed=0)
+    ep = run_episode(sc, make_planner(planner), seed=0, perception="perfect")
     s = summarize(ep)
     assert s["success"] and s["cost_J"] <= 1.05
     sp = (
@@ -126,7 +126,7 @@ def test_static_map_progress_never_reverses_and_cost_is_near_one(planner):
 @pytest.mark.parametrize("scenario", ["default", "movingai/arena"])
 def test_planners_run_on_builtin_scenarios(planner, scenario):
     sc = load_scenario(scenario)
-    ep = run_episode(sc, make_planner(planner), seed=0)
+    ep = run_episode(sc, make_planner(planner), seed=0, perception="perfect")
     assert ep.steps > 0 and np.all(np.isfinite(ep.commands))
     assert np.linalg.norm(ep.robot_velocities, axis=1).max() <= sc.robot.v_max + 1e-9
 

@@ -34,7 +34,7 @@ def _drive_along(path, v, dt, tol):
 
 def test_j_is_one_on_the_exact_shortest_path_at_full_speed():
     sc = load_scenario_text(ROOM.format(extra=""))
-    ep = run_episode(sc, make_planner("shortest-path"), seed=0)
+    ep = run_episode(sc, make_planner("shortest-path"), seed=0, perception="perfect")
     sp = shortest_path(ep)
     assert len(sp) >= 4  # around the block
     pos, arrival = _drive_along(sp, sc.robot.v_max, sc.dt, sc.goal_tolerance)
@@ -44,7 +44,7 @@ def test_j_is_one_on_the_exact_shortest_path_at_full_speed():
 
 def test_j_grows_when_slower_or_off_the_path():
     sc = load_scenario_text(ROOM.format(extra=""))
-    sp = shortest_path(run_episode(sc, make_planner("shortest-path"), seed=0))
+    sp = shortest_path(run_episode(sc, make_planner("shortest-path"), seed=0, perception="perfect"))
     pos, arrival = _drive_along(sp, 0.5, sc.dt, sc.goal_tolerance)
     assert cost_j(pos, arrival, sc.dt, 1.0, sp, sc.goal_tolerance) == pytest.approx(2.0, rel=1e-6)
     pos, arrival = _drive_along(sp, 1.0, sc.dt, sc.goal_tolerance)
@@ -55,12 +55,16 @@ def test_j_grows_when_slower_or_off_the_path():
 def test_simulated_runs_have_j_at_least_one_and_more_with_acceleration_limit():
     free = summarize(
         run_episode(
-            load_scenario_text(ROOM.format(extra="")), make_planner("shortest-path", margin=0.0)
+            load_scenario_text(ROOM.format(extra="")),
+            make_planner("shortest-path", margin=0.0),
+            perception="perfect",
         )
     )
     limited = summarize(
         run_episode(
-            load_scenario_text(ROOM.format(extra=", a_max: 0.5")), make_planner("shortest-path")
+            load_scenario_text(ROOM.format(extra=", a_max: 0.5")),
+            make_planner("shortest-path"),
+            perception="perfect",
         )
     )
     assert free["success"] and limited["success"]

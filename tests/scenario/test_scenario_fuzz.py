@@ -179,7 +179,7 @@ def _check(text: str) -> str:
         return "refused"
     # Valid: it runs (a few steps are enough to reach every code path of a step).
     short = dataclasses.replace(scenario, time_limit=min(scenario.time_limit, 8 * scenario.dt))
-    ep = Simulator(short, make_planner("shortest-path"), seed=0).run()
+    ep = Simulator(short, make_planner("shortest-path"), seed=0, perception="perfect").run()
     assert str(ep.outcome) in {"success", "collision", "timeout"}
     assert np.all(np.isfinite(ep.robot_positions))
     assert math.isfinite(ep.end_time)

@@ -50,7 +50,9 @@ objects:
 
 
 def test_simulator_catches_tunnelling_object():
-    ep = run_episode(load_scenario_text(BULLET), make_planner("shortest-path"), seed=0)
+    ep = run_episode(
+        load_scenario_text(BULLET), make_planner("shortest-path"), seed=0, perception="perfect"
+    )
     assert str(ep.outcome) == "collision" and ep.collided_with == "bullet"
     # The bullet crosses x = 0 in the first step (from -10 to +10 m).
     assert ep.steps == 1 and 0 < ep.end_time < 0.5

@@ -58,7 +58,7 @@ def test_a_robot_moving_into_a_wall_is_at_fault():
         "name": "w",
         "shape": {"type": "polygon", "vertices": [[2, -1], [3, -1], [3, 1], [2, 1]]},
     }
-    ep = run_episode(_scenario([wall]), _Fixed((1.0, 0.0)))
+    ep = run_episode(_scenario([wall]), _Fixed((1.0, 0.0)), perception="perfect")
     assert ep.collided_with == "wall"
     c = ep.contact
     assert c.robot_speed == pytest.approx(1.0) and c.object_speed == 0.0
@@ -68,7 +68,7 @@ def test_a_robot_moving_into_a_wall_is_at_fault():
 
 
 def test_a_person_walking_into_a_stopped_robot_is_not_its_fault():
-    ep = run_episode(_scenario([_person(3.0, -1.0)]), _Fixed((0.0, 0.0)))
+    ep = run_episode(_scenario([_person(3.0, -1.0)]), _Fixed((0.0, 0.0)), perception="perfect")
     assert str(ep.outcome) == "collision" and ep.collided_with == "person"
     c = ep.contact
     assert c.robot_speed == 0.0 and c.object_speed == pytest.approx(1.0)
@@ -88,13 +88,19 @@ def test_a_person_faster_than_declared_is_reported_as_such_not_as_the_robots_fau
         "sigma_d": 0.0,
     }
     sc = _scenario([person], max_speeds={"nondeterministic": 1.0})
-    ep = run_episode(sc, _Fixed((0.5, 0.0)))  # the robot walks toward them, slowly
+    ep = run_episode(
+        sc, _Fixed((0.5, 0.0)), perception="perfect"
+    )  # the robot walks toward them, slowly
     c = ep.contact
     assert c.robot_speed == pytest.approx(0.5) and c.object_speed == pytest.approx(2.0)
     assert c.object_max_speed == 1.0 and c.over_speed and not c.at_fault
     # The same at the declared speed is the robot's fault.
     person["motion"]["speed"] = 1.0
-    ep = run_episode(_scenario([person], max_speeds={"nondeterministic": 1.0}), _Fixed((0.5, 0.0)))
+    ep = run_episode(
+        _scenario([person], max_speeds={"nondeterministic": 1.0}),
+        _Fixed((0.5, 0.0)),
+        perception="perfect",
+    )
     assert ep.contact.at_fault and not ep.contact.over_speed
 
 
@@ -110,20 +116,20 @@ def test_a_person_who_appears_in_contact_is_not_the_robots_fault():
             "outside": "absent",
         },
     }
-    ep = run_episode(_scenario([ghost]), _Fixed((1.0, 0.0)))
+    ep = run_episode(_scenario([ghost]), _Fixed((1.0, 0.0)), perception="perfect")
     c = ep.contact
     assert ep.collided_with == "ghost" and c.robot_speed == pytest.approx(1.0)
     assert c.appeared_in_contact and not c.at_fault
     # Seen coming from far away, the same contact is the robot's fault.
     ghost["motion"]["times"] = [0.0, 5.0]
     ghost["motion"]["points"] = [[1.65, 3.0], [1.65, -17.0]]
-    ep = run_episode(_scenario([ghost]), _Fixed((1.0, 0.0)))
+    ep = run_episode(_scenario([ghost]), _Fixed((1.0, 0.0)), perception="perfect")
     if str(ep.outcome) == "collision":
         assert not ep.contact.appeared_in_contact and ep.contact.at_fault
 
 
 def test_fault_fields_reach_the_store(tmp_path):
-    ep = run_episode(_scenario([_person(3.0, -1.0)]), _Fixed((0.0, 0.0)))
+    ep = run_episode(_scenario([_person(3.0, -1.0)]), _Fixed((0.0, 0.0)), perception="perfect")
     row = {**summarize(ep), "key": "k", "suite": "s", "episode": 0, "planner_config": {}}
     with ResultStore(tmp_path / "r.sqlite") as store:
         store.add(row)
@@ -134,7 +140,7 @@ def test_fault_fields_reach_the_store(tmp_path):
 
 
 def test_no_collision_no_fault():
-    ep = run_episode(_scenario([]), _Fixed((0.5, 0.5)))
+    ep = run_episode(_scenario([]), _Fixed((0.5, 0.5)), perception="perfect")
     s = summarize(ep)
     assert s["at_fault"] is None and s["robot_speed_at_contact_mps"] is None
 
@@ -160,7 +166,7 @@ def test_the_speed_at_contact_is_that_of_the_contact_step():
         ),
         "t",
     )
-    ep = run_episode(sc, _Fixed((1.0, 0.0)))
+    ep = run_episode(sc, _Fixed((1.0, 0.0)), perception="perfect")
     speeds = np.linalg.norm(ep.robot_velocities, axis=1)
     assert ep.collided_with == "wall" and speeds[-1] > speeds[-2] > 0
     assert ep.contact.robot_speed == pytest.approx(speeds[-1])
@@ -179,7 +185,7 @@ def test_a_command_that_is_not_a_number_is_recorded_and_counted_never_zeroed():
             return dec
 
     sc = load_builtin_scenario("default")
-    ep = Simulator(sc, Broken(), seed=0).run()
+    ep = Simulator(sc, Broken(), seed=0, perception="perfect").run()
     assert np.isnan(ep.commands[3:6, 0]).all()  # as the planner gave it
     assert sum(bool(i.get("invalid_command")) for i in ep.infos) == 3
     assert summarize(ep)["invalid_commands"] == 3

@@ -20,22 +20,22 @@ def _fingerprint(ep):
 
 
 def test_same_seed_same_episode_bit_for_bit(default_scenario):
-    a = run_episode(default_scenario, make_planner("shortest-path"), seed=11)
-    b = run_episode(default_scenario, make_planner("shortest-path"), seed=11)
+    a = run_episode(default_scenario, make_planner("shortest-path"), seed=11, perception="perfect")
+    b = run_episode(default_scenario, make_planner("shortest-path"), seed=11, perception="perfect")
     assert _fingerprint(a) == _fingerprint(b)
     # Only the wall-clock planning times may differ.
     assert a.plan_ms.shape == b.plan_ms.shape
 
 
 def test_different_seeds_move_random_objects_differently(default_scenario):
-    a = run_episode(default_scenario, make_planner("shortest-path"), seed=1)
-    b = run_episode(default_scenario, make_planner("shortest-path"), seed=2)
+    a = run_episode(default_scenario, make_planner("shortest-path"), seed=1, perception="perfect")
+    b = run_episode(default_scenario, make_planner("shortest-path"), seed=2, perception="perfect")
     n = min(len(a.times), len(b.times))
     assert not np.array_equal(a.object_positions[:n], b.object_positions[:n])
 
 
 def test_episode_records_every_step(default_scenario):
-    ep = run_episode(default_scenario, make_planner("shortest-path"), seed=0)
+    ep = run_episode(default_scenario, make_planner("shortest-path"), seed=0, perception="perfect")
     assert len(ep.times) == ep.steps + 1 == len(ep.robot_positions)
     assert ep.object_positions.shape == (ep.steps + 1, len(default_scenario.world.objects), 2)
     assert len(ep.modes) == len(ep.plan_ms) == ep.steps
@@ -49,7 +49,7 @@ def test_cpu_time_leaves_out_what_the_planner_waited_for(default_scenario):
             time.sleep(0.004)
             return super().plan(obs)
 
-    ep = run_episode(default_scenario, Sleepy(), seed=0)
+    ep = run_episode(default_scenario, Sleepy(), seed=0, perception="perfect")
     assert len(ep.plan_cpu_ms) == len(ep.plan_ms) == ep.steps
     assert (ep.plan_ms >= 4.0).all()
     # The sleep is wall time but no CPU time; the planning itself is both.
@@ -58,7 +58,7 @@ def test_cpu_time_leaves_out_what_the_planner_waited_for(default_scenario):
 
 
 def test_robot_limits_are_enforced(default_scenario):
-    ep = run_episode(default_scenario, make_planner("shortest-path"), seed=0)
+    ep = run_episode(default_scenario, make_planner("shortest-path"), seed=0, perception="perfect")
     sc = default_scenario
     speed = np.linalg.norm(ep.robot_velocities, axis=1)
     assert speed.max() <= sc.robot.v_max + 1e-12
@@ -80,7 +80,7 @@ def test_unreachable_goal_is_a_typed_status_not_an_exception():
           - shape: {type: polygon, vertices: [[4.8, 0], [5.2, 0], [5.2, 4], [4.8, 4]]}
         """
     )
-    ep = run_episode(sc, make_planner("shortest-path"), seed=0)
+    ep = run_episode(sc, make_planner("shortest-path"), seed=0, perception="perfect")
     assert set(ep.modes) == {"no_path"} and str(ep.outcome) == "timeout"
     s = summarize(ep)
     assert s["timeout"] and s["shortest_path_m"] is None and s["cost_J"] is None

@@ -17,7 +17,9 @@ from safezone.viz.replay import replay_data, write_replay
 @pytest.fixture(scope="module")
 def episode():
     sc = load_scenario("runaway-skip")
-    return Simulator(sc, make_planner("safezone"), seed=0, keep_decisions=True).run()
+    return Simulator(
+        sc, make_planner("safezone"), seed=0, keep_decisions=True, perception="perfect"
+    ).run()
 
 
 def test_replay_is_self_contained_and_complete(episode, tmp_path):

@@ -62,7 +62,7 @@ def _scenario(times, points, outside="absent"):
 def test_an_absent_object_is_neither_seen_nor_hit():
     # It stands on the robot's straight path, but only before t = 1 s (the robot is far).
     sc = _scenario([0.0, 1.0], [[0.0, 0.0], [0.0, 0.0]])
-    ep = run_episode(sc, make_planner("shortest-path"))
+    ep = run_episode(sc, make_planner("shortest-path"), perception="perfect")
     assert str(ep.outcome) == "success"
     assert np.isnan(ep.object_positions[-1]).all()
     sensor = PerfectPerception(sc.world)
@@ -75,7 +75,7 @@ def test_an_absent_object_is_neither_seen_nor_hit():
 
 def test_a_held_object_is_hit():
     sc = _scenario([0.0, 1.0], [[0.0, 0.0], [0.0, 0.0]], outside="hold")
-    ep = run_episode(sc, make_planner("shortest-path"))
+    ep = run_episode(sc, make_planner("shortest-path"), perception="perfect")
     assert str(ep.outcome) == "collision" and ep.collided_with == "ghost"
 
 

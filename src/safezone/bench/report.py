@@ -139,16 +139,13 @@ GROUP_TABLE: tuple[tuple[str, str, str], ...] = (
 def group_tables(rows: Sequence[dict[str, Any]]) -> list[str]:
     """Markdown lines of one table per part of a suite whose episodes fall into parts
     (:attr:`safezone.bench.suites.Suite.group`); none for the others."""
-    from safezone.bench.suites import get_suite
+    from safezone.bench.suites import episode_group
 
-    if not rows:
-        return []
-    group = get_suite(rows[0]["suite"]).group
-    if group is None:
+    if not rows or episode_group(rows[0]["suite"], 0) is None:
         return []
     parts: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
-        parts[group(int(r["episode"]))].append(r)
+        parts[str(episode_group(r["suite"], int(r["episode"])))].append(r)
     out = []
     for name in sorted(parts):
         out += [f"**{name}**", "", markdown_table(aggregate(parts[name]), GROUP_TABLE), ""]

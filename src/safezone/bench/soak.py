@@ -58,7 +58,9 @@ def soak(
     while done < steps:
         try:
             spec = s.episode(i, seed)
-            ep = Simulator(spec.scenario(), make_planner(planner), seed=spec.sim_seed).run()
+            ep = Simulator(
+                spec.scenario(), make_planner(planner), seed=spec.sim_seed, perception="perfect"
+            ).run()
         except Exception:  # a crash is a result here, counted and shown
             crashes += 1
             traceback.print_exc()

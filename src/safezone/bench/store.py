@@ -58,6 +58,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("max_speeds", "TEXT"),
     ("suite_version", "INTEGER"),
     ("invalid_commands", "INTEGER"),
+    ("shortest_path_exact", "INTEGER"),
 )
 
 
@@ -194,7 +195,12 @@ class ResultStore:
             r["max_speeds"] = json.loads(r["max_speeds"]) if r["max_speeds"] else None
             for b in ("success", "collision", "timeout"):
                 r[b] = bool(r[b])
-            for b in ("at_fault", "object_over_speed", "appeared_in_contact"):
+            for b in (
+                "at_fault",
+                "object_over_speed",
+                "appeared_in_contact",
+                "shortest_path_exact",
+            ):
                 r[b] = None if r[b] is None else bool(r[b])
             r["suite_version"] = r["suite_version"] or 1
             now = _current_version(r["suite"])

@@ -453,13 +453,67 @@ GOAL_BLOCKED_S = 4.0
 
 
 def _pedestrians(rng: np.random.Generator, index: int) -> dict[str, Any]:
+    scenes = scene_names()
+    return _pedestrian_episode(load_scene(scenes[index % len(scenes)]), rng)
+
+
+def pedestrian_suite(
+    paths: list[str], frame_period: float | None = None, episodes: int = 100
+) -> Suite:
+    """The ``pedestrians`` suite over a user's own recordings (ETH/UCY ``frame id x y``
+    files, see :func:`~safezone.scenario.pedestrians.load_recording`): the same windows,
+    crossings and entry rules as over the shipped scenes, episode ``i`` on recording
+    ``i mod len(paths)``. Its name holds the files' stems and a digest of their contents,
+    so that results of other data are never taken for these.
+    """
+    import hashlib
+
+    from safezone.scenario.pedestrians import load_recording
+
+    if not paths:
+        raise ScenarioError("--data: give at least one recording", source="pedestrians")
+    from safezone.io import MAX_MAP_BYTES, read_text_limited
+
+    scenes = [load_recording(str(p), frame_period) for p in paths]
+    h = hashlib.sha1()
+    for p in paths:
+        h.update(read_text_limited(str(p), MAX_MAP_BYTES, "recording").encode())
+    h.update(repr(frame_period).encode())
+    stems = [sc.name.replace("+", "_").replace("@", "_") for sc in scenes]
+    name = f"pedestrians:{'+'.join(stems)}@{h.hexdigest()[:10]}"
+
+    def generate(rng: np.random.Generator, index: int) -> dict[str, Any]:
+        return _pedestrian_episode(scenes[index % len(scenes)], rng)
+
+    return Suite(
+        name,
+        f"real people of {', '.join(sc.name for sc in scenes)} replayed",
+        episodes,
+        generate,
+        group=lambda i: stems[i % len(stems)],
+        version=_SUITES["pedestrians"].version,
+    )
+
+
+def episode_group(suite: str, index: int) -> str | None:
+    """The part (a scene, a map) episode ``index`` of ``suite`` belongs to, or None: from
+    the registry, or from the name of a suite over a user's recordings (their stems)."""
+    if suite in _SUITES:
+        group = _SUITES[suite].group
+        return None if group is None else group(index)
+    if suite.startswith("pedestrians:"):
+        stems = suite.removeprefix("pedestrians:").rsplit("@", 1)[0].split("+")
+        return stems[index % len(stems)]
+    return None
+
+
+def _pedestrian_episode(scene: PedestrianScene, rng: np.random.Generator) -> dict[str, Any]:
     """Real people replayed as discs of radius 0.3 m (interpolated between the 0.4 s
     samples, not reacting to the robot). A time window of the scene is drawn; the robot
     crosses the busy part of it (the 10–90 % box of the people's positions), from one side
-    to the other, its start kept clear of everyone at time 0, and people entering the
-    recording kept out of a corridor about its line (:data:`ENTRY_CORRIDOR`)."""
-    scenes = scene_names()
-    scene = load_scene(scenes[index % len(scenes)])
+    to the other, its start kept clear of everyone for :data:`START_CLEAR_S`, its goal not
+    taken by someone standing there, and people entering the recording kept out of a
+    corridor about its line (:data:`ENTRY_CORRIDOR`)."""
     radius, clear = 0.3, 0.3 + 0.3 + DISCOMFORT_DIST
     best: tuple[float, dict[str, Any]] | None = None
     for _ in range(_WINDOW_TRIES):
@@ -637,18 +691,118 @@ _SUITES: dict[str, Suite] = {
 
 
 def suite_names() -> list[str]:
-    """Names of the suites."""
-    return list(_SUITES)
+    """Names of the suites (built-in, then installed through entry points)."""
+    return list(_SUITES) + sorted(n for n in _installed() if n not in _SUITES)
+
+
+#: The entry-point group through which an installed package adds suites: each entry point
+#: names a :class:`Suite`, or a function of no arguments that returns one. Installed
+#: suites are found by name in every process (local workers, Dask workers) like the
+#: built-in ones.
+ENTRY_POINT_GROUP = "safezone.suites"
+
+
+def _installed() -> dict[str, Any]:
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
 
 
 def get_suite(name: str) -> Suite:
-    """A suite by name.
+    """A suite by name: a built-in one or one an installed package adds through the
+    ``safezone.suites`` entry points (:data:`ENTRY_POINT_GROUP`).
 
     Raises
     ------
     UnknownNameError
         Listing the valid names.
     """
-    if name not in _SUITES:
-        raise UnknownNameError("suite", name, list(_SUITES))
-    return _SUITES[name]
+    if name in _SUITES:
+        return _SUITES[name]
+    found = _installed().get(name)
+    if found is None:
+        raise UnknownNameError("suite", name, suite_names())
+    try:
+        obj = found.load()
+        suite = obj() if callable(obj) and not isinstance(obj, Suite) else obj
+    except Exception as exc:
+        raise ScenarioError(
+            f"cannot load suite {name!r} ({exc})", source=str(found.value)
+        ) from None
+    if not isinstance(suite, Suite):
+        raise ScenarioError(f"entry point {name!r} is not a Suite", source=str(found.value))
+    return suite
+
+
+def load_suite_file(path: str) -> Suite:
+    """A suite from a YAML file: ``scenarios``, a list of scenario files (relative to the
+    suite file) or inline scenario documents, episode ``i`` being scenario ``i`` mod their
+    number (with its own simulation seed); optional ``name``, ``description`` and
+    ``episodes`` (default: one per scenario). The suite's name holds a digest of the file
+    and of the scenario files, so that edited data are never taken for the old; its
+    episodes travel with the benchmark's tasks, so workers and Dask need no copy.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the field, for a malformed file or scenario.
+    """
+    import hashlib
+    from pathlib import Path
+
+    from safezone.io import MAX_SCENARIO_BYTES, read_text_limited
+    from safezone.scenario.loader import parse_yaml
+
+    src = str(path)
+    text = read_text_limited(src, MAX_SCENARIO_BYTES, "suite file")
+    data = parse_yaml(text, src)
+    if not isinstance(data, dict) or not isinstance(data.get("scenarios"), list):
+        raise ScenarioError("a suite file needs 'scenarios': a list", source=src)
+    unknown = set(data) - {"name", "description", "episodes", "scenarios"}
+    if unknown:
+        raise ScenarioError(f"unknown field(s): {', '.join(sorted(unknown))}", source=src)
+    base = Path(src).resolve().parent
+    h = hashlib.sha1(text.encode())
+    docs: list[dict[str, Any]] = []
+    for k, entry in enumerate(data["scenarios"]):
+        if isinstance(entry, str):
+            f = base / entry
+            entry_text = read_text_limited(str(f), MAX_SCENARIO_BYTES, "scenario file")
+            h.update(entry_text.encode())
+            doc = parse_yaml(entry_text, str(f))
+            where = f.parent
+        else:
+            doc, where = entry, base
+        if not isinstance(doc, dict):
+            raise ScenarioError(
+                "must be a scenario file or mapping", source=src, field=f"scenarios[{k}]"
+            )
+        m = doc.get("map")
+        if isinstance(m, dict):  # map files relative to their scenario file
+            m = dict(m)
+            for key in ("file", "scen"):
+                if isinstance(m.get(key), str) and not Path(m[key]).is_absolute():
+                    m[key] = str(where / m[key])
+            doc = {**doc, "map": m}
+        docs.append(doc)
+    if not docs:
+        raise ScenarioError("'scenarios' is empty", source=src, field="scenarios")
+    n = data.get("episodes", len(docs))
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise ScenarioError(f"must be an integer >= 1, got {n!r}", source=src, field="episodes")
+    stem = str(data.get("name") or Path(src).stem).replace("@", "_")
+
+    def generate(rng: np.random.Generator, index: int) -> dict[str, Any]:
+        import copy
+
+        return copy.deepcopy(docs[index % len(docs)])
+
+    suite = Suite(
+        f"{stem}@{h.hexdigest()[:10]}",
+        str(data.get("description", f"scenarios of {Path(src).name}")),
+        n,
+        generate,
+    )
+    for i in range(min(n, len(docs))):
+        suite.episode(i)  # every scenario validated now, each error naming its file
+    return suite

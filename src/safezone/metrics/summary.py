@@ -37,6 +37,7 @@ SUMMARY_FIELDS = (
     "time_s",
     "path_length_m",
     "shortest_path_m",
+    "shortest_path_exact",
     "cost_J",
     "min_clearance_m",
     "discomfort_s",
@@ -98,10 +99,50 @@ def discomfort_time(ep: Episode, objs: np.ndarray | None = None) -> float:
     return float(near.sum() * ep.scenario.dt)
 
 
+#: Above this many vertices of static walls, a map that is a grid gets the summary's
+#: reference path from the grid distance field (seconds on any Moving AI map) rather than
+#: the exact visibility graph (minutes, or more, on a cluttered 512 × 512 map).
+MAX_EXACT_VERTICES = 10_000
+
+
 def shortest_path(ep: Episode) -> np.ndarray | None:
-    """The exact shortest path from start to goal on the true static map (m), or None."""
+    """The reference shortest path from start to goal on the true static map (m), or None
+    (see :func:`reference_path`)."""
+    return reference_path(ep)[0]
+
+
+def reference_path(ep: Episode) -> tuple[np.ndarray | None, bool | None]:
+    """The shortest path from start to goal on the true static map (m) and whether it is
+    exact (False: an upper bound).
+
+    Exact (the visibility graph of the exact configuration space) unless the map is a
+    Moving AI grid, and nothing else, with more than :data:`MAX_EXACT_VERTICES` wall
+    vertices: then the path of the planners' grid distance field, pulled tight with the
+    exact visibility test, for the robot's circumscribed disc. That path is collision-free
+    for the robot, so its length bounds the true one from above (by at most a few %).
+    """
     sc = ep.scenario
-    return geodesic_map(sc.world.static_map(), sc.robot.shape).path(sc.start, sc.goal)
+    static = sc.world.static_map()
+    statics = sum(
+        1 for o in (sc.spec.objects if sc.spec is not None else []) if o.motion.type == "static"
+    )
+    big = shapely.get_num_coordinates(static.obstacles) > MAX_EXACT_VERTICES
+    if sc.grid is None or not big or statics:
+        path = geodesic_map(static, sc.robot.shape).path(sc.start, sc.goal)
+        return path, None if path is None else True
+    from safezone.mapping.occupancy import GridSnapshot
+    from safezone.planning.grid_geodesic import GridGeodesicMap
+
+    occupied = np.ascontiguousarray(sc.grid.occupied[::-1])  # row 0 at the bottom
+    snap = GridSnapshot(
+        origin=(0.0, 0.0),  # a Moving AI grid starts at the origin (GridMap.bounds)
+        cell=sc.cell_size,
+        occupied=occupied,
+        observed=np.ones_like(occupied),
+    )
+    radius = float(np.sqrt((np.asarray(sc.robot.shape) ** 2).sum(axis=1)).max())
+    path = GridGeodesicMap.build(snap, static.bounds, radius).path(sc.start, sc.goal)
+    return path, None if path is None else False
 
 
 def summarize(ep: Episode) -> dict[str, Any]:
@@ -110,7 +151,7 @@ def summarize(ep: Episode) -> dict[str, Any]:
     k = ep.steps
     pos = np.vstack([ep.robot_positions[:k], ep.end_position()[None]]) if k else ep.robot_positions
     seg = np.linalg.norm(np.diff(pos, axis=0), axis=1)
-    sp = shortest_path(ep)
+    sp, sp_exact = reference_path(ep)
     sp_len = None if sp is None else float(np.linalg.norm(np.diff(sp, axis=0), axis=1).sum())
     success = ep.outcome == Outcome.SUCCESS
     j = None
@@ -141,6 +182,8 @@ def summarize(ep: Episode) -> dict[str, Any]:
         "time_s": ep.end_time,
         "path_length_m": float(seg.sum()),
         "shortest_path_m": sp_len,
+        # True: exact; False: an upper bound (a cluttered grid map; see reference_path).
+        "shortest_path_exact": sp_exact,
         "cost_J": j,
         "min_clearance_m": min_clearance(ep, dists),
         "discomfort_s": discomfort_time(ep, dists[1]),

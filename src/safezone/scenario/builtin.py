@@ -62,18 +62,24 @@ def builtin_descriptions() -> dict[str, str]:
 @cache
 def _movingai_free(name: str) -> tuple[GridMap, list[ScenLine], shapely.Geometry]:
     grid, lines = load_builtin(name)
-    r = grid.rectangles(MOVINGAI_CELL)
+    return grid, lines, free_region(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+
+
+def free_region(grid: GridMap, cell: float, radius: float) -> shapely.Geometry:
+    """Where a disc robot of ``radius`` (m) may stand on ``grid`` with cells of ``cell``
+    m (prepared)."""
+    r = grid.rectangles(cell)
     pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in r]
-    cspace = configuration_space(pieces, disc_vertices(MOVINGAI_ROBOT_RADIUS, 16))
-    free = shapely.box(*grid.bounds(MOVINGAI_CELL)).buffer(
-        -MOVINGAI_ROBOT_RADIUS * 1.05, join_style="mitre"
-    )
+    cspace = configuration_space(pieces, disc_vertices(radius, 16))
+    free = shapely.box(*grid.bounds(cell)).buffer(-radius * 1.05, join_style="mitre")
     free = shapely.difference(free, cspace)
     shapely.prepare(free)
-    return grid, lines, free
+    return free
 
 
-def _snap(free: shapely.Geometry, p: np.ndarray) -> np.ndarray | None:
+def _snap(
+    free: shapely.Geometry, p: np.ndarray, max_snap: float = MOVINGAI_MAX_SNAP
+) -> np.ndarray | None:
     """The nearest point at least a small margin inside the free region, within reach."""
     pt = shapely.Point(p)
     local = shapely.intersection(free, shapely.box(*(p - 1.0), *(p + 1.0)))
@@ -84,18 +90,42 @@ def _snap(free: shapely.Geometry, p: np.ndarray) -> np.ndarray | None:
         return p
     q = nearest_points(inner, pt)[0]
     q = np.array([q.x, q.y])
-    return q if np.linalg.norm(q - p) <= MOVINGAI_MAX_SNAP else None
+    return q if np.linalg.norm(q - p) <= max_snap else None
 
 
 def _movingai_problem(name: str, index: int | None) -> tuple[int, np.ndarray, np.ndarray]:
     grid, lines, free = _movingai_free(name)
+    return map_problem(
+        grid, lines, free, index, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS, f"movingai/{name}"
+    )
+
+
+def map_problem(
+    grid: GridMap,
+    lines: list[ScenLine],
+    free: shapely.Geometry,
+    index: int | None,
+    cell: float,
+    radius: float,
+    source: str,
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """Problem ``index`` of a map's ``.scen`` lines as ``(index, start, goal)`` (m), start
+    and goal moved (at most half a cell) to clear the walls; None: the first solvable one
+    from three quarters into the file (a long one).
+
+    Raises
+    ------
+    ScenarioError
+        If there are no lines, the index is out of range, or the robot cannot solve it.
+    """
     if not lines:
-        raise ScenarioError("this map has no scenario file", source=f"movingai/{name}")
+        raise ScenarioError("this map has no scenario file", source=source)
+    max_snap = 0.5 * cell
 
     def attempt(i: int) -> tuple[np.ndarray, np.ndarray] | None:
         ln = lines[i]
-        s = _snap(free, np.array(grid.cell_centre(*ln.start, MOVINGAI_CELL)))
-        g = _snap(free, np.array(grid.cell_centre(*ln.goal, MOVINGAI_CELL)))
+        s = _snap(free, np.array(grid.cell_centre(*ln.start, cell)), max_snap)
+        g = _snap(free, np.array(grid.cell_centre(*ln.goal, cell)), max_snap)
         if s is None or g is None:
             return None
         for part in shapely.get_parts(free):
@@ -106,18 +136,17 @@ def _movingai_problem(name: str, index: int | None) -> tuple[int, np.ndarray, np
     if index is not None:
         if not 0 <= index < len(lines):
             raise ScenarioError(
-                f"scenario line {index} out of range 0..{len(lines) - 1}", source=f"movingai/{name}"
+                f"scenario line {index} out of range 0..{len(lines) - 1}", source=source
             )
         got = attempt(index)
         if got is None:
             raise ScenarioError(
                 f"problem {index} cannot be solved by a disc robot of radius "
-                f"{MOVINGAI_ROBOT_RADIUS} m (start or goal too close to a wall, or no passage "
+                f"{radius} m (start or goal too close to a wall, or no passage "
                 "wide enough); try another --scen-line",
-                source=f"movingai/{name}",
+                source=source,
             )
         return index, *got
-    # Default: the first solvable problem from three quarters of the file (a long one).
     order = list(range(3 * len(lines) // 4, -1, -1)) + list(
         range(3 * len(lines) // 4 + 1, len(lines))
     )
@@ -125,9 +154,51 @@ def _movingai_problem(name: str, index: int | None) -> tuple[int, np.ndarray, np
         got = attempt(i)
         if got is not None:
             return i, *got
-    raise ScenarioError(
-        "no problem of this map is solvable by the robot", source=f"movingai/{name}"
+    raise ScenarioError("no problem of this map is solvable by the robot", source=source)
+
+
+def map_file_scenario_data(
+    map_file: str, scen_file: str | None = None, scen_line: int | None = None
+) -> dict:  # type: ignore[type-arg]
+    """The scenario document of problem ``scen_line`` of a user's Moving AI map: the map
+    file, the problems of ``scen_file`` (default: ``<map>.scen`` beside it), and the
+    defaults and snapping of the built-in ``movingai/<map>`` scenarios.
+
+    Raises
+    ------
+    ScenarioError
+        If a file cannot be read, the line is out of range or the robot cannot solve it.
+    """
+    from pathlib import Path
+
+    from safezone.scenario.movingai import read_map, read_scen
+
+    mp = Path(map_file).resolve()
+    sp = Path(scen_file).resolve() if scen_file else Path(str(mp) + ".scen")
+    if scen_file is None and not sp.is_file():
+        raise ScenarioError(
+            f"no problems: give --scen (no {sp.name} beside the map)", source=str(mp)
+        )
+    grid = read_map(mp)
+    lines = read_scen(sp)
+    free = free_region(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+    index, start, goal = map_problem(
+        grid, lines, free, scen_line, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS, str(sp)
     )
+    return {
+        "name": f"{mp.name}#{index}",
+        "description": f"Moving AI map {mp.name}, problem {index} of {sp.name}",
+        "dt": 0.25,
+        "time_limit": 600.0,
+        "map": {"file": str(mp), "cell_size": MOVINGAI_CELL},
+        "robot": {
+            "shape": {"type": "disc", "radius": MOVINGAI_ROBOT_RADIUS},
+            "start": start.tolist(),
+            "goal": goal.tolist(),
+            "v_max": 1.0,
+            "goal_tolerance": 0.1,
+        },
+    }
 
 
 def movingai_scenario_data(map_name: str, scen_line: int | None = None) -> dict:  # type: ignore[type-arg]

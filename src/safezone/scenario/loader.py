@@ -152,10 +152,14 @@ def load_scenario_file(path: str | Path) -> Scenario:
     return load_scenario_text(text, source=str(path), base_dir=p.parent)
 
 
-def load_scenario_text(
-    text: str, source: str = "<string>", base_dir: Path | None = None
-) -> Scenario:
-    """Load a scenario from YAML text (see :func:`load_scenario_file`)."""
+def parse_yaml(text: str, source: str = "<string>") -> Any:
+    """Parse scenario YAML text within the limits (size, items, nesting, long integers).
+
+    Raises
+    ------
+    ScenarioError
+        For a syntax error (with its line and column) or a text beyond the limits.
+    """
     if len(text) > MAX_SCENARIO_BYTES:
         raise ScenarioError(
             f"the scenario is over the limit of {MAX_SCENARIO_BYTES / 2**20:.0f} MB", source=source
@@ -179,6 +183,14 @@ def load_scenario_text(
         ) from None
     except ValueError as exc:  # e.g. an integer beyond Python's 4300-digit conversion limit
         raise ScenarioError(f"a value cannot be read: {str(exc)[:120]}", source=source) from None
+    return data
+
+
+def load_scenario_text(
+    text: str, source: str = "<string>", base_dir: Path | None = None
+) -> Scenario:
+    """Load a scenario from YAML text (see :func:`load_scenario_file`)."""
+    data = parse_yaml(text, source)
     spec = spec_from_mapping(data, source)
     try:
         return build_scenario(spec, source=source, base_dir=base_dir)
@@ -186,28 +198,55 @@ def load_scenario_text(
         raise ScenarioError(str(exc), source=source) from None
 
 
-def load_scenario(name_or_path: str | Path | None = None, scen_line: int | None = None) -> Scenario:
-    """Load a scenario by built-in name or YAML path; ``None`` gives the built-in default.
+def load_scenario(
+    name_or_path: str | Path | None = None,
+    scen_line: int | None = None,
+    scen: str | Path | None = None,
+) -> Scenario:
+    """Load a scenario by built-in name, YAML path or Moving AI ``.map`` path; ``None``
+    gives the built-in default.
 
     Parameters
     ----------
     name_or_path
-        A built-in name (``default``, ``movingai/arena``, ...) or a path to a YAML file.
+        A built-in name (``default``, ``movingai/arena``, ...), a YAML file, or a ``.map``
+        file (its problems from ``scen``, default ``<map>.scen`` beside it).
     scen_line
-        For ``movingai/<map>``: the 0-based index of the problem in the map's ``.scen`` file.
+        The 0-based index of the problem in the map's ``.scen`` file (``movingai/<map>``,
+        a ``.map`` file, or a YAML scenario whose ``map`` has a ``scen``).
+    scen
+        A ``.map`` file's ``.scen`` file.
     """
-    from safezone.scenario.builtin import builtin_names, load_builtin_scenario
+    from safezone.scenario.builtin import (
+        builtin_names,
+        load_builtin_scenario,
+        map_file_scenario_data,
+    )
 
     if name_or_path is None:
         name_or_path = "default"
     key = str(name_or_path)
+    p = Path(key)
+    if scen is not None and p.suffix.lower() != ".map":
+        raise ScenarioError("--scen applies only to a .map file", source=key)
     if key in builtin_names() or key.startswith("movingai/"):
         return load_builtin_scenario(key, scen_line=scen_line)
-    p = Path(key)
+    if p.suffix.lower() == ".map":
+        data = map_file_scenario_data(key, None if scen is None else str(scen), scen_line)
+        return build_scenario(spec_from_mapping(data, key), source=key)
     if p.suffix.lower() in (".yaml", ".yml") or p.exists():
-        if scen_line is not None:
-            raise ScenarioError("--scen-line applies only to movingai/<map> scenarios", source=key)
-        return load_scenario_file(p)
+        if scen_line is None:
+            return load_scenario_file(p)
+        data = parse_yaml(read_text_limited(p, MAX_SCENARIO_BYTES, "scenario file"), key)
+        m = data.get("map") if isinstance(data, dict) else None
+        if not isinstance(m, dict) or "scen" not in m:
+            raise ScenarioError(
+                "--scen-line applies to movingai/<map>, a .map file, or a scenario whose "
+                "map has a scen file",
+                source=key,
+            )
+        data["map"] = {**m, "line": int(scen_line)}
+        return build_scenario(spec_from_mapping(data, key), source=key, base_dir=p.parent)
     from safezone.errors import UnknownNameError
 
     raise UnknownNameError("scenario", key, builtin_names())

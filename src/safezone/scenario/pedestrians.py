@@ -64,7 +64,8 @@ def scene_names() -> list[str]:
 
 @cache
 def load_scene(name: str) -> PedestrianScene:
-    """Read a shipped scene.
+    """Read a shipped scene (an entry of the same mechanism as a user's recording:
+    :func:`load_recording` with the scene's frame period).
 
     Raises
     ------
@@ -76,22 +77,88 @@ def load_scene(name: str) -> PedestrianScene:
     if name not in _FRAMES_PER_STEP:
         raise UnknownNameError("pedestrian scene", name, scene_names())
     path = resources.files("safezone") / "data" / "pedestrians" / f"{name}.txt"
-    try:
-        data = np.loadtxt(str(path), comments="#", dtype=float, ndmin=2)
-    except ValueError as exc:
-        raise ScenarioError(f"cannot read: {exc}", source=str(path)) from None
-    if data.shape[1] != 4:
+    return load_recording(str(path), name=name, _frames_per_sample=_FRAMES_PER_STEP[name])
+
+
+def load_recording(
+    path: str,
+    frame_period: float | None = None,
+    name: str | None = None,
+    _frames_per_sample: float | None = None,
+) -> PedestrianScene:
+    """Read a pedestrian recording in the ETH/UCY text format: one row per sample, four
+    columns ``frame id x y`` (frame number, person id, position in m), whitespace or
+    comma separated, ``#`` comments.
+
+    Parameters
+    ----------
+    path
+        The file.
+    frame_period
+        Seconds per unit of the frame column. None: the most common step between a
+        person's consecutive frames is one sample of the format's 0.4 s (ETH/UCY annotate
+        at 2.5 Hz: frame steps of 6 at 15 fps, 10 at 25 fps).
+    name
+        The scene's name (default: the file's stem).
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, is malformed, or holds fewer than 2 people.
+    """
+    from pathlib import Path
+
+    from safezone.io import MAX_MAP_BYTES, read_text_limited
+
+    text = read_text_limited(path, MAX_MAP_BYTES, "recording")
+    rows = [ln.split("#", 1)[0].replace(",", " ").split() for ln in text.splitlines()]
+    rows = [r for r in rows if r]
+    if not rows:
+        raise ScenarioError("the recording has no samples", source=str(path))
+    if any(len(r) != 4 for r in rows):
+        k = next(i for i, r in enumerate(rows) if len(r) != 4)
         raise ScenarioError(
-            f"expected 4 columns (frame, id, x, y), got {data.shape[1]}", source=str(path)
+            f"expected 4 columns (frame, id, x, y), got {len(rows[k])} in sample {k + 1}",
+            source=str(path),
         )
+    try:
+        data = np.array(rows, dtype=float)
+    except ValueError as exc:
+        raise ScenarioError(f"not numbers: {exc}", source=str(path)) from None
+    if not np.all(np.isfinite(data)):
+        raise ScenarioError("the recording holds values that are not finite", source=str(path))
     frame0 = data[:, 0].min()
-    times = (data[:, 0] - frame0) / _FRAMES_PER_STEP[name] * SAMPLE_PERIOD
+    if frame_period is None and _frames_per_sample is None:
+        steps = []
+        for pid in np.unique(data[:, 1]):
+            f = np.sort(data[data[:, 1] == pid, 0])
+            steps.append(np.diff(f)[np.diff(f) > 0])
+        all_steps = np.concatenate(steps) if steps else np.zeros(0)
+        if len(all_steps) == 0:
+            raise ScenarioError(
+                "cannot infer the frame period (no person has two samples); give it",
+                source=str(path),
+            )
+        values, counts = np.unique(np.round(all_steps, 9), return_counts=True)
+        _frames_per_sample = float(values[np.argmax(counts)])
+    if _frames_per_sample is not None:
+        times = (data[:, 0] - frame0) / _frames_per_sample * SAMPLE_PERIOD
+    else:
+        if not (frame_period is not None and np.isfinite(frame_period) and frame_period > 0):
+            raise ScenarioError(
+                f"frame_period: must be > 0 s, got {frame_period}", source=str(path)
+            )
+        times = (data[:, 0] - frame0) * frame_period
     tracks = []
     for pid in np.unique(data[:, 1]):
-        rows = data[:, 1] == pid
-        order = np.argsort(times[rows], kind="stable")
-        t = times[rows][order]
-        xy = data[rows][order][:, 2:4]
+        sel = data[:, 1] == pid
+        order = np.argsort(times[sel], kind="stable")
+        t = times[sel][order]
+        xy = data[sel][order][:, 2:4]
         keep = np.concatenate([[True], np.diff(t) > 1e-9])  # drop duplicated frames
         tracks.append((t[keep], xy[keep]))
-    return PedestrianScene(name=name, tracks=tuple(tracks))
+    if len(tracks) < 2:
+        raise ScenarioError(
+            f"the recording has {len(tracks)} person(s); need 2 or more", source=str(path)
+        )
+    return PedestrianScene(name=name or Path(path).stem, tracks=tuple(tracks))

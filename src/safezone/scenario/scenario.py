@@ -14,6 +14,7 @@ from safezone.geometry.shapes import centroid
 from safezone.scenario.movingai import GridMap, load_builtin, read_map
 from safezone.scenario.schema import (
     ConstantVelocityMotion,
+    DiscShape,
     DoorMotion,
     PolygonShape,
     RandomMotion,
@@ -123,6 +124,29 @@ def _motion(m: object) -> MotionModel:
     raise TypeError(f"unknown motion {m!r}")  # pragma: no cover - schema forbids it
 
 
+def _with_scen_problem(
+    spec: ScenarioSpec, grid: GridMap, cell: float, base_dir: Path | None
+) -> ScenarioSpec:
+    """``spec`` with the robot's start and goal from its map's ``.scen`` problem."""
+    from safezone.scenario.builtin import free_region, map_problem
+    from safezone.scenario.movingai import read_scen
+
+    assert spec.map is not None and spec.map.scen is not None
+    sp = Path(spec.map.scen)
+    if not sp.is_absolute() and base_dir is not None:
+        sp = base_dir / sp
+    lines = read_scen(sp)
+    shape = spec.robot.shape
+    if isinstance(shape, DiscShape):
+        radius = float(shape.radius)
+    else:
+        radius = float(np.sqrt((shape_vertices(shape) ** 2).sum(axis=1)).max())
+    free = free_region(grid, cell, radius)
+    _, start, goal = map_problem(grid, lines, free, spec.map.line, cell, radius, str(sp))
+    robot = spec.robot.model_copy(update={"start": tuple(start), "goal": tuple(goal)})
+    return spec.model_copy(update={"robot": robot})
+
+
 def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None) -> Scenario:
     """Turn a validated spec into a :class:`Scenario`, checking what the schema cannot.
 
@@ -148,6 +172,8 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
                 path = base_dir / path
             grid = read_map(path)
         static_parts.append(grid.polygons(cell))
+        if spec.map.scen is not None:
+            spec = _with_scen_problem(spec, grid, cell, base_dir)
     bounds = spec.bounds if spec.bounds is not None else grid.bounds(cell)  # type: ignore[union-attr]
 
     declared: dict[str, float | None] = {

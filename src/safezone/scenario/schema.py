@@ -191,8 +191,8 @@ class RobotSpecModel(_Model):
     """The robot: shape, start, goal and limits."""
 
     shape: Shape = DiscShape(type="disc", radius=0.3)
-    start: Point
-    goal: Point
+    start: Point | None = None
+    goal: Point | None = None
     v_max: Positive = 1.0
     a_max: Positive | None = None
     goal_tolerance: NonNegative = 0.1
@@ -204,6 +204,12 @@ class MapSpec(_Model):
     movingai: str | None = None
     file: str | None = None
     cell_size: Positive = 0.5
+    #: A ``.scen`` file of problems for the map (relative to the scenario file): the
+    #: robot's start and goal are then those of problem ``line`` (0-based; default the
+    #: first solvable one from three quarters into the file), moved as the built-in
+    #: ``movingai/<map>`` scenarios move them.
+    scen: str | None = None
+    line: Annotated[int, Field(ge=0)] | None = None
 
     @model_validator(mode="after")
     def _one(self) -> MapSpec:
@@ -263,6 +269,15 @@ class ScenarioSpec(_Model):
     def _has_bounds(self) -> ScenarioSpec:
         if self.bounds is None and self.map is None:
             raise ValueError("give 'bounds' or a 'map'")
+        from_scen = self.map is not None and self.map.scen is not None
+        if self.map is not None and self.map.line is not None and self.map.scen is None:
+            raise ValueError("map.line needs map.scen (the file of problems)")
+        given = (self.robot.start is not None, self.robot.goal is not None)
+        if from_scen and any(given):
+            raise ValueError("robot: give start and goal, or map.scen for them, not both")
+        if not from_scen and not all(given):
+            missing = "start" if not given[0] else "goal"
+            raise ValueError(f"robot.{missing}: Field required (or give map.scen)")
         steps = self.time_limit / self.dt
         if steps > MAX_STEPS:
             raise ValueError(

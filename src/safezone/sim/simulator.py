@@ -42,9 +42,10 @@ class Simulator:
         Seed of the episode: the world and the planner draw from independent streams
         spawned from it, so the same seed gives the same episode bit for bit.
     perception
-        ``"perfect"`` (true shapes and states: planning measured apart from perception) or
-        ``"lidar"`` (a simulated lidar, occupancy mapping and tracking; the planner then
-        knows only what it has seen).
+        ``"lidar"`` (the default, as for ``safezone run`` and ``safezone bench``: a
+        simulated lidar, occupancy mapping and tracking; the planner knows only what it
+        has seen) or ``"perfect"`` (the explicit switch to true shapes and states: planning
+        measured apart from perception; recorded with the episode).
     keep_decisions
         Keep every :class:`~safezone.types.Decision` (zones, paths) for plots.
     lidar
@@ -56,7 +57,7 @@ class Simulator:
         scenario: Scenario,
         planner: Planner,
         seed: int = 0,
-        perception: str = "perfect",
+        perception: str = "lidar",
         keep_decisions: bool = False,
         lidar: Lidar | None = None,
     ):
@@ -236,7 +237,7 @@ def run_episode(
     seed: int = 0,
     keep_decisions: bool = False,
     progress: ProgressCallback | None = None,
-    perception: str = "perfect",
+    perception: str = "lidar",
 ) -> Episode:
     """Run one episode (see :class:`Simulator`)."""
     return Simulator(
