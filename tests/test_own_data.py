@@ -119,7 +119,9 @@ def test_the_summary_bounds_the_shortest_path_on_a_large_grid(tmp_path, monkeypa
     ep = types.SimpleNamespace(scenario=sc)
     exact, is_exact = summary.reference_path(ep)
     assert is_exact is True
-    monkeypatch.setattr(summary, "MAX_EXACT_VERTICES", 0)  # as if the map were cluttered
+    import safezone.scenario.scenario as scenario_module
+
+    monkeypatch.setattr(scenario_module, "MAX_EXACT_VERTICES", 0)  # as if it were cluttered
     bound, is_exact = summary.reference_path(ep)
     assert is_exact is False
 
@@ -183,3 +185,24 @@ def test_an_installed_suite_is_found_by_name_in_every_process(tmp_path):
         [sys.executable, "-m", "safezone.cli", "suites"], capture_output=True, text=True, env=env
     )
     assert "tiny" in listed.stdout
+
+
+def test_perfect_perception_hands_a_large_grid_map_to_the_planner_as_a_grid(tmp_path, monkeypatch):
+    import safezone.scenario.scenario as scenario_module
+    from safezone.control.base import make_planner
+    from safezone.scenario import load_scenario
+    from safezone.sim.simulator import Simulator
+
+    m, scen = _map_files(tmp_path)
+    sc = load_scenario(str(m), scen=str(scen), scen_line=0)
+    seen = []
+    planner = make_planner("shortest-path")
+    plan = planner.plan
+    planner.plan = lambda obs: (seen.append(obs.static_map.grid), plan(obs))[1]  # type: ignore[method-assign]
+    Simulator(sc, planner, perception="perfect").run()
+    assert seen and seen[0] is None  # a small map: the exact graph
+    monkeypatch.setattr(scenario_module, "MAX_EXACT_VERTICES", 0)
+    seen.clear()
+    ep = Simulator(sc, planner, perception="perfect").run()
+    assert seen[0] is not None and seen[0].occupied.shape == sc.grid.occupied.shape
+    assert ep.outcome.value == "success"

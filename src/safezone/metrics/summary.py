@@ -9,6 +9,7 @@ import shapely
 
 from safezone.metrics.cost import cost_j
 from safezone.planning.geodesic import geodesic_map
+from safezone.scenario.scenario import large_grid
 from safezone.sim.episode import Episode, Outcome
 
 #: The fault accounting of the first contact (None without a collision): see
@@ -99,12 +100,6 @@ def discomfort_time(ep: Episode, objs: np.ndarray | None = None) -> float:
     return float(near.sum() * ep.scenario.dt)
 
 
-#: Above this many vertices of static walls, a map that is a grid gets the summary's
-#: reference path from the grid distance field (seconds on any Moving AI map) rather than
-#: the exact visibility graph (minutes, or more, on a cluttered 512 × 512 map).
-MAX_EXACT_VERTICES = 10_000
-
-
 def shortest_path(ep: Episode) -> np.ndarray | None:
     """The reference shortest path from start to goal on the true static map (m), or None
     (see :func:`reference_path`)."""
@@ -116,30 +111,20 @@ def reference_path(ep: Episode) -> tuple[np.ndarray | None, bool | None]:
     exact (False: an upper bound).
 
     Exact (the visibility graph of the exact configuration space) unless the map is a
-    Moving AI grid, and nothing else, with more than :data:`MAX_EXACT_VERTICES` wall
-    vertices: then the path of the planners' grid distance field, pulled tight with the
-    exact visibility test, for the robot's circumscribed disc. That path is collision-free
-    for the robot, so its length bounds the true one from above (by at most a few %).
+    large grid (:func:`~safezone.scenario.scenario.large_grid`): then the path of the
+    planners' grid distance field, pulled tight with the exact visibility test, for the
+    robot's circumscribed disc. That path is collision-free for the robot, so its length
+    bounds the true one from above (measured: 1.1 % above on ``lak303d``, 7.4 % on
+    ``maze512-4-0`` problem 119, whose corridors are one cell wide).
     """
     sc = ep.scenario
     static = sc.world.static_map()
-    statics = sum(
-        1 for o in (sc.spec.objects if sc.spec is not None else []) if o.motion.type == "static"
-    )
-    big = shapely.get_num_coordinates(static.obstacles) > MAX_EXACT_VERTICES
-    if sc.grid is None or not big or statics:
+    snap = large_grid(sc)
+    if snap is None:
         path = geodesic_map(static, sc.robot.shape).path(sc.start, sc.goal)
         return path, None if path is None else True
-    from safezone.mapping.occupancy import GridSnapshot
     from safezone.planning.grid_geodesic import GridGeodesicMap
 
-    occupied = np.ascontiguousarray(sc.grid.occupied[::-1])  # row 0 at the bottom
-    snap = GridSnapshot(
-        origin=(0.0, 0.0),  # a Moving AI grid starts at the origin (GridMap.bounds)
-        cell=sc.cell_size,
-        occupied=occupied,
-        observed=np.ones_like(occupied),
-    )
     radius = float(np.sqrt((np.asarray(sc.robot.shape) ** 2).sum(axis=1)).max())
     path = GridGeodesicMap.build(snap, static.bounds, radius).path(sc.start, sc.goal)
     return path, None if path is None else False

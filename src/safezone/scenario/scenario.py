@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -25,6 +26,9 @@ from safezone.scenario.schema import (
     shape_vertices,
 )
 from safezone.types import ObjectKind, RobotSpec
+
+if TYPE_CHECKING:
+    from safezone.mapping.occupancy import GridSnapshot
 from safezone.world.motion import (
     ConstantVelocity,
     Door,
@@ -285,3 +289,30 @@ def with_max_speeds(scenario: Scenario, speeds: dict[str, float]) -> Scenario:
     source = Path(scenario.source)
     base_dir = source.parent if source.is_file() else None  # a map file beside the YAML
     return build_scenario(spec.model_copy(update={"max_speeds": merged}), scenario.source, base_dir)
+
+
+#: Above this many vertices of static walls, a map that is a Moving AI grid and nothing
+#: else gets its shortest paths from the grid distance field (seconds to build on any
+#: Moving AI map) rather than the exact visibility graph (minutes, or more, on a cluttered
+#: 512 × 512 map): for planners under perfect perception and for the summary's reference.
+MAX_EXACT_VERTICES = 10_000
+
+
+def large_grid(scenario: Scenario) -> GridSnapshot | None:
+    """The scenario's Moving AI grid as a fully observed
+    :class:`~safezone.mapping.occupancy.GridSnapshot`, when its walls are that grid alone
+    with more than :data:`MAX_EXACT_VERTICES` vertices; else None (exact paths)."""
+    from safezone.mapping.occupancy import GridSnapshot
+
+    sc = scenario
+    if sc.grid is None:
+        return None
+    if sc.spec is not None and any(o.motion.type == "static" for o in sc.spec.objects):
+        return None
+    if shapely.get_num_coordinates(sc.world.static) <= MAX_EXACT_VERTICES:
+        return None
+    occupied = np.ascontiguousarray(sc.grid.occupied[::-1])  # row 0 at the bottom
+    # A Moving AI grid starts at the origin (GridMap.bounds).
+    return GridSnapshot(
+        origin=(0.0, 0.0), cell=sc.cell_size, occupied=occupied, observed=np.ones_like(occupied)
+    )

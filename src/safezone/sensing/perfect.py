@@ -3,11 +3,13 @@ future. Benchmarks record when it is used (``perception = "perfect"``)."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections import deque
 
 import numpy as np
 from numpy.typing import NDArray
 
+from safezone.mapping.occupancy import GridSnapshot
 from safezone.types import Observation, RobotState, StaticMap, TrackedObject
 from safezone.world.motion import MotionState
 from safezone.world.world import World
@@ -24,16 +26,23 @@ class PerfectPerception:
         The simulated world (read-only here).
     history
         Number of past positions kept per object (the paper's ``H``).
+    grid
+        The map's grid, fully observed, for a large map
+        (:func:`~safezone.scenario.scenario.large_grid`): planners then take their shortest
+        paths from its distance field (seconds to build) rather than from the exact
+        visibility graph; their wall tests stay exact.
     """
 
     name = "perfect"
 
-    def __init__(self, world: World, history: int = 8):
+    def __init__(self, world: World, history: int = 8, grid: GridSnapshot | None = None):
         self.world = world
         self.history = history
         self._hist: list[deque[FloatArray]] = [deque(maxlen=history) for _ in world.objects]
         self._max_speed = [0.0 for _ in world.objects]
         self.static_map: StaticMap = world.static_map()
+        if grid is not None:
+            self.static_map = dataclasses.replace(self.static_map, grid=grid)
 
     def observe(
         self, t: float, robot: RobotState, states: list[MotionState], dt: float

@@ -85,7 +85,9 @@ class Simulator:
                 keep=self.keep_decisions,
                 max_speeds=self.scenario.max_speeds,
             )
-        return PerfectPerception(self.scenario.world)
+        from safezone.scenario.scenario import large_grid
+
+        return PerfectPerception(self.scenario.world, grid=large_grid(self.scenario))
 
     def run(self, progress: ProgressCallback | None = None) -> Episode:
         """Simulate until success, collision or the time limit."""
