@@ -393,7 +393,7 @@ def make_observation(
             if isinstance(ob, _Tracked)
             else _points(ob.history, f"obstacles[{i}].history")
         )
-        if hist is not None and np.abs(hist[-1] - p).max() > 1e-9:
+        if hist is not None and max(abs(hist[-1, 0] - p[0]), abs(hist[-1, 1] - p[1])) > 1e-9:
             hist = np.vstack([hist, p])  # the history ends where the obstacle is now
         if ob.velocity is not None:
             v = _point(ob.velocity, f"obstacles[{i}].velocity")
@@ -407,7 +407,8 @@ def make_observation(
             raise SafezoneError(
                 f"obstacles[{i}].kind: one of {', '.join(_KINDS)}, got {_show(ob.kind)}"
             )
-        speeds = np.linalg.norm(np.diff(hist, axis=0), axis=1) / dt if len(hist) > 1 else [0.0]
+        step = hist[1:] - hist[:-1]
+        fastest = float(np.sqrt((step * step).sum(axis=1).max())) / dt
         limit = (
             _speed(ob.max_speed, f"obstacles[{i}].max_speed")
             if ob.max_speed is not None
@@ -421,7 +422,7 @@ def make_observation(
                 velocity=v,
                 kind=_KINDS[ob.kind],
                 history=hist,
-                max_speed=float(max(np.max(speeds), np.hypot(*v))),
+                max_speed=max(fastest, math.hypot(v[0], v[1])),
                 speed_limit=limit,
             )
         )
