@@ -187,6 +187,7 @@ class ResultStore:
         cur = self._conn.execute(sql, args)
         cols = [c[0] for c in cur.description]
         out = []
+        versions: dict[str, int | None] = {}
         for values in cur:
             r = dict(zip(cols, values, strict=True))
             r["planner_config"] = json.loads(r["planner_config"])
@@ -203,7 +204,9 @@ class ResultStore:
             ):
                 r[b] = None if r[b] is None else bool(r[b])
             r["suite_version"] = r["suite_version"] or 1
-            now = _current_version(r["suite"])
+            if r["suite"] not in versions:
+                versions[r["suite"]] = _current_version(r["suite"])
+            now = versions[r["suite"]]
             if not stale and now is not None and r["suite_version"] != now:
                 continue
             out.append(r)

@@ -472,13 +472,12 @@ def pedestrian_suite(
 
     if not paths:
         raise ScenarioError("--data: give at least one recording", source="pedestrians")
-    from safezone.io import MAX_MAP_BYTES, read_text_limited
-
     scenes = [load_recording(str(p), frame_period) for p in paths]
     h = hashlib.sha1()
-    for p in paths:
-        h.update(read_text_limited(str(p), MAX_MAP_BYTES, "recording").encode())
-    h.update(repr(frame_period).encode())
+    for sc in scenes:  # the people's times and positions, as read
+        for t, xy in sc.tracks:
+            h.update(t.tobytes())
+            h.update(xy.tobytes())
     stems = [sc.name.replace("+", "_").replace("@", "_") for sc in scenes]
     name = f"pedestrians:{'+'.join(stems)}@{h.hexdigest()[:10]}"
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -118,16 +119,12 @@ def reference_path(ep: Episode) -> tuple[np.ndarray | None, bool | None]:
     ``maze512-4-0`` problem 119, whose corridors are one cell wide).
     """
     sc = ep.scenario
-    static = sc.world.static_map()
     snap = large_grid(sc)
-    if snap is None:
-        path = geodesic_map(static, sc.robot.shape).path(sc.start, sc.goal)
-        return path, None if path is None else True
-    from safezone.planning.grid_geodesic import GridGeodesicMap
-
-    radius = float(np.sqrt((np.asarray(sc.robot.shape) ** 2).sum(axis=1)).max())
-    path = GridGeodesicMap.build(snap, static.bounds, radius).path(sc.start, sc.goal)
-    return path, None if path is None else False
+    static = sc.world.static_map()
+    if snap is not None:  # the map perfect perception hands the planners (cached alike)
+        static = dataclasses.replace(static, grid=snap)
+    path = geodesic_map(static, sc.robot.shape).path(sc.start, sc.goal)
+    return path, None if path is None else snap is None
 
 
 def summarize(ep: Episode) -> dict[str, Any]:

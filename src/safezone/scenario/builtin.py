@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from functools import cache
 from importlib import resources
+from typing import Any
 
 import numpy as np
 import shapely
@@ -185,20 +186,13 @@ def map_file_scenario_data(
     index, start, goal = map_problem(
         grid, lines, free, scen_line, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS, str(sp)
     )
-    return {
-        "name": f"{mp.name}#{index}",
-        "description": f"Moving AI map {mp.name}, problem {index} of {sp.name}",
-        "dt": 0.25,
-        "time_limit": 600.0,
-        "map": {"file": str(mp), "cell_size": MOVINGAI_CELL},
-        "robot": {
-            "shape": {"type": "disc", "radius": MOVINGAI_ROBOT_RADIUS},
-            "start": start.tolist(),
-            "goal": goal.tolist(),
-            "v_max": 1.0,
-            "goal_tolerance": 0.1,
-        },
-    }
+    return _problem_document(
+        f"{mp.name}#{index}",
+        f"Moving AI map {mp.name}, problem {index} of {sp.name}",
+        {"file": str(mp)},
+        start,
+        goal,
+    )
 
 
 def movingai_scenario_data(map_name: str, scen_line: int | None = None) -> dict:  # type: ignore[type-arg]
@@ -213,12 +207,29 @@ def movingai_scenario_data(map_name: str, scen_line: int | None = None) -> dict:
     if map_name not in builtin_map_names():
         raise UnknownNameError("scenario", name, builtin_names())
     index, start, goal = _movingai_problem(map_name, scen_line)
+    return _problem_document(
+        f"{name}#{index}",
+        f"Moving AI {map_name}, problem {index}",
+        {"movingai": map_name},
+        start,
+        goal,
+    )
+
+
+def _problem_document(
+    name: str,
+    description: str,
+    map_entry: dict[str, Any],
+    start: np.ndarray,
+    goal: np.ndarray,
+) -> dict[str, Any]:
+    """The scenario document of one map problem with the ``movingai/<map>`` defaults."""
     return {
-        "name": f"{name}#{index}",
-        "description": f"Moving AI {map_name}, problem {index}",
+        "name": name,
+        "description": description,
         "dt": 0.25,
         "time_limit": 600.0,
-        "map": {"movingai": map_name, "cell_size": MOVINGAI_CELL},
+        "map": {**map_entry, "cell_size": MOVINGAI_CELL},
         "robot": {
             "shape": {"type": "disc", "radius": MOVINGAI_ROBOT_RADIUS},
             "start": start.tolist(),

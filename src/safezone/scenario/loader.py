@@ -139,8 +139,9 @@ def spec_from_mapping(data: Any, source: str) -> ScenarioSpec:
         raise ScenarioError(msg, source=source, field=field) from None
 
 
-def load_scenario_file(path: str | Path) -> Scenario:
-    """Load and validate a YAML scenario file.
+def load_scenario_file(path: str | Path, scen_line: int | None = None) -> Scenario:
+    """Load and validate a YAML scenario file (``scen_line``: see
+    :func:`load_scenario_text`).
 
     Raises
     ------
@@ -149,7 +150,7 @@ def load_scenario_file(path: str | Path) -> Scenario:
     """
     p = Path(path)
     text = read_text_limited(p, MAX_SCENARIO_BYTES, "scenario file")
-    return load_scenario_text(text, source=str(path), base_dir=p.parent)
+    return load_scenario_text(text, source=str(path), base_dir=p.parent, scen_line=scen_line)
 
 
 def parse_yaml(text: str, source: str = "<string>") -> Any:
@@ -187,10 +188,23 @@ def parse_yaml(text: str, source: str = "<string>") -> Any:
 
 
 def load_scenario_text(
-    text: str, source: str = "<string>", base_dir: Path | None = None
+    text: str,
+    source: str = "<string>",
+    base_dir: Path | None = None,
+    scen_line: int | None = None,
 ) -> Scenario:
-    """Load a scenario from YAML text (see :func:`load_scenario_file`)."""
+    """Load a scenario from YAML text (see :func:`load_scenario_file`); ``scen_line``, if
+    given, replaces ``map.line`` (the scenario's map must have a ``scen`` file)."""
     data = parse_yaml(text, source)
+    if scen_line is not None:
+        m = data.get("map") if isinstance(data, dict) else None
+        if not isinstance(m, dict) or "scen" not in m:
+            raise ScenarioError(
+                "--scen-line applies to movingai/<map>, a .map file, or a scenario whose "
+                "map has a scen file",
+                source=source,
+            )
+        data["map"] = {**m, "line": int(scen_line)}
     spec = spec_from_mapping(data, source)
     try:
         return build_scenario(spec, source=source, base_dir=base_dir)
@@ -235,18 +249,7 @@ def load_scenario(
         data = map_file_scenario_data(key, None if scen is None else str(scen), scen_line)
         return build_scenario(spec_from_mapping(data, key), source=key)
     if p.suffix.lower() in (".yaml", ".yml") or p.exists():
-        if scen_line is None:
-            return load_scenario_file(p)
-        data = parse_yaml(read_text_limited(p, MAX_SCENARIO_BYTES, "scenario file"), key)
-        m = data.get("map") if isinstance(data, dict) else None
-        if not isinstance(m, dict) or "scen" not in m:
-            raise ScenarioError(
-                "--scen-line applies to movingai/<map>, a .map file, or a scenario whose "
-                "map has a scen file",
-                source=key,
-            )
-        data["map"] = {**m, "line": int(scen_line)}
-        return build_scenario(spec_from_mapping(data, key), source=key, base_dir=p.parent)
+        return load_scenario_file(p, scen_line=scen_line)
     from safezone.errors import UnknownNameError
 
     raise UnknownNameError("scenario", key, builtin_names())
