@@ -30,9 +30,16 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from safezone.control.base import Planner, limit_velocity, make_planner, timed_plan
+from safezone.control.base import (
+    Planner,
+    executable_twist,
+    limit_velocity,
+    make_planner,
+    timed_plan,
+)
 from safezone.errors import GeometryError, SafezoneError
 from safezone.geometry.shapes import MAX_COORDINATE, disc_vertices, validate_vertices
+from safezone.kinematics import Kinematics, kinematics_from, world_velocity
 from safezone.types import (
     Decision,
     DecisionMode,
@@ -71,6 +78,8 @@ MAX_OBSTACLES = 100_000
 #: Largest speed (m/s) and control period (s) accepted.
 MAX_SPEED = 1e3
 MAX_DT = 60.0
+#: Largest heading accepted, rad (any angle is meant modulo 2π; this only refuses junk).
+MAX_ANGLE = 1e6
 
 _short = reprlib.Repr()
 _short.maxstring = _short.maxother = 60
@@ -367,8 +376,13 @@ def make_observation(
     dt: float,
     time: float = 0.0,
     max_speeds: dict[str, float | None] | None = None,
+    robot_heading: float = 0.0,
+    robot_twist: ArrayLike | None = None,
 ) -> Observation:
     """An :class:`~safezone.types.Observation` from plain data (see :class:`Obstacle`).
+
+    ``robot_heading`` (rad) and ``robot_twist`` ``(v, ω)`` (m/s, rad/s): for a robot with
+    a heading (non-holonomic kinematics).
 
     An obstacle's history is its own ``history`` if given, else ``[p − v·dt, p]`` from its
     velocity (at rest without one). ``max_speeds``: kind → declared maximum speed (m/s)
@@ -431,6 +445,8 @@ def make_observation(
         robot=RobotState(
             position=_point(robot_position, "robot_position"),
             velocity=_point(robot_velocity, "robot_velocity"),
+            heading=float(robot_heading),
+            twist=None if robot_twist is None else _point(robot_twist, "robot_twist"),
         ),
         objects=tuple(objs),
         static_map=static_map,
@@ -478,6 +494,14 @@ class Navigator:
     open_margin
         Open space (``reset`` without walls or bounds): the map's box is kept at least
         this far (m) beyond the robot, the goal and every obstacle, growing as they move.
+    kinematics
+        How the robot moves: ``"holonomic"`` (the default: any direction at once),
+        ``"diff-drive"``, or a mapping with the model's limits, e.g. ``{"model":
+        "diff-drive", "omega_max": 2.0, "alpha_max": 3.0}`` or ``{"model": "car-like",
+        "wheelbase": 0.5, "min_turning_radius": 1.0}`` (see
+        :class:`~safezone.kinematics.Kinematics`). A robot with a heading passes it to
+        :meth:`step` and gets ``decision.twist`` ``(v, ω)``, the ROS ``geometry_msgs/Twist``
+        convention (m/s forward, rad/s counter-clockwise), besides the world velocity.
     freeze_gc
         At each :meth:`reset`, collect garbage once and freeze what exists then
         (``gc.freeze()``): the imported modules' tens of thousands of objects are never
@@ -499,6 +523,7 @@ class Navigator:
     forget_after: float = 5.0
     open_margin: float = 20.0
     freeze_gc: bool = True
+    kinematics: Kinematics | str | dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.robot_shape is not None:
@@ -535,7 +560,16 @@ class Navigator:
         self.goal_tolerance = _number(self.goal_tolerance, "goal_tolerance (m)", low=0.0)
         self.forget_after = _number(self.forget_after, "forget_after (s)", low=0.0, strict=True)
         self.open_margin = _number(self.open_margin, "open_margin (m)", low=0.0, strict=True)
-        self.robot = RobotSpec(shape=shape, v_max=v_max, a_max=float(a_max))
+        try:
+            kin = kinematics_from(self.kinematics)  # type: ignore[arg-type]
+        except SafezoneError:
+            raise
+        except Exception:
+            raise SafezoneError(
+                f"kinematics: a model name or a mapping of its fields, got {_show(self.kinematics)}"
+            ) from None
+        self.robot = RobotSpec(shape=shape, v_max=v_max, a_max=float(a_max), kinematics=kin)
+        self._turns = not kin.holonomic
         if self.shield is not None and not isinstance(self.shield, bool):
             raise SafezoneError(f"shield: expected True, False or None, got {_show(self.shield)}")
         if not isinstance(self.options, dict):
@@ -636,6 +670,9 @@ class Navigator:
         ranges: ArrayLike,
         max_range: float,
         t: float | None = None,
+        *,
+        heading: float | None = None,
+        twist: ArrayLike | None = None,
     ) -> Decision:
         """One decision from a lidar scan instead of a list of obstacles.
 
@@ -655,6 +692,8 @@ class Navigator:
             The sensor's range, m.
         t
             The scan's time, s (see :meth:`step`).
+        heading, twist
+            For a robot with a heading (see :meth:`step`).
         """
         if self._map is None:
             raise SafezoneError("call reset(goal, ...) before step_scan()")
@@ -679,7 +718,7 @@ class Navigator:
             self._estimator = LidarEstimator(
                 self._map.bounds, EstimatorParams(cell=default_cell(self._map.bounds))
             )
-        p = _point(position, "position")
+        p, theta = self._pose(position, heading)
         now = self._clock(t)
         self._inside(p, "position")
         self._estimator.update(now, p, a, np.minimum(r, max_range), float(max_range))
@@ -694,12 +733,12 @@ class Navigator:
         v0 = _point(velocity, "velocity")
         obs = Observation(
             time=now,
-            robot=RobotState(p, v0),
+            robot=RobotState(p, v0, theta, self._twist(twist, v0, theta)),
             objects=tuple(self._estimator.objects(now)),
             static_map=smap,
         )
         self._t = now
-        dec = self._command(self._timed_plan(obs), v0)
+        dec = self._command(self._timed_plan(obs), obs.robot)
         dec.info["tracks"] = len(obs.objects)
         return dec
 
@@ -714,8 +753,17 @@ class Navigator:
         velocity: ArrayLike,
         obstacles: Sequence[Obstacle] = (),
         t: float | None = None,
+        *,
+        heading: float | None = None,
+        twist: ArrayLike | None = None,
     ) -> Decision:
         """One decision: the velocity command for the next ``dt``, with diagnostics.
+
+        A robot with a heading (``kinematics`` not holonomic) gives its ``heading`` (rad,
+        counter-clockwise from +x; or ``position`` as a pose ``(x, y, heading)``) and its
+        current ``twist`` ``(v, ω)`` (m/s, rad/s; default: ``velocity`` along the heading,
+        not turning); it gets ``decision.twist``, the command to send, within all its
+        limits, and ``decision.velocity``, the world velocity that twist starts with.
 
         ``t`` is the time of this observation (s, increasing; default: one ``dt`` after
         the last step): obstacles' velocities are estimated from their positions at the
@@ -730,8 +778,9 @@ class Navigator:
         if self._map is None:
             raise SafezoneError("call reset(goal, ...) before step()")
         now = self._clock(t)
-        p = _point(position, "position")
+        p, theta = self._pose(position, heading)
         v0 = _point(velocity, "velocity")
+        w0 = self._twist(twist, v0, theta)
         if isinstance(obstacles, str | bytes) or not isinstance(obstacles, Sequence):
             raise SafezoneError(f"obstacles: expected a list of Obstacle, got {_show(obstacles)}")
         ids = _ids(obstacles)
@@ -747,9 +796,43 @@ class Navigator:
         self._t = now
         if np.hypot(*(self._goal - p)) <= self.goal_tolerance:
             stop = limit_velocity(np.zeros(2), v0, np.inf, self.robot.a_max, self.dt)
-            return Decision(stop, DecisionMode.AT_GOAL, target=self._goal.copy())
-        obs = make_observation(p, v0, obs_list, self._map, self.dt, now, self.max_speeds)
-        return self._command(self._timed_plan(obs), v0)
+            dec = Decision(stop, DecisionMode.AT_GOAL, target=self._goal.copy())
+            if self._turns:
+                dec.velocity, dec.twist = np.zeros(2), np.zeros(2)
+                state = RobotState(p, v0, theta, w0)
+                return self._command(dec, state)
+            return dec
+        obs = make_observation(p, v0, obs_list, self._map, self.dt, now, self.max_speeds, theta, w0)
+        return self._command(self._timed_plan(obs), obs.robot)
+
+    def _pose(self, position: ArrayLike, heading: float | None) -> tuple[FloatArray, float]:
+        """The position (m) and heading (rad) of a step: a robot with a heading needs
+        one, given as ``heading`` or as the third element of ``position``."""
+        if heading is None and self._turns:
+            try:
+                pose = np.asarray(position, dtype=float).reshape(-1)
+            except (TypeError, ValueError, OverflowError):
+                pose = np.zeros(0)
+            if len(pose) != 3:
+                raise SafezoneError(
+                    f"heading: required for a {self.robot.kinematics.model} robot (rad, "
+                    f"counter-clockwise from +x): pass heading=... or position as "
+                    f"(x, y, heading); got position {_show(position)}"
+                )
+            heading, position = float(pose[2]), pose[:2]
+        p = _point(position, "position")
+        if heading is None:
+            return p, 0.0
+        theta = _number(heading, "heading (rad)", low=-MAX_ANGLE, high=MAX_ANGLE)
+        return p, float(theta)
+
+    def _twist(self, twist: ArrayLike | None, v0: FloatArray, theta: float) -> FloatArray | None:
+        """The robot's current twist ``(v, ω)`` (None for a holonomic robot)."""
+        if not self._turns:
+            return None
+        if twist is None:
+            return np.array([float(v0[0] * np.cos(theta) + v0[1] * np.sin(theta)), 0.0])
+        return _point(twist, "twist")
 
     def _with_history(self, i: int, ob: Obstacle, now: float) -> Obstacle:
         """``ob`` with the history its id has gathered, resampled every ``dt`` back from
@@ -783,9 +866,23 @@ class Navigator:
             del self._last_seen[i]
             self._hist.pop(i, None)
 
-    def _command(self, dec: Decision, v0: FloatArray) -> Decision:
-        """The decision with a command the robot can execute from ``v0`` (m/s)."""
+    def _command(self, dec: Decision, state: RobotState) -> Decision:
+        """The decision with a command the robot can execute from ``state``: a velocity
+        (m/s), or for a robot with a heading a twist (and the world velocity it starts
+        with)."""
+        v0 = state.velocity
         cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
+        if self._turns:
+            given = cmd if dec.twist is None else np.asarray(dec.twist, dtype=float)
+            if not np.all(np.isfinite(given)):
+                self.invalid_commands += 1
+                dec.info["invalid_command"] = True
+                dec.velocity, dec.twist = np.zeros(2), np.zeros(2)
+                dec.mode = DecisionMode.BRAKE
+            tw = executable_twist(dec, state, self.robot, self.dt)
+            dec.twist = tw
+            dec.velocity = world_velocity(tw, state.heading)[0]
+            return dec
         if not np.all(np.isfinite(cmd)):
             self.invalid_commands += 1
             dec.info["invalid_command"] = True

@@ -57,6 +57,7 @@ def _parser() -> argparse.ArgumentParser:
         help="a planner parameter (repeatable), e.g. --set p=0.99 --set horizon=6",
     )
     _shield_flags(r)
+    _robot_flags(r)
     r.add_argument(
         "--max-speed",
         action="append",
@@ -177,6 +178,7 @@ def _parser() -> argparse.ArgumentParser:
         help="the passive-safety shield: each planner's default (on for safezone only), on "
         "or off for every planner, or both (each planner with and without it)",
     )
+    _robot_flags(b)
     b.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = sub.add_parser(
@@ -218,6 +220,38 @@ def _shield_flags(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _robot_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--kinematics",
+        default=None,
+        metavar="MODEL",
+        help="the robot's kinematic model: holonomic, diff-drive or car-like (its limits "
+        "with --robot), replacing the scenario's",
+    )
+    parser.add_argument(
+        "--robot",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="robot_fields",
+        help="a robot field (repeatable): v_max, a_max (m/s, m/s²), heading (rad), and the "
+        "kinematics' v_min, omega_max (rad/s), alpha_max (rad/s²), wheelbase, "
+        "min_turning_radius (m), max_steering (rad); e.g. --kinematics diff-drive --robot "
+        "omega_max=2 --robot alpha_max=3 --robot a_max=1",
+    )
+
+
+def robot_overrides(args: argparse.Namespace) -> dict[str, object]:
+    """The robot fields of ``--kinematics`` and ``--robot`` (see
+    :func:`safezone.scenario.scenario.with_robot`)."""
+    out = parse_assignments(args.robot_fields, flag="--robot")
+    if args.kinematics is not None:
+        if "model" in out:
+            raise SafezoneError("--robot model=...: give the model with --kinematics only")
+        out["model"] = args.kinematics
+    return out
+
+
 def _planner_kwargs(args: argparse.Namespace) -> dict[str, object]:
     kwargs = parse_assignments(args.planner_args)
     if args.shield is not None:
@@ -246,19 +280,20 @@ def parse_max_speeds(items: Sequence[str]) -> dict[str, float]:
     return out
 
 
-def parse_assignments(items: Sequence[str]) -> dict[str, object]:
-    """``["p=0.99", "speeds=[1, 0.5]"]`` → ``{"p": 0.99, "speeds": [1, 0.5]}`` (YAML values)."""
+def parse_assignments(items: Sequence[str], flag: str = "--set") -> dict[str, object]:
+    """``["p=0.99", "speeds=[1, 0.5]"]`` → ``{"p": 0.99, "speeds": [1, 0.5]}`` (YAML values;
+    errors name ``flag``)."""
     import yaml
 
     out: dict[str, object] = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise SafezoneError(f"--set: expected KEY=VALUE, got {item!r}")
+            raise SafezoneError(f"{flag}: expected KEY=VALUE, got {item!r}")
         try:
             out[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError:
-            raise SafezoneError(f"--set {key}: cannot read the value {value!r}") from None
+            raise SafezoneError(f"{flag} {key}: cannot read the value {value!r}") from None
     return out
 
 
@@ -298,6 +333,11 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         from safezone.scenario.scenario import with_max_speeds
 
         scenario = with_max_speeds(scenario, speeds)
+    robot = robot_overrides(args)
+    if robot:
+        from safezone.scenario.scenario import with_robot
+
+        scenario = with_robot(scenario, robot)
     planner = make_planner(args.planner, **_planner_kwargs(args))
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -439,6 +479,7 @@ def cmd_bench(args: argparse.Namespace, console: Console) -> int:
         seed=args.seed,
         perception=args.perception,
         shield=args.shield,
+        robot=robot_overrides(args),
     )
     out: Path = args.out
     db = args.db or out / "results.sqlite"

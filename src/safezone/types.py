@@ -14,6 +14,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from safezone.kinematics.model import HOLONOMIC, Kinematics
 from safezone.mapping.occupancy import GridSnapshot
 
 FloatArray = NDArray[np.float64]
@@ -52,19 +53,28 @@ class RobotSpec:
         Maximum speed, m/s.
     a_max
         Maximum acceleration (and deceleration), m/s²; ``inf`` for none.
+    kinematics
+        How it moves (:class:`~safezone.kinematics.Kinematics`): holonomic (the default),
+        differential drive or car-like, with the limits of its turn rate; ``shape`` turns
+        with the heading of a robot that has one.
     """
 
     shape: FloatArray
     v_max: float
     a_max: float = float("inf")
+    kinematics: Kinematics = HOLONOMIC
 
 
 @dataclass(frozen=True)
 class RobotState:
-    """Position (m) and velocity (m/s) of the robot's reference point."""
+    """Position (m) and velocity (m/s, world frame) of the robot's reference point; for a
+    robot with a heading (non-holonomic kinematics), its heading (rad, counter-clockwise
+    from +x) and its twist ``(v, ω)`` (m/s forward, rad/s counter-clockwise)."""
 
     position: FloatArray
     velocity: FloatArray
+    heading: float = 0.0
+    twist: FloatArray | None = None
 
 
 @dataclass(frozen=True)
@@ -145,6 +155,10 @@ class Decision:
     ----------
     velocity
         Commanded velocity for the next step, m/s (the simulator clips it to the limits).
+    twist
+        For a robot with a heading: the commanded twist ``(v, ω)`` (m/s forward, rad/s
+        counter-clockwise, ROS ``geometry_msgs/Twist``), when the planner plans in twists;
+        None: ``velocity`` is tracked (:func:`safezone.kinematics.track`).
     mode
         The rule that produced it.
     target
@@ -163,3 +177,4 @@ class Decision:
     path: FloatArray | None = None
     zones: list[shapely.Geometry] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)
+    twist: FloatArray | None = None

@@ -51,15 +51,15 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per (suite, planner, perception): rates, means of successful episodes, mean J, mean
     of the episodes' minimum clearance (collisions excluded), mean discomfort time, and the
     median and 99th percentile of the planning time over every step."""
-    groups: dict[tuple[str, str, str, str], list[dict[str, Any]]] = defaultdict(list)
+    groups: dict[tuple[str, str, str, str, str], list[dict[str, Any]]] = defaultdict(list)
     configs: dict[str, set[str]] = defaultdict(set)
     for r in rows:
         cfg = json.dumps(r["planner_config"], sort_keys=True)
         label = planner_label(r["planner"], r["planner_config"])
         configs[label].add(cfg)
-        groups[(r["suite"], label, cfg, r["perception"])].append(r)
+        groups[(r["suite"], robot_label(r), label, cfg, r["perception"])].append(r)
     out = []
-    for (suite, planner, cfg, perception), rs in sorted(groups.items()):
+    for (suite, robot, planner, cfg, perception), rs in sorted(groups.items()):
         if len(configs[planner]) > 1:  # one planner run with several configurations
             planner = f"{planner} [{hashlib.sha1(cfg.encode()).hexdigest()[:6]}]"
         n = len(rs)
@@ -74,6 +74,7 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         out.append(
             {
                 "suite": suite,
+                "robot": robot,
                 "planner": planner,
                 "perception": perception,
                 "episodes": n,
@@ -95,6 +96,20 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             }
         )
     return out
+
+
+def robot_label(row: dict[str, Any]) -> str:
+    """The kinematics of a row's robot, with the fields its run overrode (e.g.
+    ``diff-drive (a_max=1, alpha_max=3, omega_max=2)``); ``holonomic`` for rows stored
+    before kinematics existed."""
+    model = row.get("kinematics") or "holonomic"
+    given = json.loads(row["robot"]) if row.get("robot") else {}
+    rest = ", ".join(
+        f"{k}={v:g}" if isinstance(v, int | float) else f"{k}={v}"
+        for k, v in sorted(given.items())
+        if k != "model"
+    )
+    return f"{model} ({rest})" if rest else model
 
 
 def planner_label(planner: str, config: dict[str, Any]) -> str:
@@ -155,7 +170,12 @@ def group_tables(rows: Sequence[dict[str, Any]]) -> list[str]:
 def markdown_table(
     stats: Sequence[dict[str, Any]], columns: Sequence[tuple[str, str, str]] = TABLE
 ) -> str:
-    """A Markdown table of :func:`aggregate` rows (one suite)."""
+    """A Markdown table of :func:`aggregate` rows (one suite); with a ``robot`` column
+    after the planner's when the rows are of more than one robot or of a robot with a
+    heading (their kinematics)."""
+    robots = {s.get("robot", "holonomic") for s in stats}
+    if robots - {"holonomic"} and columns and columns[0][0] == "planner":
+        columns = (columns[0], ("robot", "robot", "{}"), *columns[1:])
     head = "| " + " | ".join(h for _, h, _ in columns) + " |"
     rule = "|" + "|".join("---" for _ in columns) + "|"
     lines = [head, rule]

@@ -52,6 +52,14 @@ class Task:
     episode_json: str = ""
     #: That suite's version (0: the registered suite's).
     suite_version: int = 0
+    #: JSON of the robot fields overridden in every episode (kinematics, limits; see
+    #: :func:`~safezone.scenario.scenario.with_robot`); empty: the suite's robot.
+    robot_json: str = ""
+
+    @property
+    def robot(self) -> dict[str, Any]:
+        """The robot fields overridden (empty: none)."""
+        return json.loads(self.robot_json) if self.robot_json else {}
 
     @property
     def version(self) -> int:
@@ -74,6 +82,7 @@ class Task:
             _full_config(self.planner, self.config_json),
             self.perception,
             self.version,
+            self.robot,
         )
 
 
@@ -100,6 +109,10 @@ def run_task(task: Task) -> dict[str, Any]:
         else _episode(task.suite, task.seed, task.index)
     )
     scenario = ep.scenario()
+    if task.robot:
+        from safezone.scenario.scenario import with_robot
+
+        scenario = with_robot(scenario, task.robot)
     planner = make_planner(task.planner, **task.config)
     episode = Simulator(scenario, planner, seed=ep.sim_seed, perception=task.perception).run()
     summary = summarize(episode)
@@ -112,6 +125,7 @@ def run_task(task: Task) -> dict[str, Any]:
         "planner_config": config,
         "n_objects": len(scenario.world.objects),
         "suite_version": task.version,
+        "robot": task.robot_json or None,
         "plan_ms": [round(float(x), 4) for x in episode.plan_ms],
         "plan_cpu_ms": [round(float(x), 4) for x in episode.plan_cpu_ms],
         "wall_s": time.perf_counter() - t0,
@@ -124,6 +138,7 @@ def run_task(task: Task) -> dict[str, Any]:
         config,
         task.perception,
         task.version,
+        task.robot,
     )
     return row
 
@@ -136,11 +151,15 @@ def make_tasks(
     perception: str = "lidar",
     configs: dict[str, dict[str, Any]] | None = None,
     shield: str = "default",
+    robot: dict[str, Any] | None = None,
 ) -> list[Task]:
     """The tasks of a run, episode by episode (so that a worker reuses a generated one).
 
     ``shield``: ``"default"`` (each planner's own default), ``"on"``, ``"off"``, or
-    ``"both"`` (each planner with and without the passive-safety shield).
+    ``"both"`` (each planner with and without the passive-safety shield). ``robot``: robot
+    fields overridden in every episode (``model`` and the kinematics' fields, ``v_max``,
+    ``a_max``, ``heading``; see :func:`~safezone.scenario.scenario.with_robot`), checked
+    now on the suite's first episode.
     """
     embedded: list[str] = []
     version = 0
@@ -164,6 +183,15 @@ def make_tasks(
             cfg = base if f is None else {**base, "shield": f}
             make_planner(p, **cfg)  # validates names and parameters now
             variants.append((p, cfg))
+    robot_json = ""
+    if robot:
+        from safezone.scenario.scenario import with_robot
+
+        first = (
+            EpisodeSpec(**json.loads(embedded[0])) if embedded else _episode(suite, int(seed), 0)
+        )
+        with_robot(first.scenario(), dict(robot))  # validates the fields now
+        robot_json = json.dumps(dict(robot), sort_keys=True)
     return [
         Task(
             suite,
@@ -174,6 +202,7 @@ def make_tasks(
             perception,
             embedded[i] if embedded else "",
             version,
+            robot_json,
         )
         for i in range(int(episodes))
         for p, cfg in variants

@@ -59,6 +59,8 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("suite_version", "INTEGER"),
     ("invalid_commands", "INTEGER"),
     ("shortest_path_exact", "INTEGER"),
+    ("kinematics", "TEXT"),
+    ("robot", "TEXT"),
 )
 
 
@@ -70,12 +72,16 @@ def row_key(
     config: dict[str, Any],
     perception: str,
     suite_version: int = 1,
+    robot: dict[str, Any] | None = None,
 ) -> str:
-    """The identity of one result row (a suite's version enters it from 2 on, so that the
-    keys of rows stored before versions existed stay valid)."""
+    """The identity of one result row (a suite's version enters it from 2 on, and the
+    robot fields a run overrides (kinematics) when there are any, so that the keys of rows
+    stored before either existed stay valid)."""
     ident: list[Any] = [suite, int(seed), int(episode), planner, config, perception]
     if int(suite_version) != 1:
         ident.append(int(suite_version))
+    if robot:
+        ident.append({"robot": robot})
     text = json.dumps(ident, sort_keys=True)
     return hashlib.sha1(text.encode()).hexdigest()
 

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from safezone.errors import UnknownNameError
-from safezone.types import Decision, Observation, RobotSpec, StaticMap
+from safezone.types import Decision, Observation, RobotSpec, RobotState, StaticMap
 
 FloatArray = NDArray[np.float64]
 
@@ -300,3 +300,32 @@ def limit_velocities(
         if fast.any():
             v[fast] = current[fast] * ((c[fast] - lim) / c[fast])[:, None]
     return v
+
+
+def executable_twist(
+    decision: Decision, state: RobotState, robot: RobotSpec, dt: float
+) -> FloatArray:
+    """The twist ``(v, ω)`` (m/s, rad/s) a robot with a heading executes for
+    ``decision``: its ``twist`` within the limits, or else its ``velocity`` tracked
+    (:func:`safezone.kinematics.track`); a command that is not a number brakes.
+
+    Raises
+    ------
+    ValueError
+        For a holonomic robot (it executes velocities: :func:`limit_velocity`).
+    """
+    from safezone.kinematics import limit_twists, track
+
+    kin = robot.kinematics
+    if kin.holonomic:
+        raise ValueError("a holonomic robot executes velocities, not twists")
+    current = np.zeros(2) if state.twist is None else np.asarray(state.twist, dtype=float)
+    if decision.twist is not None:
+        cmd = np.asarray(decision.twist, dtype=float).reshape(2)
+        if not np.all(np.isfinite(cmd)):
+            cmd = np.zeros(2)
+        return limit_twists(kin, cmd[None], current[None], robot.v_max, robot.a_max, dt)[0]
+    vel = np.asarray(decision.velocity, dtype=float).reshape(2)
+    if not np.all(np.isfinite(vel)):
+        return limit_twists(kin, np.zeros((1, 2)), current[None], robot.v_max, robot.a_max, dt)[0]
+    return track(kin, vel[None], state.heading, current[None], robot.v_max, robot.a_max, dt)[0]

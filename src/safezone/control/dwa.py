@@ -15,8 +15,12 @@ reached after one step and a full brake, ``dist`` the arc length to the first ob
 model): the walls and every object at its current position, exact in configuration space.
 The target is the next vertex of the static shortest path (see :mod:`global_path`).
 
-The simulated robot is holonomic; DWA's command is the chord of its arc over the step
-divided by ``dt``, so the robot moves exactly along the arc's end point.
+On a holonomic robot, DWA keeps a heading of its own and its command is the chord of its
+arc over the step divided by ``dt``, so the robot moves exactly along the arc's end point.
+On a robot with a heading (differential drive, car-like) DWA is native: the window is
+built from the robot's own heading, twist and limits (``omega_max`` and ``alpha_max`` of
+its kinematics where given, else ``w_max`` and ``w_acc``; a car's ``|ω| ≤ |v| / R_min``),
+and the command is the twist ``(v, ω)``.
 """
 
 from __future__ import annotations
@@ -185,21 +189,33 @@ class DWAPlanner(PathFollowingPlanner):
         # The target: the point of the path ``lookahead`` ahead (a carrot), so that the
         # heading term does not swing round as the robot reaches a vertex.
         q = polyline_point(path, self.lookahead)
-        if self._theta is None:  # the robot starts facing its path
-            self._theta = float(np.arctan2(q[1] - p[1], q[0] - p[0]))
-        self._v = float(np.hypot(*obs.robot.velocity))  # the robot's actual speed
+        kin = self.robot.kinematics
+        w_max, w_acc = self.w_max, self.w_acc
+        if kin.holonomic:
+            if self._theta is None:  # the robot starts facing its path
+                self._theta = float(np.arctan2(q[1] - p[1], q[0] - p[0]))
+            self._v = float(np.hypot(*obs.robot.velocity))  # the robot's actual speed
+        else:  # the robot's own heading, twist and turn limits
+            self._theta = float(obs.robot.heading)
+            tw = np.zeros(2) if obs.robot.twist is None else np.asarray(obs.robot.twist, float)
+            self._v, self._w = float(tw[0]), float(tw[1])
+            w_max = kin.omega_max if np.isfinite(kin.omega_max) else w_max
+            w_acc = kin.alpha_max if np.isfinite(kin.alpha_max) else w_acc
         theta, dt, r = self._theta, self.dt, self.robot
         a = r.a_max
         v_lo, v_hi = max(0.0, self._v - a * dt), min(r.v_max, self._v + a * dt)
         if np.allclose(q, path[-1]) and len(path) == 2:  # do not overshoot the goal
             v_hi = min(v_hi, float(np.hypot(*(q - p))) / dt)
         v_lo = min(v_lo, v_hi)
-        w_lo = max(-self.w_max, self._w - self.w_acc * dt)
-        w_hi = min(self.w_max, self._w + self.w_acc * dt)
+        w_lo = max(-w_max, self._w - w_acc * dt)
+        w_hi = min(w_max, self._w + w_acc * dt)
         vv, ww = np.meshgrid(
             np.linspace(v_lo, v_hi, self.v_samples), np.linspace(w_lo, w_hi, self.w_samples)
         )
         v, w = vv.ravel(), ww.ravel()
+        if kin.model == "car-like":  # a car turns only as it moves
+            bound = np.abs(v) / kin.min_turning_radius
+            w = np.clip(w, -bound, bound)
 
         # dist(v, ω): arc length to the first obstacle along each arc.
         cap = self.horizon * r.v_max
@@ -238,8 +254,19 @@ class DWAPlanner(PathFollowingPlanner):
         path: FloatArray,
         obs: Observation,
     ) -> Decision:
-        """The holonomic velocity that moves the robot to the arc's end after one step."""
+        """The holonomic velocity that moves the robot to the arc's end after one step;
+        for a robot with a heading the twist itself."""
         theta, dt = float(self._theta or 0.0), self.dt
+        if not self.robot.kinematics.holonomic:
+            self._v, self._w = v, w
+            return Decision(
+                velocity=v * np.array([np.cos(theta), np.sin(theta)]),
+                mode=mode,
+                target=q,
+                path=path,
+                info={"v": v, "omega": w},
+                twist=np.array([v, w]),
+            )
         x, y, _ = arc_points(np.zeros(2), theta, np.array([v]), np.array([w]), np.array([v * dt]))
         vel = np.array([x[0, 0], y[0, 0]]) / dt
         if v <= 1e-9:

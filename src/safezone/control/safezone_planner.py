@@ -31,6 +31,7 @@ from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import point_segment_distance
 from safezone.geometry.visibility import VisibilityGraph
+from safezone.kinematics import braking_twists, integrate, track, world_velocity, wrap
 from safezone.prediction.conformal import ConformalCalibrator, motion_class
 from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
@@ -41,6 +42,9 @@ from safezone.world.world import bound_walls
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+
+#: The default ``turn_score_step`` (see :class:`SafeZonePlanner`).
+TURN_SCORE_STEP = 4
 
 
 @register(
@@ -70,6 +74,12 @@ class SafeZonePlanner(ZonePlannerBase):
         has enough scores.
     calibration_gamma
         The step size of each person's adaptive level.
+    turn_score_step
+        A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
+        has taken it after this many steps, with the turn it still needs there (a robot
+        that must turn first makes no progress in one step; measured on
+        ``crowdnav-circle`` with diff-drive: 1 step stalls at a standing object, 2 steps
+        13.9 s with a timeout in 10 episodes, 4 steps 14.6 s, 8 steps 16.4 s).
     **kwargs
         See :class:`~safezone.control.zone_planner.ZonePlannerBase`.
     """
@@ -84,6 +94,7 @@ class SafeZonePlanner(ZonePlannerBase):
         wary_steps: int | None = 7,
         calibrate: bool = False,
         calibration_gamma: float = 0.01,
+        turn_score_step: int = TURN_SCORE_STEP,
         **kwargs: Any,
     ):
         kwargs.setdefault("n_directions", 48)
@@ -108,6 +119,16 @@ class SafeZonePlanner(ZonePlannerBase):
                 f"safezone: calibration_gamma must be in (0, 1), got {calibration_gamma}"
             )
         self.calibration_gamma = float(calibration_gamma)
+        if (
+            isinstance(turn_score_step, bool)
+            or not isinstance(turn_score_step, int)
+            or not (1 <= turn_score_step <= self.horizon)
+        ):
+            raise SafezoneError(
+                f"safezone: turn_score_step must be an integer from 1 to horizon "
+                f"({self.horizon}), got {turn_score_step!r}"
+            )
+        self.turn_score_step = int(turn_score_step)
         self._shield: PassiveSafetyShield | None = None
         self._calib: ConformalCalibrator | None = None
 
@@ -115,6 +136,8 @@ class SafeZonePlanner(ZonePlannerBase):
         """See :class:`~safezone.control.base.Planner`."""
         super().reset(goal, static_map, robot, dt, rng)
         self._step = 0
+        self._turns = not robot.kinematics.holonomic
+        self._score_step = min(self.turn_score_step, self.horizon)
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
             if self.calibrate
@@ -127,14 +150,16 @@ class SafeZonePlanner(ZonePlannerBase):
         from, and the shield over the planner seldom has to override it."""
         self._shield = shield
 
-    def _passes_shield(self, obs: Observation, x1: FloatArray, act: FloatArray) -> BoolArray:
-        """Whether the shield passes the first steps ``act → x1[i]`` (all True without
-        a shield)."""
-        if self._shield is None or len(x1) == 0:
-            return np.ones(len(x1), dtype=bool)
-        v1 = (x1 - act) / self.dt
+    def _passes_shield(self, obs: Observation, first: FloatArray) -> BoolArray:
+        """Whether the shield passes the first commands ``first`` (velocities, or twists
+        for a robot with a heading; all True without a shield)."""
+        if self._shield is None or len(first) == 0:
+            return np.ones(len(first), dtype=bool)
         r = self.robot
-        return self._shield.admissible(obs, braking_plans(v1, r.a_max, self.dt, r.v_max))
+        if self._turns:
+            plans = braking_twists(r.kinematics, first, r.v_max, r.a_max, self.dt)
+            return self._shield.admissible_twists(obs, plans)
+        return self._shield.admissible(obs, braking_plans(first, r.a_max, self.dt, r.v_max))
 
     def config(self) -> dict[str, Any]:
         """See :class:`~safezone.control.base.Planner`."""
@@ -144,6 +169,13 @@ class SafeZonePlanner(ZonePlannerBase):
             "speeds": list(self.speeds),
             "standing_growth": self.standing_growth,
             "wary_steps": self.wary_steps,
+            # (only when not the default, so that earlier configurations keep their
+            # identity in the results store)
+            **(
+                {"turn_score_step": self.turn_score_step}
+                if self.turn_score_step != TURN_SCORE_STEP
+                else {}
+            ),
             # (only when on, so that configurations without it keep their identity)
             **(
                 {"calibrate": True, "calibration_gamma": self.calibration_gamma}
@@ -255,6 +287,82 @@ class SafeZonePlanner(ZonePlannerBase):
             pos[:, k] = pos[:, k - 1] + v * self.dt
         return pos
 
+    def motions(
+        self, obs: Observation, targets: FloatArray, speeds: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+        """Positions ``(m, H + 1, 2)`` of the robot driving to each target at each speed
+        cap (:meth:`trajectories`), the first command of each (the velocity of its first
+        step, or for a robot with a heading the twist), and for a robot with a heading its
+        headings at the step ends (rad; :meth:`arc_trajectories`), else None."""
+        act = np.asarray(obs.robot.position, dtype=float)
+        if self._turns:
+            return self.arc_trajectories(obs, targets, speeds)
+        traj = self.trajectories(act, np.asarray(obs.robot.velocity, float), targets, speeds)
+        return traj, (traj[:, 1] - act) / self.dt, None
+
+    def arc_trajectories(
+        self, obs: Observation, targets: FloatArray, speeds: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`trajectories` for a robot with a heading: each step the velocity
+        toward the target (as there) is tracked (:func:`safezone.kinematics.track`) within
+        the robot's limits and driven along its exact arc. Returns the arcs' step ends
+        ``(m, H + 1, 2)`` (m), the twists of the first step ``(m, 2)`` and the headings at
+        the step ends ``(m, H + 1)`` (rad)."""
+        r = self.robot
+        kin = r.kinematics
+        m = len(targets)
+        pos = np.empty((m, self.horizon + 1, 2))
+        pose = np.empty((m, 3))
+        pose[:, :2] = obs.robot.position
+        pose[:, 2] = obs.robot.heading
+        pos[:, 0] = pose[:, :2]
+        tw = np.broadcast_to(
+            np.zeros(2) if obs.robot.twist is None else np.asarray(obs.robot.twist, float),
+            (m, 2),
+        ).copy()
+        first = np.empty((m, 2))
+        heads = np.empty((m, self.horizon + 1))
+        heads[:, 0] = pose[:, 2]
+        a = r.a_max
+        for k in range(1, self.horizon + 1):
+            rem = targets - pose[:, :2]
+            d = np.linalg.norm(rem, axis=1)
+            u = np.where(d[:, None] > 1e-12, rem / np.maximum(d, 1e-12)[:, None], 0.0)
+            sp = np.minimum(speeds, d / self.dt)
+            if np.isfinite(a):
+                sp = np.minimum(sp, np.sqrt(2 * a * d))
+            tw = track(kin, u * sp[:, None], pose[:, 2], tw, r.v_max, a, self.dt)
+            if k == 1:
+                first[:] = tw
+            pose = integrate(pose, tw, self.dt)
+            pos[:, k] = pose[:, :2]
+            heads[:, k] = pose[:, 2]
+        return pos, first, heads
+
+    def _turn_cost(self, obs: Observation, at: FloatArray, heading: FloatArray) -> FloatArray:
+        """For a robot with a heading: the turn still needed at ``at`` (m) with ``heading``
+        (rad) to face the way on (the next vertex of the static shortest path from the
+        robot, or the goal), as the distance it costs (m): ``|Δθ|·v_max/omega_max`` when it
+        turns on the spot, ``|Δθ|·R_min`` (the arc of its tightest turn) for a car; 0 with
+        an unlimited turn rate. Added to ``|SP(at, B)|``, the score is the time to the goal
+        (× v_max) with the turn counted."""
+        kin = self.robot.kinematics
+        if kin.turns_in_place:
+            if not np.isfinite(kin.omega_max):
+                return np.zeros(len(at))
+            per_rad = self.robot.v_max / kin.omega_max
+        else:
+            per_rad = kin.min_turning_radius
+        act = np.asarray(obs.robot.position, dtype=float)
+        way = self.fixed_candidates(act)
+        nxt = way[1] if len(way) > 1 else way[0]
+        rel = nxt - at
+        e = np.abs(wrap(np.arctan2(rel[:, 1], rel[:, 0]) - heading))
+        if kin.lowest_speed(self.robot.v_max) < 0 and not kin.turns_in_place:
+            e = np.minimum(e, np.pi - e)  # a car may back up the way it faces away
+        far = np.hypot(rel[:, 0], rel[:, 1]) > 1e-6
+        return np.where(far, e * per_rad, 0.0)
+
     def _walls_met(self, traj: FloatArray) -> BoolArray:
         """Whether each step ``k`` (1..H) of each trajectory meets a wall, ``(m, H)``: one
         exact test of all the steps at once."""
@@ -326,10 +434,14 @@ class SafeZonePlanner(ZonePlannerBase):
         n_s = len(self.speeds)
         q = np.repeat(pts, n_s, axis=0)
         s = np.tile(np.array(self.speeds) * self.robot.v_max, len(pts))
-        traj = self.trajectories(act, v0, q, s)
-        x1 = traj[:, 1]
+        traj, first, headings = self.motions(obs, q, s)
         # Score: the shortest-path length left after this step, |SP(x1, B)| (the robot
         # replans every step). Ties go to the farther target, which need not be braked for.
+        # A robot with a heading is scored where its motion toward Q has taken it after
+        # ``turn_score_step`` steps, with the turn it still needs there (one step of a
+        # robot that must turn first shows no progress: every manoeuvre would tie with
+        # standing still).
+        x1 = traj[:, 1] if headings is None else traj[:, self._score_step]
         tie = 1e-9 * np.linalg.norm(q - act, axis=1)
         # Many candidates share their first step (targets beyond one step's reach along the
         # same ray, at the same speed): compute |SP(x1, B)| once per distinct x1.
@@ -344,6 +456,12 @@ class SafeZonePlanner(ZonePlannerBase):
                 known[need] = dist.distance(ux1[need])
             return known[g]
 
+        # A robot with a heading also needs the time to turn onto the way on.
+        turn = (
+            np.zeros(len(x1))
+            if headings is None
+            else self._turn_cost(obs, x1, headings[:, self._score_step])
+        )
         # Standing inside a step-1 zone, every segment from here meets it: nothing can be
         # admissible, so go straight to evasion.
         inside_now = bool(zs.contains_points(act[None], 1)[0])
@@ -353,15 +471,15 @@ class SafeZonePlanner(ZonePlannerBase):
             else lazy_argmin(
                 np.arange(len(q)),
                 np.linalg.norm(x1 - self.goal, axis=1) - tie,
-                lambda idx: sp_x1(idx) - tie[idx],
-                lambda idx: self._admissible(seen, traj[idx], zs, act),
+                lambda idx: sp_x1(idx) - tie[idx] + turn[idx],
+                lambda idx: self._admissible(seen, traj[idx], zs, first[idx]),
                 stop=self.over_budget,
             )
         )
         if i >= 0:
-            v = (x1[i] - act) / self.dt
-            return Decision(
-                v,
+            return self._decision(
+                obs,
+                first[i],
                 DecisionMode.NORMAL,
                 target=q[i],
                 zones=zones_out,
@@ -412,15 +530,25 @@ class SafeZonePlanner(ZonePlannerBase):
                 cal.forecast(step, cls, int(o.id), o.position + k * v * self.dt)
         return out
 
+    def _decision(
+        self, obs: Observation, first: FloatArray, mode: DecisionMode, **kw: Any
+    ) -> Decision:
+        """The decision of first command ``first``: a velocity, or for a robot with a
+        heading a twist (with the world velocity it starts with)."""
+        if not self._turns:
+            return Decision(first, mode, **kw)
+        v = world_velocity(first, obs.robot.heading)[0]
+        return Decision(v, mode, twist=np.array(first, dtype=float), **kw)
+
     def _admissible(
-        self, seen: Observation, traj: FloatArray, zs: ZoneSet, act: FloatArray
+        self, seen: Observation, traj: FloatArray, zs: ZoneSet, first: FloatArray
     ) -> BoolArray:
         """Clear of the zones over the horizon (and of the walls), and passed by the
         shield (tested only for the zone-clear ones)."""
         ok = self._first_violation(traj, zs, segments=True, clear_only=True) > self.horizon
         idx = np.flatnonzero(ok)
         if len(idx) and self._shield is not None:
-            ok[idx] = self._passes_shield(seen, traj[idx, 1], act)
+            ok[idx] = self._passes_shield(seen, first[idx])
         return ok
 
     def _first_contact_nominal(
@@ -476,7 +604,7 @@ class SafeZonePlanner(ZonePlannerBase):
         keep[order[first]] = True
         q_all = np.vstack([q[keep], act[None]])
         s_all = np.append(s[keep], 0.0)
-        traj = self.trajectories(act, v0, q_all, s_all)
+        traj, first_cmd, _ = self.motions(obs, q_all, s_all)
         walls = self._walls_met(traj)
         first_nominal = self._first_contact_nominal(traj, obs, walls)
         first = self._first_violation(traj, zs, segments=False, walls=walls)
@@ -487,13 +615,13 @@ class SafeZonePlanner(ZonePlannerBase):
         for k in range(1, self.horizon + 1):
             inside += zs.contains_points(traj[:, k], k)
         top = self._best_passing(
-            seen if seen is not None else obs, traj, act, first_nominal, first, inside
+            seen if seen is not None else obs, traj, first_cmd, first_nominal, first, inside
         )
         t = dist.distance(traj[top, -1])
         j = int(top[np.argmin(np.where(np.isfinite(t), t, np.inf))])
-        v = (traj[j, 1] - act) / self.dt
-        return Decision(
-            v,
+        return self._decision(
+            obs,
+            first_cmd[j],
             DecisionMode.EVADE,
             target=q_all[j],
             zones=zones_out,
@@ -504,7 +632,7 @@ class SafeZonePlanner(ZonePlannerBase):
         self,
         obs: Observation,
         traj: FloatArray,
-        act: FloatArray,
+        commands: FloatArray,
         first_nominal: NDArray[np.int64],
         first: NDArray[np.int64],
         inside: NDArray[np.int64],
@@ -521,7 +649,7 @@ class SafeZonePlanner(ZonePlannerBase):
         hit = -1
         for lo in range(0, len(order), 16):
             idx = order[lo : lo + 16]
-            ok = self._passes_shield(obs, traj[idx, 1], act)
+            ok = self._passes_shield(obs, commands[idx])
             passes[idx], tested[idx] = ok, True
             if ok.any():
                 hit = int(idx[int(np.argmax(ok))])
@@ -531,7 +659,7 @@ class SafeZonePlanner(ZonePlannerBase):
         same = order[(keys[order] == keys[hit]).all(axis=1)]
         rest = same[~tested[same]]
         if len(rest):
-            passes[rest] = self._passes_shield(obs, traj[rest, 1], act)
+            passes[rest] = self._passes_shield(obs, commands[rest])
         return same[passes[same]]
 
 

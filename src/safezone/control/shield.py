@@ -186,7 +186,11 @@ class PassiveSafetyShield:
         """Start an episode with this robot and step (s)."""
         self.robot = robot
         self.dt = float(dt)
+        #: Whether the robot has a heading (commanded in twists, moving along arcs).
+        self.turns = not robot.kinematics.holonomic
+        self._radius = float(np.hypot(*np.asarray(robot.shape, dtype=float).T).max())
         self._pieces = convex_pieces(np.asarray(robot.shape, dtype=float))
+        self._verts = np.vstack(self._pieces)
         self._stacked = stacked_pieces(self._pieces)
         self._walls_of: tuple[StaticMap, shapely.Geometry] | None = None
         self._cspace_of: dict[bytes, shapely.Geometry] = {}
@@ -275,6 +279,114 @@ class PassiveSafetyShield:
             ok[np.unique(idx[0][bad])] = False
         return ok
 
+    def admissible_twists(self, obs: Observation, plans: FloatArray) -> BoolArray:
+        """:meth:`admissible` for a robot with a heading: ``plans`` ``(M, n, 2)`` are step
+        twists ``(v, ω)`` (from :func:`~safezone.kinematics.braking_twists`), driven along
+        their exact arcs from the observed pose.
+
+        Each piece of a step (a ``substeps``-th of it, ending at time ``τ``) is bounded by
+        the hull of the robot at its two ends grown by the sweep margin ``δ``
+        (:mod:`safezone.kinematics.arcs`): the hull must keep ``u_i·τ + δ`` from object
+        ``i`` and ``δ`` from the walls (no overlap of interiors when ``δ = 0``).
+        """
+        from safezone.kinematics.arcs import integrate, sweep_margin, swept_hulls
+
+        m, n = plans.shape[:2]
+        dt, sub = self.dt, self.substeps
+        r = obs.robot
+        ok = np.ones(m, dtype=bool)
+        moving = (plans != 0).any(axis=2)  # (M, n)
+        if not moving.any():
+            return ok
+        # Poses at the start of each step, then at the sub-step boundaries (M, n, sub+1, 3).
+        starts = np.empty((m, n, 3))
+        starts[:, 0] = (r.position[0], r.position[1], r.heading)
+        for j in range(1, n):
+            starts[:, j] = integrate(starts[:, j - 1], plans[:, j - 1], dt)
+        frac = np.arange(sub + 1) / sub
+        poses = integrate(starts[:, :, None, :], plans[:, :, None, :], frac[None, None, :] * dt)
+        margin = sweep_margin(self._verts, plans.reshape(-1, 2), dt / sub).reshape(m, n)
+        # How far any body point may have got by the end of each piece (a bound): the
+        # path covered plus the radius times the turn.
+        step_len = (np.abs(plans[:, :, 0]) + self._radius * np.abs(plans[:, :, 1])) * dt
+        covered = np.cumsum(step_len, axis=1)[:, :, None] - step_len[:, :, None] * (
+            1 - frac[None, None, 1:]
+        )  # (M, n, sub)
+        t_end = (np.arange(n)[:, None] + frac[None, 1:]) * dt  # (n, sub)
+        scene = self._arc_scene(obs)
+        u, still, hard = scene.bounds, scene.still, scene.hard
+        need_hull = moving[:, :, None] & np.ones((1, 1, sub), dtype=bool)
+        if scene.wall_gap is not None:
+            wall_need = need_hull & (covered + margin[:, :, None] >= scene.wall_gap - 1e-9)
+        else:
+            wall_need = np.zeros_like(need_hull)
+        obj_need = np.zeros_like(need_hull)
+        movers = np.flatnonzero(~still)
+        for i in movers:
+            obj_need |= need_hull & (
+                scene.gaps[i] - covered < u[i] * t_end[None] + margin[:, :, None] + 1e-12
+            )
+        idx = np.nonzero(wall_need | obj_need)
+        if len(idx[0]) == 0:
+            return ok
+        a = poses[idx[0], idx[1], idx[2]]
+        b = poses[idx[0], idx[1], idx[2] + 1]
+        hulls = swept_hulls(self._pieces, a, b)  # (K, P)
+        delta = margin[idx[0], idx[1]]
+        w = wall_need[idx]
+        if w.any():
+            hw = hulls[w]
+            d = shapely.distance(hard, hw)
+            bad = np.where(
+                delta[w][:, None] > 0,
+                d <= delta[w][:, None],
+                shapely.relate_pattern(hard, hw, _INTERIORS),
+            ).any(axis=1)
+            ok[np.unique(idx[0][w][bad])] = False
+        tau = t_end[idx[1], idx[2]]
+        for i in movers:
+            o = obs.objects[i]
+            sel = obj_need[idx] & ok[idx[0]]
+            sel &= scene.gaps[i] - covered[idx] < u[i] * tau + delta + 1e-12
+            if not sel.any():
+                continue
+            shape = shapely.Polygon(o.shape + o.position)
+            d = shapely.distance(shape, hulls[sel]).min(axis=1)
+            bad = d < u[i] * tau[sel] + delta[sel]
+            ok[np.unique(idx[0][sel][bad])] = False
+        return ok
+
+    def _arc_scene(self, obs: Observation) -> _Scene:
+        """:meth:`_scene` for a robot with a heading: the gaps are from its body, turned,
+        to each moving object's shape."""
+        if self._scene_of is not None and self._scene_of[0] is obs:
+            return self._scene_of[1]
+        from safezone.kinematics.arcs import body_at
+
+        r = obs.robot
+        here = shapely.polygons(body_at(self.robot.shape, np.array([*r.position, r.heading])))
+        u = self.speed_bounds(obs)
+        still = u <= 0
+        solid = [self.walls(obs.static_map)] + [
+            shapely.Polygon(o.shape + o.position)
+            for o, s in zip(obs.objects, still, strict=True)
+            if s
+        ]
+        hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
+        overlap = bool(shapely.relate_pattern(hard, here, _INTERIORS))
+        gaps = np.full(len(obs.objects), np.inf)
+        movers = np.flatnonzero(~still)
+        if len(movers):
+            shapes = [
+                shapely.Polygon(obs.objects[i].shape + obs.objects[i].position) for i in movers
+            ]
+            gaps[movers] = shapely.distance(here, np.array(shapes, dtype=object))
+        scene = _Scene(
+            u, still, hard, None if overlap else float(shapely.distance(hard, here)), gaps
+        )
+        self._scene_of = (obs, scene)
+        return scene
+
     def _scene(self, obs: Observation) -> _Scene:
         """What :meth:`admissible` needs of ``obs`` whatever the plans (computed once per
         observation: a planner asks about several rounds of candidates each step)."""
@@ -348,6 +460,55 @@ class PassiveSafetyShield:
         order = np.lexsort((np.linalg.norm(v, axis=1), np.linalg.norm(v - first, axis=1)))
         return v[order]
 
+    def twist_candidates(self, first: FloatArray, current: FloatArray) -> FloatArray:
+        """Executable twists ``(K, 2)`` to fall back on, nearest to ``first`` first (the
+        turn rate weighted by the robot's radius): a grid of the dynamic window, slower
+        versions of ``first``, turning on the spot where it can. Stopping is left out."""
+        from safezone.kinematics import limit_twists
+
+        r, kin = self.robot, self.robot.kinematics
+        v_lo = kin.lowest_speed(r.v_max)
+        dv = r.a_max * self.dt if np.isfinite(r.a_max) else r.v_max - v_lo
+        w_top = kin.omega_max if np.isfinite(kin.omega_max) else 4.0 * r.v_max / self._radius
+        dw = kin.alpha_max * self.dt if np.isfinite(kin.alpha_max) else 2 * w_top
+        n = max(4, self.directions // 2)
+        vs = current[0] + dv * np.linspace(-1, 1, 5)
+        vs = np.concatenate([vs, np.array(self.speed_levels) * r.v_max, [0.0]])
+        ws = current[1] + dw * np.linspace(-1, 1, n + 1)
+        ws = np.concatenate([ws, np.array([-1, -0.5, 0, 0.5, 1]) * w_top])
+        grid = np.stack(np.meshgrid(vs, ws, indexing="ij"), axis=-1).reshape(-1, 2)
+        slower = first[None] * np.array([0.75, 0.5, 0.25])[:, None]
+        desired = np.vstack([slower, grid])
+        tw = limit_twists(kin, desired, current, r.v_max, r.a_max, self.dt)
+        tw = np.unique(np.round(tw, 12), axis=0)
+        tw = tw[np.abs(tw).sum(axis=1) > 1e-9]
+        scale = np.array([1.0, self._radius])
+        gap = np.linalg.norm((tw - first) * scale, axis=1)
+        order = np.lexsort((np.linalg.norm(tw * scale, axis=1), gap))
+        return tw[order]
+
+    def filter_twist(self, obs: Observation, twist: FloatArray, chunk: int = 16) -> ShieldVerdict:
+        """:meth:`filter` for a robot with a heading: ``twist`` (executable, from
+        :func:`~safezone.control.base.executable_twist`) or the nearest admissible twist,
+        else the hardest brake; the verdict's ``velocity`` is the twist."""
+        from safezone.kinematics import braking_twists, limit_twists
+
+        r = self.robot
+        kin = r.kinematics
+        current = np.zeros(2) if obs.robot.twist is None else np.asarray(obs.robot.twist, float)
+        first = np.asarray(twist, dtype=float).reshape(2)
+        plans = braking_twists(kin, first[None], r.v_max, r.a_max, self.dt)
+        if self.admissible_twists(obs, plans)[0]:
+            return ShieldVerdict(first, False, True)
+        cand = self.twist_candidates(first, current)
+        for lo in range(0, len(cand), chunk):
+            part = cand[lo : lo + chunk]
+            ok = self.admissible_twists(obs, braking_twists(kin, part, r.v_max, r.a_max, self.dt))
+            if ok.any():
+                return ShieldVerdict(part[int(np.argmax(ok))], True, True)
+        brake = limit_twists(kin, np.zeros((1, 2)), current[None], r.v_max, r.a_max, self.dt)[0]
+        return ShieldVerdict(brake, True, False)
+
     def filter(self, obs: Observation, command: ArrayLike, chunk: int = 16) -> ShieldVerdict:
         """The command to execute in place of ``command`` (m/s) (see the module)."""
         r = self.robot
@@ -401,6 +562,8 @@ class ShieldedPlanner:
     def plan(self, obs: Observation) -> Decision:
         """The wrapped planner's decision, its command passed through the shield."""
         dec = self.planner.plan(obs)
+        if self.shield.turns:
+            return self._plan_twist(obs, dec)
         cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
         if not np.all(np.isfinite(cmd)):
             cmd = np.zeros(2)
@@ -410,6 +573,26 @@ class ShieldedPlanner:
             dec.info["planner_velocity"] = [float(x) for x in cmd]
             dec.info["planner_mode"] = str(dec.mode)
             dec.velocity = verdict.velocity
+        if not verdict.admissible:
+            dec.info["shield_brake"] = True
+            dec.mode = DecisionMode.BRAKE
+        return dec
+
+    def _plan_twist(self, obs: Observation, dec: Decision) -> Decision:
+        """:meth:`plan` for a robot with a heading: the twist it would execute is
+        filtered, and the decision carries the shield's twist."""
+        from safezone.control.base import executable_twist
+        from safezone.kinematics import world_velocity
+
+        sh = self.shield
+        twist = executable_twist(dec, obs.robot, sh.robot, sh.dt)
+        verdict = sh.filter_twist(obs, twist)
+        dec.info["shielded"] = verdict.overridden
+        if verdict.overridden:
+            dec.info["planner_twist"] = [float(x) for x in twist]
+            dec.info["planner_mode"] = str(dec.mode)
+        dec.twist = verdict.velocity
+        dec.velocity = world_velocity(verdict.velocity, obs.robot.heading)[0]
         if not verdict.admissible:
             dec.info["shield_brake"] = True
             dec.mode = DecisionMode.BRAKE

@@ -144,7 +144,7 @@ class SocialForcePlanner(PathFollowingPlanner):
         social = (fov(e, -f_ab)[..., None] * f_ab).sum(axis=1)[0]
         wall = np.zeros(2)
         if lines:
-            points = psf.scene.EnvState(lines, _RESOLUTION).obstacles
+            points = _with_short_edges(psf.scene.EnvState(lines, _RESOLUTION), lines)
             space = psf.potentials.PedSpacePotential(points, u0=_U0, r=_R)
             wall = -space.grad_r_aB(state[:1]).sum(axis=1)[0]
         return social + wall
@@ -153,6 +153,8 @@ class SocialForcePlanner(PathFollowingPlanner):
         """pysocialforce's default forces (Moussaïd's interaction, radius-aware walls)."""
         f = self._psf.forces
         sim = self._psf.Simulator(state, obstacles=lines or None)
+        if lines:
+            sim.env._obstacles = _with_short_edges(sim.env, lines)
         sim.peds.agent_radius = self.radius
         total = np.zeros(2)
         for force in (f.SocialForce(), f.ObstacleForce()):
@@ -205,3 +207,14 @@ class SocialForcePlanner(PathFollowingPlanner):
             path=path,
             info={"force": [float(force[0]), float(force[1])]},
         )
+
+
+def _with_short_edges(env: Any, lines: list[tuple[float, ...]]) -> list[FloatArray]:
+    """pysocialforce's boundary points of each line, with its two ends for a line shorter
+    than one sample spacing: pysocialforce 1.1 samples such a line with no point at all,
+    and its potentials then fail on the empty array (a small polygon's edges, e.g. a
+    0.3 m disc's)."""
+    out = []
+    for pts, (x0, x1, y0, y1) in zip(env.obstacles, lines, strict=True):
+        out.append(pts if len(pts) else np.array([[x0, y0], [x1, y1]], dtype=float))
+    return out

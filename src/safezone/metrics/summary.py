@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from safezone.kinematics import body_at
 from safezone.metrics.cost import cost_j
 from safezone.planning.geodesic import geodesic_map
 from safezone.scenario.scenario import large_grid
@@ -50,6 +51,7 @@ SUMMARY_FIELDS = (
     "shielded_steps",
     "invalid_commands",
     "max_speeds",
+    "kinematics",
 )
 
 
@@ -63,7 +65,11 @@ def distances(ep: Episode) -> tuple[np.ndarray, np.ndarray]:
     sc = ep.scenario
     world = sc.world
     n = len(ep.times)
-    robots = shapely.polygons(sc.robot.shape[None] + ep.robot_positions[:, None, :])
+    if ep.robot_headings is None:
+        robots = shapely.polygons(sc.robot.shape[None] + ep.robot_positions[:, None, :])
+    else:  # a robot with a heading: its body turned
+        poses = np.column_stack([ep.robot_positions, ep.robot_headings])
+        robots = shapely.polygons(body_at(sc.robot.shape, poses))
     walls = np.full(n, np.inf)
     if not world.walls.is_empty:
         walls = shapely.distance(world.walls, robots)
@@ -133,6 +139,10 @@ def summarize(ep: Episode) -> dict[str, Any]:
     k = ep.steps
     pos = np.vstack([ep.robot_positions[:k], ep.end_position()[None]]) if k else ep.robot_positions
     seg = np.linalg.norm(np.diff(pos, axis=0), axis=1)
+    if ep.robot_twists is not None and k:
+        # Along arcs: each step's length is |v|·dt (the last one up to the end time).
+        seg = np.abs(ep.robot_twists[1 : k + 1, 0]) * sc.dt
+        seg[-1] *= (ep.end_time - ep.times[k - 1]) / sc.dt
     sp, sp_exact = reference_path(ep)
     sp_len = None if sp is None else float(np.linalg.norm(np.diff(sp, axis=0), axis=1).sum())
     success = ep.outcome == Outcome.SUCCESS
@@ -177,5 +187,6 @@ def summarize(ep: Episode) -> dict[str, Any]:
         # Steps whose command was not a number (the planner failed; the robot braked).
         "invalid_commands": int(sum(bool(i.get("invalid_command")) for i in ep.infos)),
         "max_speeds": dict(sc.max_speeds),
+        "kinematics": sc.robot.kinematics.model,
         "planner_config": ep.planner_config,
     }

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from safezone.errors import ScenarioError
+from safezone.errors import SafezoneError, ScenarioError
 from safezone.geometry.shapes import centroid
+from safezone.kinematics import body_at, kinematics_from
 from safezone.scenario.movingai import GridMap, load_builtin, read_map
 from safezone.scenario.schema import (
     ConstantVelocityMotion,
@@ -63,6 +64,9 @@ class Scenario:
         Robot start and goal positions, m.
     goal_tolerance
         Success radius around the goal, m.
+    heading
+        The robot's heading at the start, rad (it matters to a robot with a heading:
+        ``robot.kinematics`` not holonomic; and its body turns with it).
     world
         Static map and moving objects.
     initial_positions
@@ -89,6 +93,7 @@ class Scenario:
     cell_size: float = 0.5
     spec: ScenarioSpec | None = field(default=None, repr=False)
     max_speeds: dict[str, float | None] = field(default_factory=dict)
+    heading: float = 0.0
 
     @property
     def max_steps(self) -> int:
@@ -220,14 +225,20 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
     world = World(bounds=tuple(float(b) for b in bounds), static=static, objects=objects)  # type: ignore[arg-type]
 
     r = spec.robot
+    try:
+        kinematics = kinematics_from(r.kinematics.fields())
+    except SafezoneError as exc:
+        raise ScenarioError(str(exc), source=source, field="robot.kinematics") from None
     robot = RobotSpec(
         shape=shape_vertices(r.shape)
         - (centroid(shape_vertices(r.shape)) if isinstance(r.shape, PolygonShape) else 0.0),
         v_max=r.v_max,
         a_max=float("inf") if r.a_max is None else r.a_max,
+        kinematics=kinematics,
     )
     start = np.asarray(r.start, dtype=float)
     goal = np.asarray(r.goal, dtype=float)
+    heading = float(np.arctan2(*(goal - start)[::-1])) if r.heading is None else float(r.heading)
     xmin, ymin, xmax, ymax = world.bounds
     for name, p in (("robot.start", start), ("robot.goal", goal)):
         if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
@@ -236,7 +247,14 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
                 source=source,
                 field=name,
             )
-    robot_at = {n: shapely.Polygon(robot.shape + p) for n, p in (("start", start), ("goal", goal))}
+    # A robot with a heading starts turned by it (and may turn as it likes at the goal).
+    turned = (
+        robot.shape if kinematics.holonomic else body_at(robot.shape, np.array([0, 0, heading]))
+    )
+    robot_at = {
+        "start": shapely.Polygon(turned + start),
+        "goal": shapely.Polygon(robot.shape + goal),
+    }
     for n, poly in robot_at.items():
         if shapely.relate_pattern(world.walls, poly, "T********"):
             raise ScenarioError(
@@ -261,6 +279,7 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
         start=start,
         goal=goal,
         goal_tolerance=r.goal_tolerance,
+        heading=heading,
         world=world,
         initial_positions=np.array(positions).reshape(-1, 2),
         description=spec.description,
@@ -316,3 +335,117 @@ def large_grid(scenario: Scenario) -> GridSnapshot | None:
     return GridSnapshot(
         origin=(0.0, 0.0), cell=sc.cell_size, occupied=occupied, observed=np.ones_like(occupied)
     )
+
+
+#: The robot fields :func:`with_robot` overrides: the kinematic model's, the linear
+#: limits and the heading at the start.
+ROBOT_FIELDS = (
+    "model",
+    "v_min",
+    "omega_max",
+    "alpha_max",
+    "wheelbase",
+    "max_steering",
+    "min_turning_radius",
+    "v_max",
+    "a_max",
+    "heading",
+)
+
+
+def with_robot(scenario: Scenario, overrides: dict[str, Any]) -> Scenario:
+    """The scenario with some of its robot's fields replaced (:data:`ROBOT_FIELDS`:
+    ``model`` and the kinematics' fields, ``v_max`` (m/s), ``a_max`` (m/s², None or inf:
+    unlimited), ``heading`` (rad)). Given kinematic fields replace the scenario's
+    kinematics as a whole; the heading defaults to the scenario's own if it gave one, else
+    facing the goal.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the field, for an unknown field or value, or a robot that, turned, overlaps
+        a wall or an object at its start.
+    """
+    import dataclasses
+
+    sc = scenario
+    unknown = sorted(set(overrides) - set(ROBOT_FIELDS))
+    if unknown:
+        raise ScenarioError(
+            f"unknown robot field{'s' if len(unknown) > 1 else ''} "
+            f"{', '.join(map(repr, unknown))}; valid: {', '.join(ROBOT_FIELDS)}",
+            source=sc.source,
+            field="robot",
+        )
+    fields = dict(overrides)
+    v_max, a_max = sc.robot.v_max, sc.robot.a_max
+    for name in ("v_max", "a_max"):
+        if name not in fields:
+            continue
+        value = fields.pop(name)
+        if name == "a_max" and value is None:
+            value = float("inf")
+        if not isinstance(value, int | float) or isinstance(value, bool) or not value > 0:
+            raise ScenarioError(
+                f"must be a number > 0, got {value!r}", source=sc.source, field=f"robot.{name}"
+            )
+        if name == "v_max" and not np.isfinite(value):
+            raise ScenarioError(
+                f"must be finite, got {value!r}", source=sc.source, field="robot.v_max"
+            )
+        v_max, a_max = (float(value), a_max) if name == "v_max" else (v_max, float(value))
+    heading = fields.pop("heading", None)
+    if heading is not None and not (
+        isinstance(heading, int | float) and not isinstance(heading, bool) and np.isfinite(heading)
+    ):
+        raise ScenarioError(
+            f"must be a finite angle (rad), got {heading!r}",
+            source=sc.source,
+            field="robot.heading",
+        )
+    try:
+        kin = kinematics_from(fields) if fields else sc.robot.kinematics
+    except SafezoneError as exc:
+        raise ScenarioError(str(exc), source=sc.source, field="robot.kinematics") from None
+    if heading is None:
+        given = sc.spec is not None and sc.spec.robot.heading is not None
+        rel = sc.goal - sc.start
+        heading = sc.heading if given else float(np.arctan2(rel[1], rel[0]))
+    robot = dataclasses.replace(sc.robot, kinematics=kin, v_max=v_max, a_max=a_max)
+    spec = sc.spec
+    if spec is not None:
+        from safezone.scenario.schema import KinematicsSpec
+
+        kspec = {k: v for k, v in kin.to_dict().items() if k in KinematicsSpec.model_fields}
+        spec = spec.model_copy(
+            update={
+                "robot": spec.robot.model_copy(
+                    update={
+                        "kinematics": KinematicsSpec(**kspec),
+                        "heading": float(heading),
+                        "v_max": v_max,
+                        "a_max": None if not np.isfinite(a_max) else a_max,
+                    }
+                )
+            }
+        )
+    if not kin.holonomic:
+        body = shapely.Polygon(body_at(robot.shape, np.array([*sc.start, heading])))
+        states = sc.world.initial_states(sc.initial_positions)
+        if shapely.relate_pattern(sc.world.walls, body, "T********"):
+            raise ScenarioError(
+                f"the robot turned to heading {heading:.6g} rad overlaps a wall at its start",
+                source=sc.source,
+                field="robot.heading",
+            )
+        for o, st in zip(sc.world.objects, states, strict=True):
+            if st.present and shapely.relate_pattern(
+                sc.world.shape_at(o, st.position), body, "T********"
+            ):
+                raise ScenarioError(
+                    f"the robot turned to heading {heading:.6g} rad overlaps object "
+                    f"{o.name!r} at its start",
+                    source=sc.source,
+                    field="robot.heading",
+                )
+    return dataclasses.replace(sc, robot=robot, heading=float(heading), spec=spec)

@@ -187,8 +187,28 @@ class ObjectSpec(_Model):
         return self
 
 
+class KinematicsSpec(_Model):
+    """How the robot moves (see :class:`safezone.kinematics.Kinematics`): ``holonomic``,
+    ``diff-drive`` (``v_min``, ``omega_max``, ``alpha_max``) or ``car-like``
+    (``wheelbase`` with ``max_steering`` or ``min_turning_radius``, ``v_min``).
+    Speeds m/s, turn rates rad/s, angular accelerations rad/s², lengths m, angles rad."""
+
+    model: Literal["holonomic", "diff-drive", "car-like"] = "holonomic"
+    v_min: Annotated[float, Field(le=0, allow_inf_nan=False, ge=-MAX_COORDINATE)] | None = None
+    omega_max: Positive | None = None
+    alpha_max: Positive | None = None
+    wheelbase: Positive | None = None
+    max_steering: Annotated[float, Field(gt=0, lt=math.pi / 2)] | None = None
+    min_turning_radius: Positive | None = None
+
+    def fields(self) -> dict[str, float | str]:
+        """The given fields, as :func:`safezone.kinematics.kinematics_from` takes them."""
+        return {k: v for k, v in self.model_dump().items() if v is not None}
+
+
 class RobotSpecModel(_Model):
-    """The robot: shape, start, goal and limits."""
+    """The robot: shape, start, goal, limits, and (for a robot with a heading) its
+    kinematics and heading at the start (rad; default: facing the goal)."""
 
     shape: Shape = DiscShape(type="disc", radius=0.3)
     start: Point | None = None
@@ -196,6 +216,8 @@ class RobotSpecModel(_Model):
     v_max: Positive = 1.0
     a_max: Positive | None = None
     goal_tolerance: NonNegative = 0.1
+    kinematics: KinematicsSpec = KinematicsSpec()
+    heading: Finite | None = None
 
 
 class MapSpec(_Model):

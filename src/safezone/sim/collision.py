@@ -154,3 +154,106 @@ def step_contact_detail(
         if f is not None and (best[0] is None or f < best[0]):
             best = (f, world.objects[here[j]].name, here[j])
     return best
+
+
+# ---------------------------------------------------------------- robots that turn
+
+
+def arc_first_contact(
+    robot_pieces: Sequence[FloatArray],
+    pose0: FloatArray,
+    twist: FloatArray,
+    dt: float,
+    obstacle: shapely.Geometry,
+    d_obstacle: FloatArray,
+    depth: int = 30,
+) -> float | None:
+    """:func:`first_contact` for a robot that turns: fraction of the step in [0, 1] at
+    which the robot, moving from ``pose0`` (x, y, heading) under the constant ``twist``
+    ``(v, ω)`` for ``dt`` s, first overlaps ``obstacle`` translating by ``d_obstacle`` (m).
+
+    In the obstacle's frame each interval of the step is bounded by the hull of the robot
+    at its two ends grown by the sweep margin (:mod:`safezone.kinematics.arcs`): an
+    interval whose bound stays clear holds no contact; any other is split in two, earlier
+    half first, down to ``2**-depth`` of a step, where the robot's own placement decides.
+    The answer is exact up to that resolution (for ``ω = 0`` the bound is the exact swept
+    region, as in :func:`first_contact`).
+    """
+    from safezone.kinematics.arcs import body_at, integrate, sweep_margin, swept_hulls
+
+    pose0 = np.asarray(pose0, dtype=float)
+    twist = np.asarray(twist, dtype=float)
+    d_obs = np.asarray(d_obstacle, dtype=float)
+    verts = np.vstack(robot_pieces)
+    shapely.prepare(obstacle)
+
+    def pose(f: float) -> FloatArray:
+        p = integrate(pose0, twist, f * dt)
+        return np.array([p[0] - d_obs[0] * f, p[1] - d_obs[1] * f, p[2]])
+
+    def body(f: float) -> shapely.Geometry:
+        parts = [shapely.polygons(body_at(pc, pose(f))) for pc in robot_pieces]
+        return parts[0] if len(parts) == 1 else shapely.union_all(parts)
+
+    def maybe(fa: float, fb: float) -> bool:
+        hulls = swept_hulls(list(robot_pieces), pose(fa)[None], pose(fb)[None])[0]
+        margin = float(sweep_margin(verts, twist, (fb - fa) * dt))
+        if margin == 0.0:
+            return bool(overlaps(obstacle, np.asarray(hulls)).any())
+        return bool((shapely.distance(obstacle, hulls) <= margin).any())
+
+    if overlaps(obstacle, body(0.0)):
+        return 0.0
+    stack = [(0.0, 1.0, 0)]
+    while stack:  # depth first, the earlier half first: the first leaf found is earliest
+        fa, fb, lvl = stack.pop()
+        if not maybe(fa, fb):
+            continue
+        if lvl >= depth:
+            if overlaps(obstacle, body(fb)):
+                return fb
+            continue
+        mid = 0.5 * (fa + fb)
+        stack.append((mid, fb, lvl + 1))
+        stack.append((fa, mid, lvl + 1))
+    return None
+
+
+def arc_step_contact_detail(
+    world: World,
+    robot_pieces: Sequence[FloatArray],
+    pose0: FloatArray,
+    twist: FloatArray,
+    dt: float,
+    states: Sequence[Any],
+    new_states: Sequence[Any],
+) -> tuple[float | None, str | None, int | None]:
+    """:func:`step_contact_detail` for a robot moving from ``pose0`` under ``twist`` for
+    ``dt`` s (see :func:`arc_first_contact`)."""
+    from safezone.kinematics.arcs import integrate, sweep_margin, swept_hulls
+
+    best: tuple[float | None, str | None, int | None] = (None, None, None)
+    pose0 = np.asarray(pose0, dtype=float)
+    pose1 = integrate(pose0, twist, dt)
+    margin = float(sweep_margin(np.vstack(robot_pieces), np.asarray(twist, float), dt))
+    hulls = swept_hulls(list(robot_pieces), pose0[None], pose1[None])[0]
+    bound = shapely.buffer(shapely.union_all(hulls), margin + 1e-9)
+    if overlaps(world.walls, bound):
+        f = arc_first_contact(robot_pieces, pose0, twist, dt, world.walls, np.zeros(2))
+        if f is not None:
+            best = (f, "wall", -1)
+    here = [i for i, s in enumerate(states) if s.present]
+    if not here:
+        return best
+    q0 = np.array([states[i].position for i in here])
+    q1 = np.array(
+        [new_states[i].position if new_states[i].present else q0[j] for j, i in enumerate(here)]
+    )
+    reach = shapely.buffer(bound, float(np.linalg.norm(q1 - q0, axis=1).max()) + 1e-9)
+    shapes = [world.shape_at(world.objects[i], q) for i, q in zip(here, q0, strict=True)]
+    near = np.flatnonzero(shapely.intersects(reach, np.array(shapes, dtype=object)))
+    for j in near:
+        f = arc_first_contact(robot_pieces, pose0, twist, dt, shapes[j], q1[j] - q0[j])
+        if f is not None and (best[0] is None or f < best[0]):
+            best = (f, world.objects[here[j]].name, here[j])
+    return best

@@ -49,6 +49,11 @@ class Episode:
         :class:`~safezone.sensing.lidar_perception.StepPerception` (scan, map, tracks).
     lidar_angles
         The beam directions of those scans, rad.
+    robot_headings, robot_twists, twist_commands
+        For a robot with a heading (non-holonomic kinematics), at each step boundary: its
+        heading (rad) and twist ``(v, ω)`` (m/s, rad/s); and each step's twist command as
+        the planner gave it (NaN where it gave a velocity, which was tracked). None for a
+        holonomic robot.
     """
 
     scenario: Scenario
@@ -73,6 +78,9 @@ class Episode:
     decisions: list[Any] = field(default_factory=list, repr=False)
     perception_log: list[Any] = field(default_factory=list, repr=False)
     lidar_angles: FloatArray | None = field(default=None, repr=False)
+    robot_headings: FloatArray | None = field(default=None, repr=False)
+    robot_twists: FloatArray | None = field(default=None, repr=False)
+    twist_commands: FloatArray | None = field(default=None, repr=False)
 
     @property
     def steps(self) -> int:
@@ -87,6 +95,20 @@ class Episode:
         dt = self.times[-1] - t0
         f = 1.0 if dt <= 0 else (self.end_time - t0) / dt
         return self.robot_positions[-2] + f * (self.robot_positions[-1] - self.robot_positions[-2])
+
+    def _pose_fields(self, k: int) -> dict[str, Any]:
+        """A turning robot's heading and twist at boundary ``k`` and the twist it was
+        commanded at step ``k`` (none for a holonomic robot)."""
+        if self.robot_headings is None or self.robot_twists is None:
+            return {}
+        out: dict[str, Any] = {
+            "heading": float(self.robot_headings[k]),
+            "twist": self.robot_twists[k].tolist(),
+        }
+        if self.twist_commands is not None and k < len(self.twist_commands):
+            c = self.twist_commands[k]
+            out["twist_command"] = None if not np.isfinite(c).all() else c.tolist()
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able record of every step (``episode.json``)."""
@@ -111,6 +133,14 @@ class Episode:
                 "start": self.scenario.start.tolist(),
                 "goal": self.scenario.goal.tolist(),
                 "goal_tolerance": self.scenario.goal_tolerance,
+                **(
+                    {}
+                    if self.robot_headings is None
+                    else {
+                        "kinematics": self.scenario.robot.kinematics.to_dict(),
+                        "heading": float(self.robot_headings[0]),
+                    }
+                ),
             },
             "bounds": list(w.bounds),
             "objects": [
@@ -129,6 +159,7 @@ class Episode:
                     "t": float(self.times[k]),
                     "robot": self.robot_positions[k].tolist(),
                     "velocity": self.robot_velocities[k].tolist(),
+                    **self._pose_fields(k),
                     "objects": [
                         None if not np.isfinite(q).all() else q.tolist()
                         for q in self.object_positions[k]

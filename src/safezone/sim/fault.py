@@ -111,14 +111,24 @@ class FaultLog:
         # the time the robot needed to stop then, s).
         self._appeared: dict[int, tuple[int, bool, float]] = {}
 
-    def observe(self, k: int, robot_position: FloatArray, robot_speed: float, states: list) -> None:  # type: ignore[type-arg]
-        """Record the objects present at step boundary ``k`` that were absent before."""
+    def observe(
+        self,
+        k: int,
+        robot_position: FloatArray,
+        robot_speed: float,
+        states: list,  # type: ignore[type-arg]
+        heading: float = 0.0,
+    ) -> None:
+        """Record the objects present at step boundary ``k`` that were absent before
+        (the robot's body turned by ``heading``, rad)."""
         new = [i for i, s in enumerate(states) if s.present and not self._present[i]]
         self._present = [bool(s.present) for s in states]
         if not new:
             return
         t_stop, d_stop = stopping(robot_speed, self.a_max, self.dt)
-        robot = shapely.Polygon(self.robot_shape + robot_position)
+        c, s = np.cos(heading), np.sin(heading)
+        body = self.robot_shape @ np.array([[c, s], [-s, c]]) if heading else self.robot_shape
+        robot = shapely.Polygon(body + robot_position)
         polys = [shapely.Polygon(self.shapes[i] + states[i].position) for i in new]
         gaps = shapely.distance(robot, np.array(polys, dtype=object))
         for i, gap in zip(new, gaps, strict=True):

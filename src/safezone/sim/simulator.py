@@ -12,13 +12,19 @@ from collections.abc import Callable
 
 import numpy as np
 
-from safezone.control.base import Planner, limit_velocity, timed_plan
+from safezone.control.base import Planner, executable_twist, limit_velocity, timed_plan
 from safezone.geometry.minkowski import convex_pieces
+from safezone.kinematics import integrate, world_velocity
+from safezone.kinematics.arcs import fastest_point_speed
 from safezone.scenario.scenario import Scenario
 from safezone.sensing.lidar import Lidar
 from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sensing.perfect import PerfectPerception
-from safezone.sim.collision import goal_reached_fraction, step_contact_detail
+from safezone.sim.collision import (
+    arc_step_contact_detail,
+    goal_reached_fraction,
+    step_contact_detail,
+)
 from safezone.sim.episode import Episode, Outcome
 from safezone.sim.fault import Contact, FaultLog
 from safezone.types import RobotState
@@ -105,9 +111,13 @@ class Simulator:
 
         p = sc.start.copy()
         v = np.zeros(2)
+        robot = sc.robot
+        turns = not robot.kinematics.holonomic
+        theta, w = float(sc.heading), np.zeros(2)
         times = [0.0]
         rpos = [p.copy()]
         rvel = [v.copy()]
+        headings, twists, twist_cmds = [theta], [w.copy()], []
         opos = [_positions(states)]
         cmds, targets, modes, plan_ms, infos, decisions = [], [], [], [], [], []
         plan_cpu_ms: list[float] = []
@@ -130,31 +140,59 @@ class Simulator:
 
         for k in range(n_steps):
             t = k * dt
-            faults.observe(k, p, float(np.hypot(*v)), states)
+            faults.observe(k, p, float(np.hypot(*v)), states, theta)
             t0 = time.perf_counter()
-            obs = sensor.observe(t, RobotState(position=p.copy(), velocity=v.copy()), states, dt)
+            state = (
+                RobotState(p.copy(), v.copy(), theta, w.copy())
+                if turns
+                else RobotState(position=p.copy(), velocity=v.copy())
+            )
+            obs = sensor.observe(t, state, states, dt)
             t1 = time.perf_counter()
             dec, ms, cpu_ms = timed_plan(self.planner, obs)
             cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
             # A command that is not a number is the planner's failure: recorded as given
             # and counted (``invalid_command``), while the robot brakes as a drive would.
             invalid = not bool(np.all(np.isfinite(cmd)))
-            v_new = limit_velocity(
-                np.zeros(2) if invalid else cmd, v, sc.robot.v_max, sc.robot.a_max, dt
-            )
-            p_new = p + v_new * dt
             new_states = world.step(states, t, dt, world_rng)
-
-            f_hit, hit, hit_index = step_contact_detail(
-                world, self._robot_pieces, p, p_new - p, states, new_states
-            )
+            if turns:
+                # A robot with a heading: the twist it executes, along its exact arc.
+                if dec.twist is not None:
+                    invalid = not bool(np.all(np.isfinite(dec.twist)))
+                w_new = executable_twist(dec, state, robot, dt)
+                pose = integrate(np.array([p[0], p[1], theta]), w_new, dt)
+                p_new, theta_new = pose[:2], float(pose[2])
+                v_new = world_velocity(w_new, theta_new)[0]
+                twist_cmds.append(
+                    np.full(2, np.nan) if dec.twist is None else np.asarray(dec.twist, float)
+                )
+                f_hit, hit, hit_index = arc_step_contact_detail(
+                    world,
+                    self._robot_pieces,
+                    np.array([p[0], p[1], theta]),
+                    w_new,
+                    dt,
+                    states,
+                    new_states,
+                )
+                # The fastest point of the body (a robot turning on the spot moves too).
+                speed_at = np.array([float(fastest_point_speed(robot.shape, w_new)), 0.0])
+            else:
+                v_new = limit_velocity(
+                    np.zeros(2) if invalid else cmd, v, robot.v_max, robot.a_max, dt
+                )
+                p_new = p + v_new * dt
+                f_hit, hit, hit_index = step_contact_detail(
+                    world, self._robot_pieces, p, p_new - p, states, new_states
+                )
+                speed_at = v_new
             step_fault = None
             if f_hit is not None:
                 j = -1 if hit_index is None else hit_index
                 step_fault = faults.contact(
                     k,
                     j,
-                    v_new,
+                    speed_at,
                     None if j < 0 else states[j].position,
                     None if j < 0 or not new_states[j].present else new_states[j].position,
                 )
@@ -163,7 +201,7 @@ class Simulator:
             f_goal = (
                 None
                 if getattr(self.planner, "exploring", False)
-                else goal_reached_fraction(p, p_new, sc.goal, sc.goal_tolerance)
+                else _goal_fraction(p, theta, w_new if turns else None, p_new, sc, dt)
             )
 
             cmds.append(cmd)
@@ -186,6 +224,10 @@ class Simulator:
             times.append((k + 1) * dt)
             rpos.append(p.copy())
             rvel.append(v.copy())
+            if turns:
+                theta, w = theta_new, w_new
+                headings.append(theta)
+                twists.append(w.copy())
             opos.append(_positions(states))
             if progress is not None:
                 progress(k + 1, sc.max_steps)
@@ -223,7 +265,35 @@ class Simulator:
             lidar_angles=(
                 sensor.lidar.angles(0.0) if isinstance(sensor, LidarPerception) else None
             ),
+            robot_headings=np.array(headings) if turns else None,
+            robot_twists=np.array(twists).reshape(-1, 2) if turns else None,
+            twist_commands=np.array(twist_cmds).reshape(-1, 2) if turns else None,
         )
+
+
+#: A turning robot's step is cut into this many chords for the goal test.
+_GOAL_CHORDS = 8
+
+
+def _goal_fraction(
+    p: np.ndarray,
+    theta: float,
+    twist: np.ndarray | None,
+    p_new: np.ndarray,
+    sc: Scenario,
+    dt: float,
+) -> float | None:
+    """First fraction of the step at which the robot comes within the goal's tolerance:
+    along the straight step, or (``twist`` given) along chords of its arc."""
+    if twist is None or twist[1] == 0:
+        return goal_reached_fraction(p, p_new, sc.goal, sc.goal_tolerance)
+    f = np.linspace(0.0, 1.0, _GOAL_CHORDS + 1)
+    pts = integrate(np.array([p[0], p[1], theta]), twist, f * dt)[:, :2]
+    for j in range(_GOAL_CHORDS):
+        g = goal_reached_fraction(pts[j], pts[j + 1], sc.goal, sc.goal_tolerance)
+        if g is not None:
+            return float(f[j] + g / _GOAL_CHORDS)
+    return None
 
 
 def _positions(states: list) -> np.ndarray:  # type: ignore[type-arg]
