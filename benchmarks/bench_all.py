@@ -6,7 +6,9 @@ Rows go to ``OUT/results.sqlite`` as they finish (an interrupted run resumes whe
 stopped); ``OUT/report.md`` holds one table per suite and the plots. ``--episodes N`` caps
 every suite at N episodes (a quick look); ``--suites`` and ``--planners`` select;
 ``--shield`` (default ``both``) runs every planner with and without the passive-safety
-shield.
+shield. ``--robot KEY=VALUE`` (repeatable) overrides the robot of every episode, e.g. a
+differential-drive robot: ``--robot model=diff-drive --robot omega_max=2 --robot
+alpha_max=3 --robot a_max=1`` (see ``safezone bench --help``).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from safezone.bench.report import write_report
 from safezone.bench.runner import make_tasks, run_with_progress
 from safezone.bench.store import ResultStore
 from safezone.bench.suites import get_suite, suite_names
+from safezone.cli import parse_assignments
 
 PLANNERS = "safezone,paper,orca,dwa,social-force,shortest-path"
 
@@ -46,14 +49,28 @@ def main() -> None:
         choices=["default", "on", "off", "both"],
         help="the passive-safety shield: every planner with and without it (default both)",
     )
+    ap.add_argument(
+        "--robot",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a robot field of every episode (model, omega_max, alpha_max, a_max, ...)",
+    )
     args = ap.parse_args()
+    robot = parse_assignments(args.robot, flag="--robot")
     planners = args.planners.split(",")
     tasks = []
     for name in args.suites.split(","):
         n = get_suite(name).default_episodes
         n = n if args.episodes is None else min(n, args.episodes)
         tasks += make_tasks(
-            name, planners, n, seed=args.seed, shield=args.shield, perception=args.perception
+            name,
+            planners,
+            n,
+            seed=args.seed,
+            shield=args.shield,
+            perception=args.perception,
+            robot=robot,
         )
     t0 = time.perf_counter()
     with ResultStore(args.out / "results.sqlite") as store:

@@ -82,3 +82,21 @@ def test_import_safezone_registers_the_environment():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
+
+
+def test_a_diff_drive_robot_takes_twists_and_drives_arcs():
+    from gymnasium.utils.env_checker import check_env
+
+    kin = {"model": "diff-drive", "omega_max": 2.0, "alpha_max": 3.0}
+    env = gym.make("safezone/Navigation-v0", scenario="default", kinematics=kin)
+    check_env(env.unwrapped)
+    assert env.action_space.high.tolist() == [1.0, 2.0] and env.action_space.low[0] == 0.0
+    obs, _ = env.reset(seed=0)
+    theta0 = np.arctan2(obs[5], obs[4])
+    for _ in range(4):  # turn on the spot, counter-clockwise, as fast as alpha allows
+        obs, *_ = env.step(np.array([0.0, 2.0], dtype=np.float32))
+    u = env.unwrapped
+    assert np.allclose(u._p, u.scenario.start) and obs[7] == pytest.approx(2.0)
+    assert np.arctan2(obs[5], obs[4]) - theta0 == pytest.approx(
+        (0.75 + 1.5 + 2.0 + 2.0) * 0.25, abs=1e-5
+    )

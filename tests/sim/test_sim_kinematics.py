@@ -200,3 +200,33 @@ def test_fault_accounting_counts_a_robot_turning_on_the_spot_as_moving():
     ep = run_episode(sc, make_planner("shortest-path"), seed=0, perception="perfect")
     assert str(ep.outcome) == "collision" and ep.contact is not None
     assert ep.contact.robot_speed > 0.05 and ep.contact.at_fault
+
+
+def test_a_car_in_a_dead_end_corridor_backs_out_rather_than_getting_stuck():
+    """A car-like robot (wheelbase 0.5 m, minimum turning radius 1.0 m, reverse at up to
+    0.3 m/s) facing the closed end of a 2 m corridor too narrow to turn round in, its goal
+    behind it outside: it reaches the goal, never turning tighter than its radius."""
+    doc = {
+        "name": "dead-end",
+        "dt": 0.25,
+        "time_limit": 40.0,
+        "bounds": [-6, -4, 4, 4],
+        "robot": {
+            "start": [1.5, 0],
+            "goal": [-4, 0],
+            "heading": 0.0,
+            "shape": {"type": "rectangle", "width": 0.8, "height": 0.5},
+            "a_max": 1.0,
+            "kinematics": {**CAR, "v_min": -0.3},
+        },
+        "objects": [
+            {"shape": {"type": "polygon", "vertices": [[-2, 1], [3, 1], [3, 4], [-2, 4]]}},
+            {"shape": {"type": "polygon", "vertices": [[-2, -4], [3, -4], [3, -1], [-2, -1]]}},
+            {"shape": {"type": "polygon", "vertices": [[3, -4], [4, -4], [4, 4], [3, 4]]}},
+        ],
+    }
+    sc = build_scenario(spec_from_mapping(doc, "dead-end"), "dead-end")
+    ep = run_episode(sc, make_planner("safezone"), seed=0, perception="perfect")
+    assert str(ep.outcome) == "success"
+    v, w = ep.robot_twists[:, 0], ep.robot_twists[:, 1]
+    assert (v < 0).any() and (np.abs(w) <= np.abs(v) / 1.0 + 1e-9).all()

@@ -86,3 +86,46 @@ def test_replay_plays_in_headless_chromium(episode, tmp_path):
 
     img = np.asarray(Image.open(shot).convert("L"), dtype=float)
     assert img.std() > 5.0  # not blank
+
+
+def test_a_turning_robots_replay_shows_its_heading(tmp_path):
+    from safezone.scenario.scenario import with_robot
+    from safezone.viz.plot import animate_episode, plot_episode
+
+    sc = with_robot(load_scenario("runaway-skip"), {"model": "diff-drive", "omega_max": 2.0})
+    ep = Simulator(
+        sc, make_planner("safezone"), seed=0, keep_decisions=True, perception="perfect"
+    ).run()
+    data = replay_data(ep)
+    assert [f["heading"] for f in data["frames"]] == pytest.approx(ep.robot_headings, abs=1e-5)
+    plot_episode(ep, tmp_path / "plot.png")
+    assert animate_episode(ep, tmp_path / "a.gif", max_frames=10) > 0
+    browser_path = _chromium()
+    required = os.environ.get("SAFEZONE_REQUIRE_BROWSER") == "1"
+    if browser_path is None and not required:
+        pytest.skip("no Chromium here (CI installs it and sets SAFEZONE_REQUIRE_BROWSER=1)")
+    assert browser_path is not None, "Chromium is required (SAFEZONE_REQUIRE_BROWSER=1)"
+    sync_api = (
+        pytest.importorskip("playwright.sync_api")
+        if not required
+        else __import__("playwright.sync_api", fromlist=["sync_playwright"])
+    )
+    page_path = write_replay(ep, tmp_path / "replay.html")
+    errors: list[str] = []
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(
+            executable_path=browser_path, headless=True, args=["--no-sandbox"]
+        )
+        page = browser.new_page(viewport={"width": 900, "height": 600})
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(page_path.resolve().as_uri())
+        page.wait_for_function("window.safezoneReplay !== undefined")
+        k = len(ep.times) - 1
+        page.eval_on_selector(
+            "#time", f"(el) => {{ el.value = {k}; el.dispatchEvent(new Event('input')); }}"
+        )
+        shown = page.inner_text("#robot-pos")
+        browser.close()
+    assert errors == []
+    theta = float(shown.split("θ")[1].split()[0])
+    assert theta == pytest.approx(ep.robot_headings[k], abs=1e-3)

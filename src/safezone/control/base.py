@@ -302,6 +302,20 @@ def limit_velocities(
     return v
 
 
+def planning_robot(robot: RobotSpec) -> RobotSpec:
+    """The robot a planner plans for: ``robot`` itself, or for a round robot with a heading
+    the same robot with the body it covers at every heading
+    (:func:`safezone.kinematics.arcs.turning_footprint`), so that its paths leave room to
+    turn. The simulator and the shield keep the true body."""
+    if robot.kinematics.holonomic:
+        return robot
+    import dataclasses
+
+    from safezone.kinematics.arcs import turning_footprint
+
+    return dataclasses.replace(robot, shape=turning_footprint(robot.shape))
+
+
 def executable_twist(
     decision: Decision, state: RobotState, robot: RobotSpec, dt: float
 ) -> FloatArray:

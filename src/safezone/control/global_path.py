@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from safezone.control.base import planning_robot
 from safezone.geometry.shapes import max_radius
 from safezone.planning.geodesic import GeodesicMap, geodesic_map
 from safezone.types import Decision, DecisionMode, Observation, RobotSpec, StaticMap
@@ -93,7 +94,7 @@ class PathFollowingPlanner:
     ) -> None:
         """See :class:`~safezone.control.base.Planner`."""
         self.goal = np.asarray(goal, dtype=float).reshape(2)
-        self.robot = robot
+        self.robot = planning_robot(robot)
         self.dt = float(dt)
         self.radius = max_radius(robot.shape)
         self._global = GlobalPath(self.margin)

@@ -52,6 +52,7 @@ from safezone.geometry.minkowski import (
     hull_sums,
     stacked_pieces,
 )
+from safezone.kinematics.arcs import round_radius
 from safezone.types import Decision, DecisionMode, Observation, RobotSpec, StaticMap
 from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
 from safezone.world.world import bound_walls
@@ -189,6 +190,9 @@ class PassiveSafetyShield:
         #: Whether the robot has a heading (commanded in twists, moving along arcs).
         self.turns = not robot.kinematics.holonomic
         self._radius = float(np.hypot(*np.asarray(robot.shape, dtype=float).T).max())
+        # A round robot is tested as its circumscribed disc among moving objects (see
+        # admissible_twists).
+        self._round = round_radius(robot.shape)
         self._pieces = convex_pieces(np.asarray(robot.shape, dtype=float))
         self._verts = np.vstack(self._pieces)
         self._stacked = stacked_pieces(self._pieces)
@@ -306,6 +310,7 @@ class PassiveSafetyShield:
         frac = np.arange(sub + 1) / sub
         poses = integrate(starts[:, :, None, :], plans[:, :, None, :], frac[None, None, :] * dt)
         margin = sweep_margin(self._verts, plans.reshape(-1, 2), dt / sub).reshape(m, n)
+        ref_margin = sweep_margin(np.zeros((1, 2)), plans.reshape(-1, 2), dt / sub).reshape(m, n)
         # How far any body point may have got by the end of each piece (a bound): the
         # path covered plus the radius times the turn.
         step_len = (np.abs(plans[:, :, 0]) + self._radius * np.abs(plans[:, :, 1])) * dt
@@ -331,28 +336,39 @@ class PassiveSafetyShield:
             return ok
         a = poses[idx[0], idx[1], idx[2]]
         b = poses[idx[0], idx[1], idx[2] + 1]
-        hulls = swept_hulls(self._pieces, a, b)  # (K, P)
         delta = margin[idx[0], idx[1]]
         w = wall_need[idx]
-        if w.any():
-            hw = hulls[w]
+        if w.any():  # walls: the turned body itself (a robot may stand touching them)
+            hw = swept_hulls(self._pieces, a[w], b[w])
             d = shapely.distance(hard, hw)
-            bad = np.where(
-                delta[w][:, None] > 0,
-                d <= delta[w][:, None],
-                shapely.relate_pattern(hard, hw, _INTERIORS),
-            ).any(axis=1)
-            ok[np.unique(idx[0][w][bad])] = False
+            dw = delta[w][:, None]
+            bad = d < dw
+            touch = (dw == 0).reshape(-1) & ~bad.any(axis=1)
+            if touch.any():  # no margin: touching is allowed, overlapping is not
+                bad[touch] |= shapely.relate_pattern(hard, hw[touch], _INTERIORS)
+            ok[np.unique(idx[0][w][bad.any(axis=1)])] = False
+        if self._round is not None:
+            # Moving objects and a round robot: it lies in the disc of radius ρ about its
+            # reference point at every heading, so the chords of the reference point's
+            # arcs, kept ρ (and the reference point's own sweep margin) farther away,
+            # bound the body. Far cheaper than hulls of the turned body, and at most
+            # ρ − inradius (2 % of ρ for a 16-gon) more cautious.
+            extra = self._round
+            geoms = shapely.linestrings(np.stack([a[:, :2], b[:, :2]], axis=1))[:, None]
+            delta = ref_margin[idx[0], idx[1]]
+        else:
+            extra = 0.0
+            geoms = swept_hulls(self._pieces, a, b)  # (K, P)
         tau = t_end[idx[1], idx[2]]
         for i in movers:
             o = obs.objects[i]
             sel = obj_need[idx] & ok[idx[0]]
-            sel &= scene.gaps[i] - covered[idx] < u[i] * tau + delta + 1e-12
+            sel &= scene.gaps[i] - covered[idx] < u[i] * tau + delta + extra + 1e-12
             if not sel.any():
                 continue
             shape = shapely.Polygon(o.shape + o.position)
-            d = shapely.distance(shape, hulls[sel]).min(axis=1)
-            bad = d < u[i] * tau[sel] + delta[sel]
+            d = shapely.distance(shape, geoms[sel]).min(axis=1)
+            bad = d < u[i] * tau[sel] + delta[sel] + extra
             ok[np.unique(idx[0][sel][bad])] = False
         return ok
 

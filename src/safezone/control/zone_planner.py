@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from safezone.control.base import limit_velocity
+from safezone.control.base import limit_velocity, planning_robot
 from safezone.control.candidates import BudgetExceeded
 from safezone.errors import SafezoneError
 from safezone.planning.geodesic import GeodesicMap, geodesic_map
@@ -177,7 +177,7 @@ class ZonePlannerBase:
     ) -> None:
         """See :class:`~safezone.control.base.Planner`."""
         self.goal = np.asarray(goal, dtype=float).reshape(2)
-        self.robot = robot
+        self.robot = planning_robot(robot)
         self.dt = float(dt)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._load_maps(static_map)

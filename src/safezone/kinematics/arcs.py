@@ -95,3 +95,35 @@ def swept_hulls(
         pts = np.concatenate([body_at(piece, pose_a), body_at(piece, pose_b)], axis=1)
         out[:, j] = shapely.convex_hull(shapely.multipoints(pts))
     return out
+
+
+#: A robot whose inscribed circle about its reference point is at least this share of its
+#: circumscribed one is "round" (a disc-like polygon): see :func:`round_radius`.
+ROUND = 0.95
+
+
+def round_radius(shape: FloatArray) -> float | None:
+    """The circumscribed radius (m) of a round body (its inscribed circle about the
+    reference point within :data:`ROUND` of it), else None. A round body turned to any
+    heading stays within the disc of that radius."""
+    shape = np.asarray(shape, dtype=float)
+    rho = float(np.hypot(shape[:, 0], shape[:, 1]).max())
+    body = shapely.Polygon(shape)
+    if not body.contains(shapely.Point(0, 0)):
+        return None
+    inner = float(shapely.distance(body.exterior, shapely.Point(0, 0)))
+    return rho if inner >= ROUND * rho else None
+
+
+def turning_footprint(shape: FloatArray) -> FloatArray:
+    """The body a planner of a robot with a heading plans with: for a round body, a
+    regular 16-gon around the disc of its circumscribed radius (what the body covers at
+    every heading: a path that touches the walls still leaves it room to turn, which the
+    polygon itself, its corners sweeping past its edges, would not); any other body as it
+    is (its turns are left to the shield, which tests the turned body exactly)."""
+    rho = round_radius(shape)
+    if rho is None:
+        return np.asarray(shape, dtype=float)
+    n = 16
+    ang = 2 * np.pi * np.arange(n) / n
+    return (rho / np.cos(np.pi / n)) * np.column_stack([np.cos(ang), np.sin(ang)])

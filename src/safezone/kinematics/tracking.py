@@ -47,9 +47,14 @@ def track(
     v_max: float,
     a_max: float,
     dt: float,
+    align: FloatArray | None = None,
 ) -> FloatArray:
     """Executable twists ``(N, 2)`` (m/s, rad/s) tracking world velocities ``(N, 2)``
-    (m/s) from headings ``(N,)`` (rad) and current twists ``(N, 2)`` (see the module)."""
+    (m/s) from headings ``(N,)`` (rad) and current twists ``(N, 2)`` (see the module).
+
+    ``align`` ``(N,)`` (rad, optional): a robot that turns on the spot does not move
+    forward (nor back) until its heading error is within this (turn first, then go: the
+    way out of a corner where moving while turning would cut into a wall)."""
     u = np.asarray(velocity, dtype=float).reshape(-1, 2)
     theta = np.broadcast_to(np.asarray(heading, dtype=float).reshape(-1), len(u))
     speed = np.hypot(u[:, 0], u[:, 1])
@@ -62,6 +67,8 @@ def track(
         forward = speed * np.maximum(cos_e, 0.0)
     v = np.where(back, speed * cos_e, forward)
     err = np.where(back, wrap(e - np.pi), e)
+    if align is not None and kin.turns_in_place:
+        v = np.where(np.abs(err) > align, 0.0, v)
     rate = np.abs(err) / dt
     if np.isfinite(kin.alpha_max):
         rate = np.minimum(rate, np.sqrt(2 * kin.alpha_max * np.abs(err)))

@@ -106,6 +106,34 @@ def goal_reached_fraction(
     return float(s) if 0.0 <= s <= 1.0 else None
 
 
+#: A turning robot's step is cut into this many chords for the goal test.
+GOAL_CHORDS = 8
+
+
+def goal_fraction_along(
+    p0: FloatArray,
+    p1: FloatArray,
+    goal: FloatArray,
+    tol: float,
+    arc: tuple[float, FloatArray, float] | None = None,
+) -> float | None:
+    """:func:`goal_reached_fraction` along the step ``p0 → p1``, or for a robot that
+    turns (``arc`` = its heading (rad), twist ``(v, ω)`` and the step ``dt`` (s)) along
+    :data:`GOAL_CHORDS` chords of its arc."""
+    if arc is None or arc[1][1] == 0:
+        return goal_reached_fraction(p0, p1, goal, tol)
+    from safezone.kinematics.arcs import integrate
+
+    theta, twist, dt = arc
+    f = np.linspace(0.0, 1.0, GOAL_CHORDS + 1)
+    pts = integrate(np.array([p0[0], p0[1], theta]), twist, f * dt)[:, :2]
+    for j in range(GOAL_CHORDS):
+        g = goal_reached_fraction(pts[j], pts[j + 1], goal, tol)
+        if g is not None:
+            return float(f[j] + g / GOAL_CHORDS)
+    return None
+
+
 def step_contact(
     world: World,
     robot_pieces: Sequence[FloatArray],

@@ -87,6 +87,17 @@ class Episode:
         """Number of steps taken."""
         return len(self.commands)
 
+    def robot_body(self, k: int) -> FloatArray:
+        """The robot's polygon at step boundary ``k`` (m), turned by its heading if it has
+        one."""
+        shape = self.scenario.robot.shape
+        if self.robot_headings is None:
+            return shape + self.robot_positions[k]
+        from safezone.kinematics.arcs import body_at
+
+        pose = np.array([*self.robot_positions[k], self.robot_headings[k]])
+        return body_at(shape, pose)
+
     def end_position(self) -> FloatArray:
         """Robot position at ``end_time`` (interpolated inside the last step), m."""
         if self.steps == 0:

@@ -22,6 +22,7 @@ from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sensing.perfect import PerfectPerception
 from safezone.sim.collision import (
     arc_step_contact_detail,
+    goal_fraction_along,
     goal_reached_fraction,
     step_contact_detail,
 )
@@ -201,7 +202,9 @@ class Simulator:
             f_goal = (
                 None
                 if getattr(self.planner, "exploring", False)
-                else _goal_fraction(p, theta, w_new if turns else None, p_new, sc, dt)
+                else goal_fraction_along(
+                    p, p_new, sc.goal, sc.goal_tolerance, (theta, w_new, dt) if turns else None
+                )
             )
 
             cmds.append(cmd)
@@ -269,31 +272,6 @@ class Simulator:
             robot_twists=np.array(twists).reshape(-1, 2) if turns else None,
             twist_commands=np.array(twist_cmds).reshape(-1, 2) if turns else None,
         )
-
-
-#: A turning robot's step is cut into this many chords for the goal test.
-_GOAL_CHORDS = 8
-
-
-def _goal_fraction(
-    p: np.ndarray,
-    theta: float,
-    twist: np.ndarray | None,
-    p_new: np.ndarray,
-    sc: Scenario,
-    dt: float,
-) -> float | None:
-    """First fraction of the step at which the robot comes within the goal's tolerance:
-    along the straight step, or (``twist`` given) along chords of its arc."""
-    if twist is None or twist[1] == 0:
-        return goal_reached_fraction(p, p_new, sc.goal, sc.goal_tolerance)
-    f = np.linspace(0.0, 1.0, _GOAL_CHORDS + 1)
-    pts = integrate(np.array([p[0], p[1], theta]), twist, f * dt)[:, :2]
-    for j in range(_GOAL_CHORDS):
-        g = goal_reached_fraction(pts[j], pts[j + 1], sc.goal, sc.goal_tolerance)
-        if g is not None:
-            return float(f[j] + g / _GOAL_CHORDS)
-    return None
 
 
 def _positions(states: list) -> np.ndarray:  # type: ignore[type-arg]

@@ -168,7 +168,7 @@ def plot_episode(
     rp = ep.robot_positions
     ax.plot(rp[:, 0], rp[:, 1], "-", color=ROBOT_COLOUR, lw=2.0, label="robot path")
     ax.add_patch(
-        MplPolygon(sc.robot.shape + rp[-1], closed=True, fc=ROBOT_COLOUR, ec="black", lw=0.8)
+        MplPolygon(ep.robot_body(len(rp) - 1), closed=True, fc=ROBOT_COLOUR, ec="black", lw=0.8)
     )
     for kind, col in KIND_COLOURS.items():
         if any(str(o.kind) == kind for o in sc.world.objects):
@@ -250,6 +250,9 @@ def animate_episode(
         obj_patches.append(patch)
     robot = MplPolygon(sc.robot.shape, closed=True, fc=ROBOT_COLOUR, ec="black", lw=0.8, zorder=6)
     ax.add_patch(robot)
+    # A robot with a heading: a line from its reference point the way it faces.
+    arrow = 1.5 * float(np.hypot(*sc.robot.shape.T).max())
+    (nose,) = ax.plot([], [], "-", color="black", lw=1.5, zorder=7)
     (trail,) = ax.plot([], [], "-", color=ROBOT_COLOUR, lw=1.5)
     title = ax.set_title("", fontsize=9)
     transient: list[object] = []
@@ -261,7 +264,10 @@ def animate_episode(
             patch.set_visible(here)
             if here:
                 patch.set_xy(o.shape + q)
-        robot.set_xy(sc.robot.shape + ep.robot_positions[k])
+        robot.set_xy(ep.robot_body(k))
+        if ep.robot_headings is not None:
+            p, th = ep.robot_positions[k], ep.robot_headings[k]
+            nose.set_data([p[0], p[0] + arrow * np.cos(th)], [p[1], p[1] + arrow * np.sin(th)])
         trail.set_data(ep.robot_positions[: k + 1, 0], ep.robot_positions[: k + 1, 1])
         for a in transient:
             a.remove()  # type: ignore[attr-defined]

@@ -76,6 +76,8 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
             ],
             "lidar": np.round(scan, 2).tolist(),
         }
+        if ep.robot_headings is not None:  # a robot with a heading: its body turns
+            f["heading"] = round(float(ep.robot_headings[k]), 5)
         if step is not None and step.static_map is not None:
             v = str(step.static_map.version)
             if v not in maps:
