@@ -48,9 +48,9 @@ def test_the_navigator_returns_twists_within_the_robots_limits():
 
 
 def test_navigator_kinematics_errors_name_the_field():
-    with pytest.raises(SafezoneError, match="kinematics.model"):
+    with pytest.raises(SafezoneError, match=r"kinematics\.model"):
         Navigator(kinematics="tank")
-    with pytest.raises(SafezoneError, match="kinematics.alpha_max"):
+    with pytest.raises(SafezoneError, match=r"kinematics\.alpha_max"):
         Navigator(kinematics={"model": "diff-drive", "alpha_max": -1})
     nav = Navigator(kinematics="diff-drive")
     nav.reset(goal=(1.0, 0.0))
