@@ -114,6 +114,8 @@ def test_every_planner_keeps_every_limit_of_every_kinematics(planner, kinematics
     assert np.allclose(again[:-1], poses[1:-1], atol=1e-9)
     d = ep.to_dict()
     assert "heading" in d["steps"][0] and d["robot"]["kinematics"]["model"] == kin.model
+    if planner in ("safezone", "paper", "dwa"):  # these plan in twists (arcs) themselves
+        assert np.isfinite(ep.twist_commands).all(axis=1).any()
 
 
 @pytest.mark.parametrize("planner", ["safezone", "orca", "social-force"])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 
@@ -41,7 +42,10 @@ def _chromium() -> str | None:
     return None
 
 
-def test_replay_plays_in_headless_chromium(episode, tmp_path):
+@contextlib.contextmanager
+def _replay_page(path, errors):  # type: ignore[no-untyped-def]
+    """The replay at ``path`` open in headless Chromium (skipped without it, unless CI
+    requires it); page errors go to ``errors``."""
     browser_path = _chromium()
     required = os.environ.get("SAFEZONE_REQUIRE_BROWSER") == "1"
     if browser_path is None and not required:
@@ -52,8 +56,6 @@ def test_replay_plays_in_headless_chromium(episode, tmp_path):
         if not required
         else __import__("playwright.sync_api", fromlist=["sync_playwright"])
     )
-    page_path = write_replay(episode, tmp_path / "replay.html")
-    errors: list[str] = []
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(
             executable_path=browser_path, headless=True, args=["--no-sandbox"]
@@ -61,8 +63,16 @@ def test_replay_plays_in_headless_chromium(episode, tmp_path):
         page = browser.new_page(viewport={"width": 900, "height": 600})
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(page_path.resolve().as_uri())
+        page.goto(path.resolve().as_uri())
         page.wait_for_function("window.safezoneReplay !== undefined")
+        yield page
+        browser.close()
+
+
+def test_replay_plays_in_headless_chromium(episode, tmp_path):
+    page_path = write_replay(episode, tmp_path / "replay.html")
+    errors: list[str] = []
+    with _replay_page(page_path, errors) as page:
         assert errors == []
         # The slider moves the robot to the recorded position of that step.
         k = len(episode.times) // 2
@@ -80,7 +90,6 @@ def test_replay_plays_in_headless_chromium(episode, tmp_path):
         page.click("#play")
         shot = tmp_path / "shot.png"
         page.screenshot(path=str(shot))
-        browser.close()
     assert errors == []
     from PIL import Image
 
@@ -100,32 +109,14 @@ def test_a_turning_robots_replay_shows_its_heading(tmp_path):
     assert [f["heading"] for f in data["frames"]] == pytest.approx(ep.robot_headings, abs=1e-5)
     plot_episode(ep, tmp_path / "plot.png")
     assert animate_episode(ep, tmp_path / "a.gif", max_frames=10) > 0
-    browser_path = _chromium()
-    required = os.environ.get("SAFEZONE_REQUIRE_BROWSER") == "1"
-    if browser_path is None and not required:
-        pytest.skip("no Chromium here (CI installs it and sets SAFEZONE_REQUIRE_BROWSER=1)")
-    assert browser_path is not None, "Chromium is required (SAFEZONE_REQUIRE_BROWSER=1)"
-    sync_api = (
-        pytest.importorskip("playwright.sync_api")
-        if not required
-        else __import__("playwright.sync_api", fromlist=["sync_playwright"])
-    )
     page_path = write_replay(ep, tmp_path / "replay.html")
     errors: list[str] = []
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(
-            executable_path=browser_path, headless=True, args=["--no-sandbox"]
-        )
-        page = browser.new_page(viewport={"width": 900, "height": 600})
-        page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(page_path.resolve().as_uri())
-        page.wait_for_function("window.safezoneReplay !== undefined")
+    with _replay_page(page_path, errors) as page:
         k = len(ep.times) - 1
         page.eval_on_selector(
             "#time", f"(el) => {{ el.value = {k}; el.dispatchEvent(new Event('input')); }}"
         )
         shown = page.inner_text("#robot-pos")
-        browser.close()
     assert errors == []
     theta = float(shown.split("θ")[1].split()[0])
     assert theta == pytest.approx(ep.robot_headings[k], abs=1e-3)

@@ -7,6 +7,11 @@ the robot meets neither ``SZ_{t+1}`` nor a wall (exact test); speed
 the best point of the skip zone ``D = C_r \\ SZ_{t+1}``, or, when ``D`` is empty, the point of
 ``C_r`` that the threatening objects are least likely to reach (sum of the densities of the
 heading and speed errors each would need), then the one nearest the goal.
+
+A robot with a heading (differential drive, car-like) drives toward ``Q`` along the arc
+its tracking controller gives (:func:`safezone.kinematics.track`); ``Q`` is admissible
+only if that first step's arc also avoids ``SZ_{t+1}`` and the walls, and the command is
+its twist. Run-away points are tracked likewise.
 """
 
 from __future__ import annotations
@@ -18,12 +23,16 @@ from numpy.typing import NDArray
 from safezone.control.base import along_direction, limit_velocity, register
 from safezone.control.candidates import lazy_argmin, ray_candidates, reachable_samples
 from safezone.control.zone_planner import ZonePlannerBase
+from safezone.kinematics import integrate, track, world_velocity
 from safezone.prediction.errors import heading_error_pdf, speed_error_pdf
 from safezone.prediction.predictors import Forecast, wrap
 from safezone.safezones.builder import ZoneSet
 from safezone.types import Decision, DecisionMode, ObjectKind, Observation
 
 FloatArray = NDArray[np.float64]
+
+#: A robot with a heading: its first step's arc toward Q is tested as this many chords.
+ARC_CHORDS = 4
 
 
 @register("paper", "the paper's one-step safe-zone rule with run-away (faithful)")
@@ -59,11 +68,21 @@ class PaperPlanner(ZonePlannerBase):
             cands,
             np.linalg.norm(cands - self.goal, axis=1),
             dist.distance,
-            lambda pts: self._admissible(act, pts, zs),
+            lambda pts: self._admissible(act, pts, zs, obs),
             stop=self.over_budget,
         )
         if i >= 0:
             q = cands[i]
+            if self._turns:  # the arc of its first step toward Q, checked as admitted
+                tw = self._arcs_toward(obs, q[None])[0]
+                return Decision(
+                    world_velocity(tw[None], obs.robot.heading)[0],
+                    DecisionMode.NORMAL,
+                    target=q,
+                    zones=zones_out,
+                    info={"predicted": self.predicted(obs, forecasts, 1)},
+                    twist=tw,
+                )
             d = float(np.linalg.norm(q - act))
             v = along_direction(
                 q - act, min(self.robot.v_max, d / self.dt), v0, self.robot.a_max, self.dt
@@ -79,11 +98,39 @@ class PaperPlanner(ZonePlannerBase):
         dec.info["predicted"] = self.predicted(obs, forecasts, 1)
         return dec
 
-    def _admissible(self, act: FloatArray, pts: FloatArray, zs: ZoneSet) -> NDArray[np.bool_]:
-        """Exact test: the segment from ``act`` to each point avoids the zone and the walls."""
+    def _admissible(
+        self, act: FloatArray, pts: FloatArray, zs: ZoneSet, obs: Observation | None = None
+    ) -> NDArray[np.bool_]:
+        """Exact test: the segment from ``act`` to each point avoids the zone and the walls;
+        for a robot with a heading also the arc it drives in its first step toward the
+        point (cut into :data:`ARC_CHORDS` chords)."""
         assert self._geo is not None
         start = np.broadcast_to(act, pts.shape)
-        return ~zs.meets_segments(start, pts, 1) & self._geo.graph.visible(act, pts)
+        ok = ~zs.meets_segments(start, pts, 1) & self._geo.graph.visible(act, pts)
+        if obs is None or not self._turns or not ok.any():
+            return ok
+        idx = np.flatnonzero(ok)
+        tw = self._arcs_toward(obs, pts[idx])
+        pose = np.array([*act, obs.robot.heading])
+        f = np.linspace(0.0, 1.0, ARC_CHORDS + 1)
+        path = integrate(pose[None, None, :], tw[:, None, :], f[None, :] * self.dt)[..., :2]
+        a = path[:, :-1].reshape(-1, 2)
+        b = path[:, 1:].reshape(-1, 2)
+        clear = ~zs.meets_segments(a, b, 1) & self._geo.graph.visible(a, b)
+        ok[idx] = clear.reshape(len(idx), ARC_CHORDS).all(axis=1)
+        return ok
+
+    def _arcs_toward(self, obs: Observation, pts: FloatArray) -> FloatArray:
+        """The twists ``(K, 2)`` a robot with a heading drives toward each point at the
+        paper's speed ``min(v_max, |Q − act|/dt)`` (tracked:
+        :func:`safezone.kinematics.track`)."""
+        r = self.robot
+        rel = pts - np.asarray(obs.robot.position, dtype=float)
+        d = np.hypot(rel[:, 0], rel[:, 1])
+        speed = np.minimum(r.v_max, d / self.dt)
+        u = rel * (speed / np.maximum(d, 1e-12))[:, None]
+        cur = np.zeros(2) if obs.robot.twist is None else np.asarray(obs.robot.twist, float)
+        return track(r.kinematics, u, obs.robot.heading, cur[None], r.v_max, r.a_max, self.dt)
 
     def _run_away(
         self,

@@ -318,7 +318,7 @@ class PassiveSafetyShield:
             1 - frac[None, None, 1:]
         )  # (M, n, sub)
         t_end = (np.arange(n)[:, None] + frac[None, 1:]) * dt  # (n, sub)
-        scene = self._arc_scene(obs)
+        scene = self._scene(obs)
         u, still, hard = scene.bounds, scene.still, scene.hard
         need_hull = moving[:, :, None] & np.ones((1, 1, sub), dtype=bool)
         if scene.wall_gap is not None:
@@ -372,44 +372,18 @@ class PassiveSafetyShield:
             ok[np.unique(idx[0][sel][bad])] = False
         return ok
 
-    def _arc_scene(self, obs: Observation) -> _Scene:
-        """:meth:`_scene` for a robot with a heading: the gaps are from its body, turned,
-        to each moving object's shape."""
-        if self._scene_of is not None and self._scene_of[0] is obs:
-            return self._scene_of[1]
-        from safezone.kinematics.arcs import body_at
-
-        r = obs.robot
-        here = shapely.polygons(body_at(self.robot.shape, np.array([*r.position, r.heading])))
-        u = self.speed_bounds(obs)
-        still = u <= 0
-        solid = [self.walls(obs.static_map)] + [
-            shapely.Polygon(o.shape + o.position)
-            for o, s in zip(obs.objects, still, strict=True)
-            if s
-        ]
-        hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
-        overlap = bool(shapely.relate_pattern(hard, here, _INTERIORS))
-        gaps = np.full(len(obs.objects), np.inf)
-        movers = np.flatnonzero(~still)
-        if len(movers):
-            shapes = [
-                shapely.Polygon(obs.objects[i].shape + obs.objects[i].position) for i in movers
-            ]
-            gaps[movers] = shapely.distance(here, np.array(shapes, dtype=object))
-        scene = _Scene(
-            u, still, hard, None if overlap else float(shapely.distance(hard, here)), gaps
-        )
-        self._scene_of = (obs, scene)
-        return scene
-
     def _scene(self, obs: Observation) -> _Scene:
         """What :meth:`admissible` needs of ``obs`` whatever the plans (computed once per
         observation: a planner asks about several rounds of candidates each step)."""
         if self._scene_of is not None and self._scene_of[0] is obs:
             return self._scene_of[1]
         p = np.asarray(obs.robot.position, dtype=float)
-        here = shapely.polygons(self.robot.shape + p)
+        if self.turns:  # its body turned by its heading
+            from safezone.kinematics.arcs import body_at
+
+            here = shapely.polygons(body_at(self.robot.shape, np.array([*p, obs.robot.heading])))
+        else:
+            here = shapely.polygons(self.robot.shape + p)
         u = self.speed_bounds(obs)
         still = u <= 0
         # Walls, and objects that cannot move: no overlap of interiors while moving.
@@ -423,9 +397,16 @@ class PassiveSafetyShield:
         # it already overlaps are left to the planner, which steps out of them.
         overlap = bool(shapely.relate_pattern(hard, here, _INTERIORS))
         gaps = np.full(len(obs.objects), np.inf)
-        for i in np.flatnonzero(~still):
-            o = obs.objects[i]
-            gaps[i] = shapely.distance(self._cspace(o.shape), shapely.Point(p - o.position))
+        movers = np.flatnonzero(~still)
+        if self.turns and len(movers):  # from the turned body to each moving shape
+            shapes = [
+                shapely.Polygon(obs.objects[i].shape + obs.objects[i].position) for i in movers
+            ]
+            gaps[movers] = shapely.distance(here, np.array(shapes, dtype=object))
+        elif len(movers):
+            for i in movers:
+                o = obs.objects[i]
+                gaps[i] = shapely.distance(self._cspace(o.shape), shapely.Point(p - o.position))
         scene = _Scene(
             u, still, hard, None if overlap else float(shapely.distance(hard, here)), gaps
         )

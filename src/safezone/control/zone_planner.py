@@ -180,6 +180,8 @@ class ZonePlannerBase:
         self.robot = planning_robot(robot)
         self.dt = float(dt)
         self.rng = rng if rng is not None else np.random.default_rng(0)
+        #: Whether the robot has a heading (commanded in twists).
+        self._turns = not robot.kinematics.holonomic
         self._load_maps(static_map)
         self._builder = self._make_builder()
         b = static_map.bounds

@@ -166,6 +166,28 @@ def step_contact_detail(
         f = first_contact(robot_pieces, p0, d_robot, world.walls, np.zeros(2))
         if f is not None:
             best = (f, "wall", -1)
+    return _objects_contact(
+        world,
+        swept,
+        states,
+        new_states,
+        best,
+        lambda shape, d: first_contact(robot_pieces, p0, d_robot, shape, d),
+    )
+
+
+def _objects_contact(
+    world: World,
+    swept: shapely.Geometry,
+    states: Sequence[Any],
+    new_states: Sequence[Any],
+    best: tuple[float | None, str | None, int | None],
+    contact: Any,
+) -> tuple[float | None, str | None, int | None]:
+    """``best`` or the earlier first contact with an object present at the start of the
+    step: ``contact(shape, displacement)`` (the fraction of the step, or None) for each
+    object whose swept hull can reach ``swept``, the region the robot sweeps (broad
+    phase); one that leaves during the step is tested where it was."""
     here = [i for i, s in enumerate(states) if s.present]
     if not here:
         return best
@@ -173,12 +195,11 @@ def step_contact_detail(
     q1 = np.array(
         [new_states[i].position if new_states[i].present else q0[j] for j, i in enumerate(here)]
     )
-    # Broad phase: objects whose swept hull can reach the robot's swept region.
     reach = shapely.buffer(swept, float(np.linalg.norm(q1 - q0, axis=1).max()) + 1e-9)
     shapes = [world.shape_at(world.objects[i], q) for i, q in zip(here, q0, strict=True)]
     near = np.flatnonzero(shapely.intersects(reach, np.array(shapes, dtype=object)))
     for j in near:
-        f = first_contact(robot_pieces, p0, d_robot, shapes[j], q1[j] - q0[j])
+        f = contact(shapes[j], q1[j] - q0[j])
         if f is not None and (best[0] is None or f < best[0]):
             best = (f, world.objects[here[j]].name, here[j])
     return best
@@ -270,18 +291,11 @@ def arc_step_contact_detail(
         f = arc_first_contact(robot_pieces, pose0, twist, dt, world.walls, np.zeros(2))
         if f is not None:
             best = (f, "wall", -1)
-    here = [i for i, s in enumerate(states) if s.present]
-    if not here:
-        return best
-    q0 = np.array([states[i].position for i in here])
-    q1 = np.array(
-        [new_states[i].position if new_states[i].present else q0[j] for j, i in enumerate(here)]
+    return _objects_contact(
+        world,
+        bound,
+        states,
+        new_states,
+        best,
+        lambda shape, d: arc_first_contact(robot_pieces, pose0, twist, dt, shape, d),
     )
-    reach = shapely.buffer(bound, float(np.linalg.norm(q1 - q0, axis=1).max()) + 1e-9)
-    shapes = [world.shape_at(world.objects[i], q) for i, q in zip(here, q0, strict=True)]
-    near = np.flatnonzero(shapely.intersects(reach, np.array(shapes, dtype=object)))
-    for j in near:
-        f = arc_first_contact(robot_pieces, pose0, twist, dt, shapes[j], q1[j] - q0[j])
-        if f is not None and (best[0] is None or f < best[0]):
-            best = (f, world.objects[here[j]].name, here[j])
-    return best
