@@ -84,6 +84,7 @@ def test_import_safezone_registers_the_environment():
     assert out.returncode == 0, out.stderr
 
 
+@pytest.mark.filterwarnings("ignore:.*symmetric and normalized space")
 def test_a_diff_drive_robot_takes_twists_and_drives_arcs():
     from gymnasium.utils.env_checker import check_env
 

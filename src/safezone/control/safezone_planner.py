@@ -46,7 +46,7 @@ BoolArray = NDArray[np.bool_]
 #: The default ``turn_score_step`` (see :class:`SafeZonePlanner`).
 TURN_SCORE_STEP = 4
 #: The default ``turn_horizon`` (see :class:`SafeZonePlanner`).
-TURN_HORIZON = 12
+TURN_HORIZON = 16
 #: Within this of the goal (m) a robot with a heading owes no turn (the scenarios' goal
 #: tolerance).
 ARRIVED = 0.1
@@ -84,9 +84,10 @@ class SafeZonePlanner(ZonePlannerBase):
         The step size of each person's adaptive level.
     turn_horizon
         The horizon (steps) for a robot with a heading, in place of ``horizon``: it needs
-        longer to get out of anyone's way (measured on 20 episodes of ``crowdnav-circle``
-        with diff-drive: 8 steps 16 successes, 3 collisions (none at fault) and a
-        timeout; 12 steps 20 successes, 14.1 s).
+        longer to get out of anyone's way (measured with diff-drive on episodes 40–69 of
+        ``crowdnav-circle``, where the failures were: 8 steps fail often; 12 steps 23
+        successes, 6 timeouts, 1 collision (not at fault), 13.5 s; 16 steps 28 successes,
+        2 timeouts, 15.2 s).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
