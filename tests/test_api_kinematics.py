@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from safezone.api import Navigator, Obstacle
 from safezone.cli import main
@@ -110,3 +112,51 @@ def test_benchmark_rows_keep_the_robot_apart(tmp_path):
         rows = store.rows()
     robots = sorted(s["robot"] for s in aggregate(rows))
     assert robots == ["diff-drive (alpha_max=3, omega_max=2)", "holonomic"]
+
+
+_num = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+    st.integers(-(10**6), 10**6),
+    st.just("1.0"),
+    st.none(),
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    st.one_of(st.floats(-10, 10), _num),
+    st.one_of(st.tuples(st.floats(-2, 2), st.floats(-4, 4)), st.tuples(_num, _num), st.none()),
+    st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4), st.floats(0.05, 1.0)), max_size=4),
+)
+def test_careless_poses_and_twists_get_a_named_error_or_an_executable_twist(
+    position, heading, twist, discs
+):  # type: ignore[no-untyped-def]
+    nav = _fuzz_navigator()
+    obstacles = [Obstacle((x, y), radius=r, id=i) for i, (x, y, r) in enumerate(discs)]
+    try:
+        dec = nav.step(position, (0.0, 0.0), obstacles, heading=heading, twist=twist)
+    except SafezoneError:
+        return
+    tw = dec.twist
+    assert tw is not None and np.all(np.isfinite(tw))
+    v0 = 0.0 if twist is None else float(twist[0])
+    w0 = 0.0 if twist is None else float(twist[1])
+    assert abs(tw[0] - v0) <= 0.25 + 1e-9 and abs(tw[1] - w0) <= 0.75 + 1e-9
+    if 0.0 <= v0 <= 1.0:  # (a robot reported beyond its limits slows toward them)
+        assert -1e-9 <= tw[0] <= 1.0 + 1e-9
+    if abs(w0) <= 2.0:
+        assert abs(tw[1]) <= 2.0 + 1e-9
+
+
+_NAV: list[Navigator] = []
+
+
+def _fuzz_navigator() -> Navigator:
+    """One diff-drive navigator for the fuzz test, reset each example (building one per
+    example would be most of its time)."""
+    if not _NAV:
+        _NAV.append(Navigator("safezone", a_max=1.0, dt=0.25, kinematics=DIFF, freeze_gc=False))
+    nav = _NAV[0]
+    nav.reset(goal=(2.0, 0.0), bounds=(-5.0, -5.0, 5.0, 5.0))
+    return nav
