@@ -445,7 +445,7 @@ def make_observation(
         robot=RobotState(
             position=_point(robot_position, "robot_position"),
             velocity=_point(robot_velocity, "robot_velocity"),
-            heading=float(robot_heading),
+            heading=_number(robot_heading, "robot_heading (rad)", low=-MAX_ANGLE, high=MAX_ANGLE),
             twist=None if robot_twist is None else _point(robot_twist, "robot_twist"),
         ),
         objects=tuple(objs),
