@@ -232,3 +232,39 @@ def test_a_car_in_a_dead_end_corridor_backs_out_rather_than_getting_stuck():
     assert str(ep.outcome) == "success"
     v, w = ep.robot_twists[:, 0], ep.robot_twists[:, 1]
     assert (v < 0).any() and (np.abs(w) <= np.abs(v) / 1.0 + 1e-9).all()
+
+
+def test_a_holonomic_robots_body_does_not_turn_in_the_fault_accounting():
+    """A holonomic 2.0 × 0.2 m robot whose goal lies straight ahead in +y (its scenario
+    heading π/2, which a holonomic body ignores); a person appears 0.1 m from its right
+    end and walks into it. The person appeared within reach of the body as it is, not of
+    the body turned by the heading."""
+    doc = {
+        "name": "appear",
+        "dt": 0.25,
+        "time_limit": 3.0,
+        "bounds": [-4, -4, 4, 6],
+        "robot": {
+            "start": [0, 0],
+            "goal": [0, 5],
+            "a_max": 0.5,
+            "shape": {"type": "rectangle", "width": 2.0, "height": 0.2},
+        },
+        "objects": [
+            {
+                "name": "person",
+                "shape": {"type": "disc", "radius": 0.2},
+                "motion": {
+                    "type": "trajectory",
+                    "times": [0.25, 1.25],
+                    "points": [[1.3, 0.0], [0.3, 0.0]],
+                    "outside": "absent",
+                },
+            }
+        ],
+    }
+    sc = build_scenario(spec_from_mapping(doc, "appear"), "appear")
+    assert sc.heading == pytest.approx(math.pi / 2)
+    ep = run_episode(sc, make_planner("shortest-path"), seed=0, perception="perfect")
+    assert str(ep.outcome) == "collision" and ep.contact is not None
+    assert ep.contact.appeared_in_contact and not ep.contact.at_fault

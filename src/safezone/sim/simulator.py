@@ -141,7 +141,7 @@ class Simulator:
 
         for k in range(n_steps):
             t = k * dt
-            faults.observe(k, p, float(np.hypot(*v)), states, theta)
+            faults.observe(k, p, float(np.hypot(*v)), states, theta if turns else 0.0)
             t0 = time.perf_counter()
             state = (
                 RobotState(p.copy(), v.copy(), theta, w.copy())
