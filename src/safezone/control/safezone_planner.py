@@ -155,8 +155,9 @@ class SafeZonePlanner(ZonePlannerBase):
 
     def reset(self, goal, static_map, robot, dt, rng=None):  # type: ignore[no-untyped-def]
         """See :class:`~safezone.control.base.Planner`."""
-        self._turns = not robot.kinematics.holonomic
-        self.horizon = self.turn_horizon if self._turns else self._base_horizon
+        # (before the base's reset, which sets ``_turns`` and builds from the horizon)
+        turns = not robot.kinematics.holonomic
+        self.horizon = self.turn_horizon if turns else self._base_horizon
         super().reset(goal, static_map, robot, dt, rng)
         self._step = 0
         self._score_step = min(self.turn_score_step, self.horizon)
@@ -385,10 +386,11 @@ class SafeZonePlanner(ZonePlannerBase):
         align = np.concatenate([np.full(n, np.inf), np.full(k, TURN_FIRST)])
         return np.vstack([q, q[:k]]), np.concatenate([s, s[:k]]), align
 
-    def _turn_cost(self, obs: Observation, at: FloatArray, heading: FloatArray) -> FloatArray:
+    def _turn_cost(self, way: FloatArray, at: FloatArray, heading: FloatArray) -> FloatArray:
         """For a robot with a heading: the turn still needed at ``at`` (m) with ``heading``
-        (rad) to face the way on (the next vertex of the static shortest path from the
-        robot, or the goal), as the distance it costs (m): ``|Δθ|·v_max/omega_max`` when it
+        (rad) to face the way on (``way``: :meth:`fixed_candidates`, the goal then the next
+        vertex of the static shortest path from the robot, if any; that vertex, else the
+        goal), as the distance it costs (m): ``|Δθ|·v_max/omega_max`` when it
         turns on the spot, ``|Δθ|·R_min`` (the arc of its tightest turn) for a car; 0 with
         an unlimited turn rate. Added to ``|SP(at, B)|``, the score is the time to the goal
         (× v_max) with the turn counted."""
@@ -399,8 +401,6 @@ class SafeZonePlanner(ZonePlannerBase):
             per_rad = self.robot.v_max / kin.omega_max
         else:
             per_rad = kin.min_turning_radius
-        act = np.asarray(obs.robot.position, dtype=float)
-        way = self.fixed_candidates(act)
         nxt = way[1] if len(way) > 1 else way[0]
         rel = nxt - at
         e = np.abs(wrap(np.arctan2(rel[:, 1], rel[:, 0]) - heading))
@@ -514,7 +514,7 @@ class SafeZonePlanner(ZonePlannerBase):
         turn = (
             np.zeros(len(x1))
             if headings is None
-            else self._turn_cost(obs, x1, headings[:, self._score_step])
+            else self._turn_cost(fixed, x1, headings[:, self._score_step])
         )
         # Standing inside a step-1 zone, every segment from here meets it: nothing can be
         # admissible, so go straight to evasion.

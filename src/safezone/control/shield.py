@@ -497,12 +497,15 @@ class PassiveSafetyShield:
         plans = braking_twists(kin, first[None], r.v_max, r.a_max, self.dt)
         if self.admissible_twists(obs, plans)[0]:
             return ShieldVerdict(first, False, True)
-        cand = self.twist_candidates(first, current)
-        for lo in range(0, len(cand), chunk):
-            part = cand[lo : lo + chunk]
-            ok = self.admissible_twists(obs, braking_twists(kin, part, r.v_max, r.a_max, self.dt))
-            if ok.any():
-                return ShieldVerdict(part[int(np.argmax(ok))], True, True)
+        found = _first_passing(
+            self.twist_candidates(first, current),
+            lambda part: self.admissible_twists(
+                obs, braking_twists(kin, part, r.v_max, r.a_max, self.dt)
+            ),
+            chunk,
+        )
+        if found is not None:
+            return ShieldVerdict(found, True, True)
         brake = limit_twists(kin, np.zeros((1, 2)), current[None], r.v_max, r.a_max, self.dt)[0]
         return ShieldVerdict(brake, True, False)
 
@@ -513,14 +516,26 @@ class PassiveSafetyShield:
         first = self.executed(command, v0)
         if self.admissible(obs, braking_plans(first[None], r.a_max, self.dt, r.v_max))[0]:
             return ShieldVerdict(first, False, True)
-        cand = self.candidates(first, v0)
-        for lo in range(0, len(cand), chunk):
-            part = cand[lo : lo + chunk]
-            ok = self.admissible(obs, braking_plans(part, r.a_max, self.dt, r.v_max))
-            if ok.any():
-                return ShieldVerdict(part[int(np.argmax(ok))], True, True)
+        found = _first_passing(
+            self.candidates(first, v0),
+            lambda part: self.admissible(obs, braking_plans(part, r.a_max, self.dt, r.v_max)),
+            chunk,
+        )
+        if found is not None:
+            return ShieldVerdict(found, True, True)
         brake = limit_velocity(np.zeros(2), v0, np.inf, r.a_max, self.dt)
         return ShieldVerdict(brake, True, False)
+
+
+def _first_passing(candidates: FloatArray, passes: Any, chunk: int) -> FloatArray | None:
+    """The first of ``candidates`` (rows, in order) that ``passes(rows) -> bools`` lets
+    through, asked ``chunk`` rows at a time; None if none does."""
+    for lo in range(0, len(candidates), chunk):
+        part = candidates[lo : lo + chunk]
+        ok = passes(part)
+        if ok.any():
+            return part[int(np.argmax(ok))]  # type: ignore[no-any-return]
+    return None
 
 
 class ShieldedPlanner:
@@ -557,39 +572,33 @@ class ShieldedPlanner:
         self.shield.reset(robot, dt)
 
     def plan(self, obs: Observation) -> Decision:
-        """The wrapped planner's decision, its command passed through the shield."""
+        """The wrapped planner's decision, its command passed through the shield (for a
+        robot with a heading, the twist it would execute; the decision then carries the
+        shield's twist and the world velocity it starts with)."""
         dec = self.planner.plan(obs)
-        if self.shield.turns:
-            return self._plan_twist(obs, dec)
-        cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
-        if not np.all(np.isfinite(cmd)):
-            cmd = np.zeros(2)
-        verdict = self.shield.filter(obs, cmd)
-        dec.info["shielded"] = verdict.overridden
-        if verdict.overridden:
-            dec.info["planner_velocity"] = [float(x) for x in cmd]
-            dec.info["planner_mode"] = str(dec.mode)
-            dec.velocity = verdict.velocity
-        if not verdict.admissible:
-            dec.info["shield_brake"] = True
-            dec.mode = DecisionMode.BRAKE
-        return dec
-
-    def _plan_twist(self, obs: Observation, dec: Decision) -> Decision:
-        """:meth:`plan` for a robot with a heading: the twist it would execute is
-        filtered, and the decision carries the shield's twist."""
-        from safezone.control.base import executable_twist
-        from safezone.kinematics import world_velocity
-
         sh = self.shield
-        twist = executable_twist(dec, obs.robot, sh.robot, sh.dt)
-        verdict = sh.filter_twist(obs, twist)
+        if sh.turns:
+            from safezone.control.base import executable_twist
+            from safezone.kinematics import world_velocity
+
+            cmd = executable_twist(dec, obs.robot, sh.robot, sh.dt)
+            verdict = sh.filter_twist(obs, cmd)
+            given = "planner_twist"
+        else:
+            cmd = np.asarray(dec.velocity, dtype=float).reshape(2)
+            if not np.all(np.isfinite(cmd)):
+                cmd = np.zeros(2)
+            verdict = sh.filter(obs, cmd)
+            given = "planner_velocity"
         dec.info["shielded"] = verdict.overridden
         if verdict.overridden:
-            dec.info["planner_twist"] = [float(x) for x in twist]
+            dec.info[given] = [float(x) for x in cmd]
             dec.info["planner_mode"] = str(dec.mode)
-        dec.twist = verdict.velocity
-        dec.velocity = world_velocity(verdict.velocity, obs.robot.heading)[0]
+        if sh.turns:
+            dec.twist = verdict.velocity
+            dec.velocity = world_velocity(verdict.velocity, obs.robot.heading)[0]
+        elif verdict.overridden:
+            dec.velocity = verdict.velocity
         if not verdict.admissible:
             dec.info["shield_brake"] = True
             dec.mode = DecisionMode.BRAKE

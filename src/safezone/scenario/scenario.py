@@ -256,17 +256,17 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
         "goal": shapely.Polygon(robot.shape + goal),
     }
     for n, poly in robot_at.items():
-        if shapely.relate_pattern(world.walls, poly, "T********"):
+        hit = _overlapped(world, poly, positions if n == "start" else None, present)
+        if hit == _WALL:
             raise ScenarioError(
                 f"the robot at {tuple(np.round(start if n == 'start' else goal, 6).tolist())} "
                 "overlaps a wall or the map's edge",
                 source=source,
                 field=f"robot.{n}",
             )
-    for o, p, here in zip(objects, positions, present, strict=True):
-        if here and shapely.relate_pattern(world.shape_at(o, p), robot_at["start"], "T********"):
+        if hit is not None:
             raise ScenarioError(
-                f"the robot at its start overlaps object {o.name!r} at time 0",
+                f"the robot at its start overlaps object {hit!r} at time 0",
                 source=source,
                 field="robot.start",
             )
@@ -296,6 +296,29 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
             ),
         },
     )
+
+
+#: What :func:`_overlapped` returns for a wall (or the map's edge).
+_WALL = "\x00wall"
+
+
+def _overlapped(
+    world: World,
+    body: shapely.Geometry,
+    positions: Any | None,
+    present: Any,
+) -> str | None:
+    """What the robot's ``body`` overlaps (interiors): :data:`_WALL`, else the name of
+    the first object present at ``positions`` (its time-0 places; None: walls only), else
+    None."""
+    if shapely.relate_pattern(world.walls, body, "T********"):
+        return _WALL
+    if positions is None:
+        return None
+    for o, p, here in zip(world.objects, positions, present, strict=True):
+        if here and shapely.relate_pattern(world.shape_at(o, p), body, "T********"):
+            return o.name
+    return None
 
 
 def with_max_speeds(scenario: Scenario, speeds: dict[str, float]) -> Scenario:
@@ -432,20 +455,14 @@ def with_robot(scenario: Scenario, overrides: dict[str, Any]) -> Scenario:
     if not kin.holonomic:
         body = shapely.Polygon(body_at(robot.shape, np.array([*sc.start, heading])))
         states = sc.world.initial_states(sc.initial_positions)
-        if shapely.relate_pattern(sc.world.walls, body, "T********"):
+        hit = _overlapped(
+            sc.world, body, [st.position for st in states], [st.present for st in states]
+        )
+        if hit is not None:
+            what = "a wall" if hit == _WALL else f"object {hit!r}"
             raise ScenarioError(
-                f"the robot turned to heading {heading:.6g} rad overlaps a wall at its start",
+                f"the robot turned to heading {heading:.6g} rad overlaps {what} at its start",
                 source=sc.source,
                 field="robot.heading",
             )
-        for o, st in zip(sc.world.objects, states, strict=True):
-            if st.present and shapely.relate_pattern(
-                sc.world.shape_at(o, st.position), body, "T********"
-            ):
-                raise ScenarioError(
-                    f"the robot turned to heading {heading:.6g} rad overlaps object "
-                    f"{o.name!r} at its start",
-                    source=sc.source,
-                    field="robot.heading",
-                )
     return dataclasses.replace(sc, robot=robot, heading=float(heading), spec=spec)

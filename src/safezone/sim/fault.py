@@ -28,6 +28,7 @@ import shapely
 from numpy.typing import NDArray
 
 from safezone.control.shield import stopping
+from safezone.kinematics.arcs import body_at
 from safezone.world.speed_limits import exceeds
 
 FloatArray = NDArray[np.float64]
@@ -126,9 +127,7 @@ class FaultLog:
         if not new:
             return
         t_stop, d_stop = stopping(robot_speed, self.a_max, self.dt)
-        c, s = np.cos(heading), np.sin(heading)
-        body = self.robot_shape @ np.array([[c, s], [-s, c]]) if heading else self.robot_shape
-        robot = shapely.Polygon(body + robot_position)
+        robot = shapely.Polygon(body_at(self.robot_shape, np.array([*robot_position, heading])))
         polys = [shapely.Polygon(self.shapes[i] + states[i].position) for i in new]
         gaps = shapely.distance(robot, np.array(polys, dtype=object))
         for i, gap in zip(new, gaps, strict=True):
