@@ -2,11 +2,12 @@
 the tracker's classification against the simulator's ground truth (issue 4).
 
 For each perception: success, collision and timeout counts, mean time of successes, and the
-per-step planning and perception times. For lidar: classification accuracy over
-(step, track) pairs of tracks seen at least W scans, for several W, and the confusions.
+per-step planning and perception times. For lidar: classification accuracy over all
+(step, track) pairs, over those of a track's first 3 s, and over those of tracks seen at
+least W scans, for several W, and the confusions.
 
 Run:  python benchmarks/perception.py [--scenario default] [--seeds 100] [--planner safezone]
-      [--workers 2]
+      [--set KEY=VALUE ...] [--workers 2]
 """
 
 from __future__ import annotations
@@ -18,20 +19,26 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 WARMUPS = (4, 8, 12, 16, 20)
+#: "A track's first seconds" of the classification figures (issue 20), s.
+FIRST_SECONDS = 3.0
 
 
-def _one(job: tuple[str, str, int, str]) -> dict[str, object]:
+def _one(job: tuple[str, str, int, str, dict[str, object]]) -> dict[str, object]:
     from safezone.control import make_planner
     from safezone.scenario import load_scenario
     from safezone.sensing.lidar_perception import WALL, expected_kinds
     from safezone.sim import Simulator
     from safezone.types import ObjectKind
 
-    scenario, planner, seed, perception = job
+    scenario, planner, seed, perception, options = job
     sc = load_scenario(scenario)
     lidar = perception == "lidar"
     sim = Simulator(
-        sc, make_planner(planner), seed=seed, perception=perception, keep_decisions=lidar
+        sc,
+        make_planner(planner, **options),
+        seed=seed,
+        perception=perception,
+        keep_decisions=lidar,
     )
     ep = sim.run()
     pairs: Counter[tuple[object, ...]] = Counter()
@@ -42,6 +49,12 @@ def _one(job: tuple[str, str, int, str]) -> dict[str, object]:
                 seen[tid] += 1
                 ok = ObjectKind(kind) in expected_kinds(sc.world, owner)
                 name = "wall" if owner == WALL else sc.world.objects[owner].name
+                pairs[("all", ok)] += 1
+                # A track's first 3 s: its first 3 / dt scans.
+                if seen[tid] * sc.dt <= FIRST_SECONDS + 1e-9:
+                    pairs[("first", ok)] += 1
+                    if not ok:
+                        pairs[("wrong-first", name, kind)] += 1
                 for w in WARMUPS:
                     if seen[tid] >= w:
                         pairs[("warmup", w, ok)] += 1
@@ -67,8 +80,15 @@ def main() -> None:
     ap.add_argument("--planner", default="safezone")
     ap.add_argument("--perceptions", default="perfect,lidar")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="planner option"
+    )
     args = ap.parse_args()
-    print(f"{args.scenario}, {args.planner}, seeds 0..{args.seeds - 1}\n")
+    from safezone.cli import parse_assignments
+
+    options = parse_assignments(args.set)
+    shown = "".join(f", {k}={v}" for k, v in options.items())
+    print(f"{args.scenario}, {args.planner}{shown}, seeds 0..{args.seeds - 1}\n")
     print(
         "| perception | success | collision | at fault | timeout | mean time of successes (s) "
         "| plan ms median / p99 | perception ms median / p99 |"
@@ -76,7 +96,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     confusions: Counter[tuple[object, ...]] = Counter()
     for perception in args.perceptions.split(","):
-        jobs = [(args.scenario, args.planner, s, perception) for s in range(args.seeds)]
+        jobs = [(args.scenario, args.planner, s, perception, options) for s in range(args.seeds)]
         with ProcessPoolExecutor(args.workers) as ex:
             rows = list(ex.map(_one, jobs))
         out = Counter(str(r["outcome"]) for r in rows)
@@ -100,14 +120,19 @@ def main() -> None:
                 )
             confusions.update(r["pairs"])  # type: ignore[arg-type]
     if confusions:
-        print("\nclassification (per step and track, tracks seen at least W scans):")
+        print("\nclassification (per step and track):")
+        for key, label in (("all", "all steps"), ("first", f"a track's first {FIRST_SECONDS:g} s")):
+            good, bad = confusions[(key, True)], confusions[(key, False)]
+            print(f"  {label}: {good / max(good + bad, 1):.3f} of {good + bad}")
+        print("tracks seen at least W scans:")
         for w in WARMUPS:
             good, bad = confusions[("warmup", w, True)], confusions[("warmup", w, False)]
             print(f"  W = {w:2d}: {good / max(good + bad, 1):.3f} of {good + bad}")
-        print("wrong (W = 12):")
-        for key, n in sorted(confusions.items(), key=lambda kv: -kv[1]):
-            if key[0] == "wrong":
-                print(f"  {key[1]} as {key[2]}: {n}")
+        for tag, label in (("wrong", "wrong (W = 12)"), ("wrong-first", "wrong (first 3 s)")):
+            print(f"{label}:")
+            for key, n in sorted(confusions.items(), key=lambda kv: -kv[1]):
+                if key[0] == tag:
+                    print(f"  {key[1]} as {key[2]}: {n}")
 
 
 if __name__ == "__main__":

@@ -5,15 +5,16 @@
   under lidar perception (the robot starts knowing nothing); prints success, collisions and
   the ratio of the path driven to the shortest path on the known (true) map (to within the
   goal tolerance, where the episode ends).
-* ``explore``: frontier exploration from the default problem of each ``--explore`` map;
-  prints coverage of the reachable free area, path and time.
+* ``explore``: frontier exploration from the default problem of each ``--explore`` map
+  (``--order``: the nearest frontier first, or the tour); prints coverage of the reachable
+  free area, Explore-Bench's times to 90 % and to all of it, path and time.
 
 The cell is 0.5 m, the robot a disc of radius 0.3 m, the lidar 720 beams all round, 10 m.
 Episodes run in ``--workers`` processes; results are appended to ``--out`` (JSON lines) as
 they finish, and a rerun skips the ones already there.
 
 Run:  python benchmarks/unknown_maps.py [--maps arena,lak303d,Berlin_0_256] [--lines 20]
-      [--explore arena,lak303d] [--workers 2] [--out unknown-maps.jsonl]
+      [--explore arena,lak303d] [--order nearest|tour] [--workers 2] [--out unknown-maps.jsonl]
 """
 
 from __future__ import annotations
@@ -80,13 +81,15 @@ def _navigate(job: tuple[str, int, str]) -> dict[str, object]:
     }
 
 
-def _explore(job: tuple[str, int, str]) -> dict[str, object]:
+def _explore(job: tuple[str, int, str, str]) -> dict[str, object]:
     from safezone.missions.run import run_explore
 
-    map_name, _, planner = job
+    map_name, _, planner, order = job
     sc = load_builtin_scenario(f"movingai/{map_name}")
-    res = run_explore(sc, planner)
-    return {"kind": "explore", "map": map_name, **res.summary}
+    res = run_explore(sc, planner, order=order)
+    summary = dict(res.summary)
+    summary.pop("coverage_curve")
+    return {"kind": "explore", "map": map_name, **summary}
 
 
 def main() -> None:
@@ -96,25 +99,33 @@ def main() -> None:
     ap.add_argument("--max-length", type=float, default=60.0, help="m")
     ap.add_argument("--explore", default="arena,lak303d")
     ap.add_argument("--planner", default="safezone")
+    ap.add_argument("--order", default="nearest", choices=("nearest", "tour"), help="explore order")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("unknown-maps.jsonl"))
     args = ap.parse_args()
-    done: set[tuple[str, str, int]] = set()
+    done: set[tuple[str, str, int, str]] = set()
     rows: list[dict[str, object]] = []
     if args.out.exists():
         for text in args.out.read_text().splitlines():
             if text.strip():
                 r = json.loads(text)
                 rows.append(r)
-                done.add((str(r["kind"]), str(r["map"]), int(r.get("line", -1))))  # type: ignore[arg-type]
+                done.add(
+                    (
+                        str(r["kind"]),
+                        str(r["map"]),
+                        int(r.get("line", -1)),  # type: ignore[arg-type]
+                        str(r.get("order", "nearest")) if r["kind"] == "explore" else "",
+                    )
+                )
     jobs = []
     for m in [x for x in args.maps.split(",") if x]:
         for line in _lines(m, args.lines, args.max_length):
-            if ("navigate", m, line) not in done:
+            if ("navigate", m, line, "") not in done:
                 jobs.append((_navigate, (m, line, args.planner)))
     for m in [x for x in args.explore.split(",") if x]:
-        if ("explore", m, -1) not in done:
-            jobs.append((_explore, (m, -1, args.planner)))
+        if ("explore", m, -1, args.order) not in done:
+            jobs.append((_explore, (m, -1, args.planner, args.order)))
     with ProcessPoolExecutor(args.workers) as ex, args.out.open("a") as fh:
         futs = [ex.submit(fn, job) for fn, job in jobs]
         for f in as_completed(futs):
@@ -128,11 +139,12 @@ def main() -> None:
     print()
     for m in [x for x in args.explore.split(",") if x]:
         for r in rows:
-            if r["kind"] == "explore" and r["map"] == m:
+            if r["kind"] == "explore" and r["map"] == m and r.get("order", "nearest") == args.order:
                 print(
-                    f"explore {m}: coverage {r['coverage']:.3f}, path {r['path_length_m']:.1f} m, "
-                    f"time {r['time_s']:.1f} s, explored in {r['explore_time_s']} s, "
-                    f"collision {r['collision']}, reached goal {r['success']}"
+                    f"explore {m} ({r.get('order', 'nearest')}): coverage {r['coverage']:.3f}, "
+                    f"90 % at {r.get('t90_s')} s, all at {r.get('t_full_s')} s, explored in "
+                    f"{r['explore_time_s']} s, path {r['path_length_m']:.1f} m, time "
+                    f"{r['time_s']:.1f} s, collision {r['collision']}, reached goal {r['success']}"
                 )
     for m in [x for x in args.maps.split(",") if x]:
         rs = [r for r in rows if r["kind"] == "navigate" and r["map"] == m and "outcome" in r]

@@ -100,9 +100,11 @@ def _parser() -> argparse.ArgumentParser:
         help="explore an unknown place with the lidar, then go to the goal; write "
         "summary.json and map.png",
         description="Frontier-based exploration under lidar perception (always to the "
-        "reachable frontier with the shortest path, until none is left), then the best route "
-        "to the goal on the built map. Writes summary.json (coverage, path_length_m, time_s, "
-        "collision, ...) and map.png (the built map next to the true one).",
+        "reachable frontier with the shortest path, or with --order tour to the first stop of "
+        "the shortest tour over the frontier regions, until none is left), then the best route "
+        "to the goal on the built map. Writes summary.json (coverage, t90_s and t_full_s, the "
+        "times to 90 %% and all of the reachable area seen, path_length_m, time_s, collision, "
+        "...) and map.png (the built map next to the true one).",
     )
     e.add_argument(
         "scenario",
@@ -119,6 +121,12 @@ def _parser() -> argparse.ArgumentParser:
         help="seconds (default: the scenario's, but at least 1 s per 2 m² of the map)",
     )
     e.add_argument("--scen-line", type=int, default=None, metavar="N", help="movingai problem")
+    e.add_argument(
+        "--order",
+        choices=("nearest", "tour"),
+        default="nearest",
+        help="how the next frontier is chosen (default nearest)",
+    )
     e.add_argument("--out", type=Path, default=Path("safezone-explore"), help="output folder")
     e.add_argument("--quiet", action="store_true", help="print only the summary line")
 
@@ -420,15 +428,21 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
             seed=args.seed,
             time_limit=args.time_limit,
             progress=lambda k, n: prog.update(task, completed=k, total=n),
+            order=args.order,
         )
         write_json_atomic(out / "summary.json", result.summary)
         plot_built_map(result, out / "map.png")
     s = result.summary
     outcome = "collision" if s["collision"] else ("reached the goal" if s["success"] else "timeout")
+
+    def secs(v: float | None) -> str:
+        return "never" if v is None else f"{v:.1f} s"
+
     console.print(
         f"{s['scenario']} · explore+{s['planner']} · seed {s['seed']}: coverage "
         f"{s['coverage']:.3f}, {outcome}, path {s['path_length_m']:.1f} m in {s['time_s']:.1f} s "
-        f"(explored in {s['explore_time_s']:.1f} s)",
+        f"(90 % seen at {secs(s['t90_s'])}, all at {secs(s['t_full_s'])}, explored in "
+        f"{secs(s['explore_time_s'])})",
         highlight=False,
         markup=False,
         soft_wrap=True,

@@ -169,3 +169,46 @@ def test_local_walls_follow_the_map_in_use() -> None:
         inner = xs[(xs > 0.5) & (xs < 9.5)]
         assert inner.min() == pytest.approx(x) and inner.max() == pytest.approx(x + 1.0)
         del geo, free
+
+
+def test_person_margin_keeps_the_robot_that_much_farther_from_people_only() -> None:
+    """A person standing 1.2 m ahead of the robot on its way: with no margin it drives
+    towards them, with 0.6 m the first step's end keeps 0.6 m more clearance from them
+    than the zones alone ask; a wall-like static object is not grown."""
+    static = StaticMap(obstacles=shapely.GeometryCollection(), bounds=(0.0, 0.0, 10.0, 6.0))
+    person = disc_vertices(0.25, 12)
+    hist = np.tile([3.5, 3.0], (6, 1))
+    objs = (
+        TrackedObject(
+            0, person, np.array([3.5, 3.0]), np.zeros(2), ObjectKind.NONDETERMINISTIC, hist
+        ),
+    )
+    obs = Observation(0.0, RobotState(np.array([2.0, 3.0]), np.zeros(2)), objs, static)
+    near = {}
+    for margin in (0.0, 0.6):
+        planner = make_planner("safezone", shield=False, person_margin=margin)
+        planner.reset([9.0, 3.0], static, ROBOT, DT)
+        grown = planner._with_person_margin(obs).objects[0].shape
+        radius = float(np.hypot(*grown.T).max())
+        assert radius == pytest.approx(0.25 + margin, abs=0.02)
+        zones = planner._builder.build(planner._with_person_margin(obs).objects, [None], DT, 1)
+        near[margin] = zones.contains_points(np.array([[2.75, 3.0]]), 1)[0]
+    # 0.95 m from the person's centre: outside the zone without the margin, inside with it.
+    assert not near[0.0] and near[0.6]
+    static_obj = objs[0].__class__(
+        1, person, np.array([3.5, 3.0]), np.zeros(2), ObjectKind.STATIC, hist
+    )
+    same = make_planner("safezone", shield=False, person_margin=0.6)
+    same.reset([9.0, 3.0], static, ROBOT, DT)
+    kept = same._with_person_margin(Observation(0.0, obs.robot, (static_obj,), static)).objects[0]
+    assert kept.shape is person
+    assert make_planner("safezone", person_margin=0.6).config()["person_margin"] == 0.6
+    assert "person_margin" not in make_planner("safezone").config()
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("inf"), float("nan"), "1"])
+def test_person_margin_is_checked(bad: object) -> None:
+    from safezone.errors import SafezoneError
+
+    with pytest.raises(SafezoneError, match="person_margin"):
+        make_planner("safezone", person_margin=bad)

@@ -48,8 +48,11 @@ def test_no_return_counts_as_beyond_and_a_part_sweep_does_not_wrap() -> None:
     memory = RecentScans(scans=2)
     angles = np.linspace(-0.5, 0.5, 101)  # a 57° sweep facing +x, nothing in range
     memory.add(np.zeros(2), angles, np.full(101, 10.0), max_range=10.0)
-    assert memory.seen_through(np.array([[9.99, 0.0]])).all()
+    assert memory.seen_through(np.array([[9.9, 0.0]])).all()
     assert not memory.seen_through(np.array([[-3.0, 0.0]])).any()  # behind: never swept
+    # Out of the sensor's range (within the margin of it, or beyond): beams without a
+    # return say nothing of it.
+    assert not memory.seen_through(np.array([[9.99, 0.0], [10.5, 0.0]])).any()
 
 
 def test_bad_parameters_are_named() -> None:

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from safezone.cli import main
 from safezone.missions.coverage import coverage, reachable_area
@@ -33,6 +34,12 @@ def test_explore_covers_the_reachable_area_then_reaches_the_goal() -> None:
     assert not s["collision"]
     assert s["coverage"] >= 0.95
     assert s["explore_time_s"] is not None and s["success"]
+    # Explore-Bench's times: the coverage after every step only grows, 90 % comes first.
+    curve = np.array(s["coverage_curve"])
+    assert len(curve) == res.episode.steps and (np.diff(curve) >= 0).all()
+    assert curve[-1] == pytest.approx(s["coverage"], abs=1e-4)
+    assert s["t90_s"] is not None and 0 < s["t90_s"] <= s["t_full_s"] <= s["time_s"]
+    assert curve[round(s["t90_s"] / sc.dt) - 1] >= 0.9 > curve[round(s["t90_s"] / sc.dt) - 2]
     # The goal is in the first room, yet the robot went through the gap into the second.
     assert res.episode.robot_positions[:, 0].max() > 6.0
     assert s["path_length_m"] > 10.0

@@ -69,7 +69,15 @@ def test_tracks_carry_the_bound_of_the_fastest_moving_class() -> None:
         obs = sensor.observe(k * sc.dt, RobotState(sc.start, np.zeros(2)), states, sc.dt)
         states = sc.world.step(states, k * sc.dt, sc.dt, np.random.default_rng(k))
     assert obs is not None and obs.objects
-    assert all(o.speed_limit == 2.0 for o in obs.objects)  # people here: the fastest class
+    # The people here carry the fastest class's bound; the walls at first sight (straight
+    # faces longer than any mover) none.
+    tracks = sensor.estimator.tracker.tracks
+    walls = {o.id for o in obs.objects if tracks[o.id].wall_at_first_sight}
+    assert walls and len(walls) < len(obs.objects)
+    assert all(o.speed_limit == 2.0 for o in obs.objects if o.id not in walls)
+    assert all(
+        o.speed_limit is None and o.kind == ObjectKind.STATIC for o in obs.objects if o.id in walls
+    )
 
     def track(kind: ObjectKind, seen_speed: float) -> TrackedObject:
         z = np.zeros(2)

@@ -10,6 +10,7 @@ from safezone.errors import ParameterError
 from safezone.sensing.lidar import Lidar, geometry_edges
 from safezone.tracking.estimator import EstimatorParams, LidarEstimator, surface_links
 from safezone.tracking.tracker import TrackerParams
+from safezone.types import ObjectKind
 
 LIDAR = Lidar(beams=720, max_range=10.0)
 
@@ -124,6 +125,9 @@ def test_a_closed_door_is_not_eaten_into_the_map_from_the_walls_end() -> None:
         (TrackerParams, "velocity_window", 2),
         (TrackerParams, "straight_fraction", 1.5),
         (TrackerParams, "min_observations", True),
+        (TrackerParams, "mover_size", 0.0),
+        (TrackerParams, "mover_size", float("nan")),
+        (TrackerParams, "straight_tol", -0.01),
     ],
 )
 def test_a_bad_parameter_is_refused_by_name_and_value(make, field, value):
@@ -135,3 +139,124 @@ def test_a_bad_parameter_is_refused_by_name_and_value(make, field, value):
 
 def test_the_default_parameters_are_valid():
     assert EstimatorParams().tracker == TrackerParams()
+
+
+def test_straight_run_tells_a_wall_face_from_people() -> None:
+    from safezone.tracking.tracker import straight_run
+
+    wall = np.column_stack([np.full(60, 3.0), np.linspace(-1.5, 1.5, 60)])
+    assert straight_run(wall, 0.03) == pytest.approx(3.0, abs=1e-9)
+    # An L seen from its corner's side: the longer leg.
+    ell = np.vstack([wall[:40], np.column_stack([np.linspace(3.0, 4.0, 20), np.full(20, 0.5)])])
+    assert straight_run(ell, 0.03) == pytest.approx(2.0, abs=0.06)
+    # Three people side by side, each a half circle of radius 0.25 m seen from the left.
+    a = np.linspace(np.pi / 2, 3 * np.pi / 2, 15)
+    people = np.vstack(
+        [np.column_stack([3 + 0.25 * np.cos(a), y + 0.25 * np.sin(a)]) for y in (-0.6, 0.0, 0.6)]
+    )
+    people = people[np.argsort(np.arctan2(people[:, 1], people[:, 0]))]  # in scan order
+    assert straight_run(people, 0.03) < 0.7
+    assert straight_run(wall[:2], 0.03) == 0.0  # too few points to say
+
+
+def _scene_run(things_at, poses, est=None):  # type: ignore[no-untyped-def]
+    est = est or LidarEstimator((0.0, 0.0, 16.0, 10.0), EstimatorParams(cell=0.1))
+    for k, o in enumerate(poses):
+        things = things_at(k)
+        est.update(0.25 * k, o, LIDAR.angles(), LIDAR.scan(o, geometry_edges(things)), 10.0)
+        yield k, est
+
+
+def test_a_wall_is_static_at_first_sight_and_a_person_is_not() -> None:
+    wall = shapely.box(7.9, 2.0, 8.1, 6.0)
+    person = shapely.Point(5.0, 8.0).buffer(0.25)
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    poses = np.tile([3.0, 5.0], (1, 1))
+    _, est = next(_scene_run(lambda k: [room, wall, person], poses))
+    objs = est.objects(0.0)
+    w = min(objs, key=lambda o: np.linalg.norm(o.position - [8.0, 4.0]))
+    p = min(objs, key=lambda o: np.linalg.norm(o.position - [5.0, 8.0]))
+    tracks = est.tracker.tracks
+    assert w.kind == ObjectKind.STATIC and w.max_speed == 0.0
+    assert float(tracks[w.id].wall_evidence.split()[2]) == pytest.approx(4.0, abs=0.1)
+    assert p.kind == ObjectKind.NONDETERMINISTIC and p.max_speed > 0
+    assert tracks[p.id].wall_evidence is None
+
+
+@pytest.mark.parametrize("motion", ["slides along itself", "backs away"])
+def test_a_wall_at_first_sight_that_moves_is_a_mover_in_the_same_scan(motion: str) -> None:
+    """A 2 m door first seen standing, then moving at 0.8 m/s: along its own face (a sliding
+    door opening) or away from the robot. The scan after it starts, it is no longer static,
+    its returns are moving, and a planner hears of it with a speed."""
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    start = 0  # scans standing (a closed door seen longer is in the map, no longer a track)
+
+    def door(k: int) -> list[shapely.Polygon]:
+        s = 0.8 * 0.25 * max(0, k - start)
+        dx, dy = (0.0, -s) if motion == "slides along itself" else (s, 0.0)
+        return [room, shapely.box(7.925 + dx, 4.0 + dy, 8.075 + dx, 6.0 + dy)]
+
+    poses = np.tile([4.0, 5.0], (start + 6, 1))
+    tid = None
+    for k, est in _scene_run(door, poses):
+        if tid is None:  # the door's track, from its first scan
+            tid = min(
+                est.tracker.tracks,
+                key=lambda i: float(np.linalg.norm(est.tracker.tracks[i].position - [8, 5])),
+            )
+        tr = est.tracker.tracks[tid]
+        obj = {o.id: o for o in est.objects(0.25 * k)}[tid]
+        if k <= start:
+            assert tr.wall_at_first_sight and obj.kind == ObjectKind.STATIC
+            assert obj.max_speed == 0.0
+        else:  # from the first scan after it moved on
+            assert tr.moved_at == pytest.approx(0.25 * (start + 1))
+            assert obj.kind != ObjectKind.STATIC and tr.is_moving and obj.max_speed > 0
+            assert tr.wall_evidence is not None  # the evidence stays recorded
+
+
+def test_a_wall_driven_along_never_reads_as_moving() -> None:
+    """Driving past a 4 m wall, whose seen part (and so its centre) shifts as the robot
+    moves: it stays a wall at first sight, never seen to move."""
+    wall = shapely.box(7.9, 2.0, 8.1, 6.0)
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    poses = np.column_stack([np.full(24, 6.0), np.linspace(1.0, 9.0, 24)])
+    moved = []
+    for _, est in _scene_run(lambda k: [room, wall], poses):
+        moved += [tr.moved_at for tr in est.tracker.tracks.values() if tr.wall_evidence]
+    assert moved and all(at is None for at in moved)
+
+
+def test_a_track_classed_static_that_moves_is_a_mover_in_the_same_scan() -> None:
+    """A standing thing seen five scans where earlier returns fell is static; the scan whose
+    returns fall in known-free space makes it a mover at once, handed over with the prior
+    speed (its velocity fit has not caught up)."""
+    from safezone.tracking.tracker import Tracker
+
+    tracker = Tracker()
+    prm = tracker.params
+    a = np.linspace(0, np.pi, 12)
+    pts = np.column_stack([5 + 0.25 * np.cos(a + np.pi / 2), 5 + 0.25 * np.sin(a + np.pi / 2)])
+    for k in range(5):
+        (tid,) = set(tracker.update(0.25 * k, pts, sensor=np.array([3.0, 5.0])))
+        tracker.tracks[tid].note_evidence(static=True, dynamic=False, params=prm)
+    tr = tracker.tracks[tid]
+    assert tr.kind == ObjectKind.STATIC and tr.moved_at is None
+    tracker.update(1.25, pts + [0.05, 0.0], sensor=np.array([3.0, 5.0]))
+    tr.note_evidence(static=False, dynamic=True, params=prm)
+    (obj,) = tracker.objects(1.25)
+    assert tr.moved_at == 1.25 and obj.kind != ObjectKind.STATIC
+    assert obj.max_speed == prm.prior_speed
+
+
+def test_no_wall_at_first_sight_with_an_infinite_mover_size() -> None:
+    wall = shapely.box(7.9, 2.0, 8.1, 6.0)
+    est = LidarEstimator(
+        (0.0, 0.0, 16.0, 10.0),
+        EstimatorParams(cell=0.1, tracker=TrackerParams(mover_size=float("inf"))),
+    )
+    o = np.array([3.0, 5.0])
+    est.update(0.0, o, LIDAR.angles(), LIDAR.scan(o, geometry_edges([wall])), 10.0)
+    (obj,) = est.objects(0.0)
+    assert obj.kind == ObjectKind.NONDETERMINISTIC
+    assert est.tracker.tracks[obj.id].wall_evidence is None

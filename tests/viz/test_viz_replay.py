@@ -120,3 +120,58 @@ def test_a_turning_robots_replay_shows_its_heading(tmp_path):
     assert errors == []
     theta = float(shown.split("θ")[1].split()[0])
     assert theta == pytest.approx(ep.robot_headings[k], abs=1e-3)
+
+
+@pytest.fixture(scope="module")
+def lidar_episode():
+    import dataclasses
+
+    sc = dataclasses.replace(load_scenario("default"), time_limit=4.0)
+    return Simulator(sc, make_planner("safezone"), seed=0, keep_decisions=True).run()
+
+
+def test_a_lidar_replay_holds_the_robots_own_scan_and_tracks(lidar_episode):
+    ep = lidar_episode
+    assert ep.perception == "lidar" and ep.perception_log
+    data = replay_data(ep)
+    assert data["scan_recorded"] is True
+    stride = len(ep.lidar_angles) // len(data["lidar_angles"])
+    for k in (0, len(ep.perception_log) // 2, len(ep.perception_log) - 1):
+        f, log = data["frames"][k], ep.perception_log[k]
+        # The recorded ranges (noise, occlusion and all), not a scan of the true scene.
+        assert f["lidar"] == pytest.approx(np.round(log.ranges[::stride], 2), abs=1e-9)
+        assert [(t["id"], t["kind"]) for t in f["tracks"]] == [
+            (int(o.id), str(o.kind)) for o in log.objects
+        ]
+        pick = log.result.beam % stride == 0
+        assert len(f["returns"]) == int(pick.sum()) == len(f["moving"])
+    # Perfect perception says so instead.
+    sc = load_scenario("runaway-skip")
+    perfect = Simulator(sc, make_planner("safezone"), seed=0, perception="perfect").run()
+    assert replay_data(perfect)["scan_recorded"] is False
+
+
+def test_a_lidar_replay_shows_the_robots_scan_and_tracks_in_chromium(lidar_episode, tmp_path):
+    ep = lidar_episode
+    page_path = write_replay(ep, tmp_path / "replay.html")
+    errors: list[str] = []
+    k = len(ep.perception_log) - 1
+    with _replay_page(page_path, errors) as page:
+        page.evaluate(f"window.safezoneReplay.seek({k})")
+        assert page.is_checked("#show-lidar")  # on by default for the robot's own scan
+        rows = page.eval_on_selector_all(
+            "#p-tracks tr", "(rs) => rs.map(r => [...r.cells].map(c => c.textContent))"
+        )
+        shown_scan = page.evaluate("window.safezoneReplay.frame().lidar")
+        summary = page.inner_text("#p-scan")
+        with_truth = page.screenshot()
+        page.click("#show-truth")  # the robot's view alone: its map, scan and tracks
+        without_truth = page.screenshot()
+    assert errors == []
+    log = ep.perception_log[k]
+    assert [(int(r[0]), r[1]) for r in rows] == [(int(o.id), str(o.kind)) for o in log.objects]
+    assert rows and all(r[2].endswith("m/s") for r in rows)
+    stride = len(ep.lidar_angles) // len(shown_scan)
+    assert shown_scan == pytest.approx(np.round(log.ranges[::stride], 2), abs=1e-9)
+    assert "its own scan" in summary and f"{len(log.objects)} tracks" in summary
+    assert with_truth != without_truth

@@ -18,6 +18,7 @@ Departures from ``paper`` (each kept because it measured better; see the README 
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -88,6 +89,14 @@ class SafeZonePlanner(ZonePlannerBase):
         ``crowdnav-circle``, where the failures were: 8 steps fail often; 12 steps 23
         successes, 6 timeouts, 1 collision (not at fault), 13.5 s; 16 steps 28 successes,
         2 timeouts, 15.2 s).
+    person_margin
+        Clearance kept from people (non-deterministic objects), m: their zones are those
+        of their shape grown by this. 0 by default. With the shield, a robot standing
+        inside a person's reach cannot drive off, so a person who walks into it ends the
+        episode (not at fault): a margin keeps it far enough to get out of the way
+        (measured on ``default``, seeds 0-99: 0.4 m gives 97 successes instead of 81 with
+        perfect perception, 90 instead of 63 under lidar, 4.4 s and 1.5 s slower; 0.2 m on
+        seeds 0-29: 29 and 21 instead of 24 and 18; see the README).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -110,6 +119,7 @@ class SafeZonePlanner(ZonePlannerBase):
         calibration_gamma: float = 0.01,
         turn_score_step: int = TURN_SCORE_STEP,
         turn_horizon: int = TURN_HORIZON,
+        person_margin: float = 0.0,
         **kwargs: Any,
     ):
         kwargs.setdefault("n_directions", 48)
@@ -149,6 +159,12 @@ class SafeZonePlanner(ZonePlannerBase):
                 f"safezone: turn_horizon must be an integer >= 1, got {turn_horizon!r}"
             )
         self.turn_horizon = int(turn_horizon)
+        if not (isinstance(person_margin, int | float) and 0 <= person_margin < np.inf):
+            raise SafezoneError(
+                f"safezone: person_margin must be a finite number >= 0 m, got {person_margin!r}"
+            )
+        self.person_margin = float(person_margin)
+        self._grown_shapes: dict[bytes, FloatArray] = {}
         self._base_horizon = self.horizon
         self._shield: PassiveSafetyShield | None = None
         self._calib: ConformalCalibrator | None = None
@@ -200,6 +216,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 else {}
             ),
             **({"turn_horizon": self.turn_horizon} if self.turn_horizon != TURN_HORIZON else {}),
+            **({"person_margin": self.person_margin} if self.person_margin else {}),
             # (only when on, so that configurations without it keep their identity)
             **(
                 {"calibrate": True, "calibration_gamma": self.calibration_gamma}
@@ -276,6 +293,28 @@ class SafeZonePlanner(ZonePlannerBase):
         idx = np.flatnonzero(keep)
         sub = Observation(obs.time, obs.robot, tuple(objs[i] for i in idx), obs.static_map)
         return sub, [forecasts[i] for i in idx]
+
+    def _with_person_margin(self, obs: Observation) -> Observation:
+        """``obs`` with every person's shape grown by :attr:`person_margin` (cached per
+        shape), for the zones and the evasion's nominal contacts (the shield keeps the
+        true shapes)."""
+        if not self.person_margin or not obs.objects:
+            return obs
+        out = []
+        for o in obs.objects:
+            if o.kind != ObjectKind.NONDETERMINISTIC:
+                out.append(o)
+                continue
+            key = np.ascontiguousarray(o.shape, dtype=float).tobytes()
+            grown = self._grown_shapes.get(key)
+            if grown is None:
+                poly = shapely.buffer(shapely.Polygon(o.shape), self.person_margin, quad_segs=4)
+                grown = shapely.get_coordinates(shapely.orient_polygons(poly))[:-1]
+                if len(self._grown_shapes) > 4096:
+                    self._grown_shapes.clear()
+                self._grown_shapes[key] = grown
+            out.append(replace(o, shape=grown))
+        return Observation(obs.time, obs.robot, tuple(out), obs.static_map)
 
     def _walls(self, obs: Observation) -> shapely.Geometry:
         if getattr(self, "_walls_version", None) != obs.static_map.version:
@@ -467,6 +506,7 @@ class SafeZonePlanner(ZonePlannerBase):
         if stuck is not None:
             return stuck
         seen = obs  # every object: the shield's reachable sets are not the zones' horizon
+        obs = self._with_person_margin(obs)
         obs, raw = self._nearby(obs, ZonePlannerBase.forecasts(self, obs, 1))
         forecasts = self._wall_aware(obs, raw)
         calibrated = self._calibrated(seen, obs, forecasts)

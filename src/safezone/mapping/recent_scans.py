@@ -43,7 +43,7 @@ class RecentScans:
         if not margin >= 0:
             raise ValueError(f"RecentScans margin must be >= 0 m, got {margin}")
         self.margin = float(margin)
-        self._scans: deque[tuple[FloatArray, float, float, FloatArray]] = deque(maxlen=scans)
+        self._scans: deque[tuple[FloatArray, float, float, FloatArray, float]] = deque(maxlen=scans)
 
     def add(
         self,
@@ -54,7 +54,8 @@ class RecentScans:
     ) -> None:
         """Keep one scan: its origin (m), ``(B,)`` beam directions (rad, evenly spaced in
         increasing order, all round or a part of it) and ranges (m; ``max_range`` or more:
-        no return, which counts as beyond every point in range)."""
+        no return, which counts as beyond every point in range, and says nothing of the
+        points out of it)."""
         ang = np.asarray(angles, dtype=float)
         if len(ang) < 2:
             return
@@ -67,14 +68,17 @@ class RecentScans:
                 float(ang[0]),
                 spacing,
                 np.where(np.asarray(ranges, dtype=float) < max_range, ranges, np.inf),
+                float(max_range),
             )
         )
 
-    def seen_through(self, points: FloatArray) -> BoolArray:
-        """``(P,)`` whether each of ``(P, 2)`` points (m) was seen through by a kept scan."""
+    def seen_through(self, points: FloatArray, latest: int | None = None) -> BoolArray:
+        """``(P,)`` whether each of ``(P, 2)`` points (m) was seen through by a kept scan
+        (by one of the ``latest`` scans kept last, when given)."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         out = np.zeros(len(pts), dtype=bool)
-        for o, a0, spacing, rng in self._scans:
+        scans = list(self._scans) if latest is None else list(self._scans)[-latest:]
+        for o, a0, spacing, rng, max_range in scans:
             v = pts - o
             rho = np.hypot(v[:, 0], v[:, 1])
             n = len(rng)
@@ -83,7 +87,9 @@ class RecentScans:
             hi = lo + 1
             if abs(n * spacing - 2 * np.pi) < 0.5 * spacing:  # all round: wraps
                 lo, hi = lo % n, hi % n
-            ok = np.flatnonzero((lo >= 0) & (hi < n))
+            # (a point out of the sensor's range is not seen through by beams without a
+            # return: they say nothing of it)
+            ok = np.flatnonzero((lo >= 0) & (hi < n) & (rho + self.margin < max_range))
             beyond = rho[ok] + self.margin
             out[ok] |= (rng[lo[ok]] > beyond) & (rng[hi[ok]] > beyond)
         return out

@@ -1,11 +1,26 @@
 """The explore mission (MODEL.md §9): frontier-based exploration, then the best route to B.
 
 :class:`ExplorePlanner` wraps any planner. While frontiers are left it hands the inner
-planner the reachable frontier with the shortest path as its goal (re-chosen whenever the
-map is republished, when the robot gets there, or when it has made no progress towards it
-for ``patience`` seconds); when none is left it hands it the mission's goal ``B``. While it
-explores, :attr:`ExplorePlanner.exploring` is True, and the simulator does not count a pass
-through ``B`` as the end of the episode.
+planner a frontier target as its goal; when none is left it hands it the mission's goal
+``B``. While it explores, :attr:`ExplorePlanner.exploring` is True, and the simulator does
+not count a pass through ``B`` as the end of the episode.
+
+The target (``order``):
+
+* ``"nearest"`` (the default; MODEL.md §9): the reachable frontier cell with the shortest
+  path, re-chosen whenever the map is republished.
+* ``"tour"``: the frontier cells are grouped into regions; each region's stop is its cell
+  nearest to the robot by the shortest path; the shortest open tour over the ``tour_size``
+  nearest stops (:func:`~safezone.missions.tour.open_tour`, on the grid's shortest-path
+  lengths between them) gives the next one (the TSP view of exploration). The tour is
+  planned again when its stop is seen (no longer by a frontier), reached or given up, and
+  every ``tour_period`` seconds as the map grows. Measured, it explored *slower* than the
+  nearest frontier (``lak303d``: 1,289 s against 1,226 s; never replanned while its stop
+  is a frontier: 1,338 s; ``arena``: 86 s against 70 s; the README's table): seeing a
+  region from afar clears its neighbours on the way, which a tour over the regions as they
+  are does not know. It is kept as the measured alternative.
+
+Either is given up after ``patience`` seconds without getting closer.
 """
 
 from __future__ import annotations
@@ -14,15 +29,22 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import binary_dilation
+from scipy.ndimage import binary_dilation, distance_transform_edt, label
 
 from safezone.control.base import Planner
+from safezone.errors import SafezoneError
 from safezone.mapping.frontiers import frontier_cells
+from safezone.mapping.occupancy import GridSnapshot
+from safezone.missions.tour import open_tour
 from safezone.planning.geodesic import geodesic_map
 from safezone.planning.grid_geodesic import GridGeodesicMap
 from safezone.types import Decision, Observation, RobotSpec, StaticMap
 
 FloatArray = NDArray[np.float64]
+
+#: The ways of choosing the next frontier target (see the module docstring).
+ORDERS = ("nearest", "tour")
+_EIGHT = np.ones((3, 3), dtype=bool)
 
 
 class ExplorePlanner:
@@ -40,6 +62,14 @@ class ExplorePlanner:
         Clearance from walls of the robot's path to a frontier, m.
     min_frontier
         Smallest frontier region worth a trip, cells.
+    order
+        ``"nearest"`` or ``"tour"`` (see the module docstring).
+    tour_period
+        With ``order="tour"``: the tour is planned again at least this often, s.
+    tour_size
+        With ``order="tour"``: the frontier regions (the nearest) the tour visits; more than
+        :data:`~safezone.missions.tour.MAX_EXACT` are ordered by the nearest neighbour and
+        2-opt.
     """
 
     def __init__(
@@ -49,13 +79,25 @@ class ExplorePlanner:
         patience: float = 20.0,
         margin: float = 0.0,
         min_frontier: int = 3,
+        order: str = "nearest",
+        tour_period: float = 5.0,
+        tour_size: int = 40,
     ):
+        if order not in ORDERS:
+            raise SafezoneError(f"explore: order must be one of {ORDERS}, got {order!r}")
+        if not tour_period > 0:
+            raise SafezoneError(f"explore: tour_period must be > 0 s, got {tour_period!r}")
+        if isinstance(tour_size, bool) or not isinstance(tour_size, int) or tour_size < 1:
+            raise SafezoneError(f"explore: tour_size must be an integer >= 1, got {tour_size!r}")
         self.inner = inner
         self.name = f"explore+{inner.name}"
         self.reach = float(reach)
         self.patience = float(patience)
         self.margin = float(margin)
         self.min_frontier = int(min_frontier)
+        self.order = order
+        self.tour_period = float(tour_period)
+        self.tour_size = int(tour_size)
         self.exploring = True
 
     def config(self) -> dict[str, Any]:
@@ -66,6 +108,12 @@ class ExplorePlanner:
             "patience": self.patience,
             "margin": self.margin,
             "min_frontier": self.min_frontier,
+            "order": self.order,
+            **(
+                {"tour_period": self.tour_period, "tour_size": self.tour_size}
+                if self.order == "tour"
+                else {}
+            ),
             "inner": self.inner.name,
             **{f"inner.{k}": v for k, v in self.inner.config().items()},
         }
@@ -89,12 +137,22 @@ class ExplorePlanner:
         self._version = -1
         self._best = np.inf
         self._since = 0.0
+        self._toured = -np.inf
         self._map = static_map
         self.inner.reset(self.goal, static_map, robot, dt, rng)
 
     def _retarget(self, obs: Observation) -> None:
         smap = obs.static_map
-        target = self._choose(smap, np.asarray(obs.robot.position, dtype=float))
+        at = np.asarray(obs.robot.position, dtype=float)
+        if (
+            self.order == "tour"
+            and self.target is not None
+            and obs.time - self._toured < self.tour_period
+            and self._still_frontier(smap, self.target)
+        ):
+            return  # the tour's stop is still worth the trip
+        target = self._choose(smap, at)
+        self._toured = obs.time
         if target is None:
             self.exploring = False
             self.target = None
@@ -133,8 +191,50 @@ class ExplorePlanner:
             d = np.where(np.linalg.norm(pts - g, axis=1) < 2 * self.reach, np.inf, d)
         # Not where the robot already stands: it would see nothing new there.
         d = np.where(np.linalg.norm(pts - at, axis=1) < self.reach, np.inf, d)
-        i = int(np.argmin(d))
-        return pts[i] if np.isfinite(d[i]) else None
+        if not np.isfinite(d).any():
+            return None
+        if self.order == "nearest":
+            return pts[int(np.argmin(d))]
+        # Each candidate cell belongs to the region of its nearest frontier cell; a region's
+        # stop is its candidate with the shortest path from the robot.
+        labels, _ = label(frontier, structure=_EIGHT)
+        _, (ir, ic) = distance_transform_edt(~frontier, return_indices=True)
+        region = labels[ir[rows, cols], ic[rows, cols]]
+        ok = np.flatnonzero(np.isfinite(d))
+        by = np.lexsort((d[ok], region[ok]))
+        first = np.ones(len(by), dtype=bool)
+        first[1:] = region[ok][by][1:] != region[ok][by][:-1]
+        stops = ok[by[first]]
+        stops = stops[np.argsort(d[stops], kind="stable")][: self.tour_size]
+        flat = rows[stops] * snap.occupied.shape[1] + cols[stops]
+        pair = geo.cell_distances(flat)[:, flat]
+        return pts[stops[open_tour(d[stops], pair)[0]]]
+
+    def _still_frontier(self, smap: StaticMap, target: FloatArray) -> bool:
+        """Whether a frontier cell is still within the robot's reach of ``target`` (its
+        region has not been seen yet)."""
+        snap = smap.grid
+        if snap is None:
+            return False
+        r = float(np.sqrt((self.robot.shape**2).sum(axis=1)).max())
+        k = int(np.ceil((r + self.margin) / snap.cell)) + 1
+        c = int(np.floor((target[0] - snap.origin[0]) / snap.cell))
+        row = int(np.floor((target[1] - snap.origin[1]) / snap.cell))
+        ny, nx = snap.occupied.shape
+        r0, r1 = max(row - k - 1, 0), min(row + k + 2, ny)
+        c0, c1 = max(c - k - 1, 0), min(c + k + 2, nx)
+        if r0 >= r1 or c0 >= c1:
+            return False
+        window = GridSnapshot(
+            snap.origin, snap.cell, snap.occupied[r0:r1, c0:c1], snap.observed[r0:r1, c0:c1]
+        )
+        near = frontier_cells(window, 1)
+        rr, cc = np.nonzero(near)
+        if not (0 <= row < ny and 0 <= c < nx) or snap.occupied[row, c]:
+            return False
+        return bool(len(rr)) and bool(
+            (np.maximum(np.abs(rr + r0 - row), np.abs(cc + c0 - c)) <= k).any()
+        )
 
     def plan(self, obs: Observation) -> Decision:
         """See :class:`~safezone.control.base.Planner`."""

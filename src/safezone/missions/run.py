@@ -7,11 +7,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from safezone.control import make_planner
-from safezone.mapping.occupancy import GridSnapshot
+from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.metrics.summary import summarize
-from safezone.missions.coverage import coverage
+from safezone.missions.coverage import reachable_area
 from safezone.missions.explore import ExplorePlanner
 from safezone.scenario.scenario import Scenario
 from safezone.sensing.lidar_perception import LidarPerception
@@ -57,17 +58,42 @@ def run_explore(
     seed: int = 0,
     time_limit: float | None = None,
     progress: ProgressCallback | None = None,
+    order: str = "nearest",
     **planner_args: Any,
 ) -> ExploreResult:
-    """Explore ``scenario`` under lidar perception with ``planner`` driving, then go to B."""
+    """Explore ``scenario`` under lidar perception with ``planner`` driving, then go to B.
+
+    ``order``: how the next frontier is chosen (:data:`~safezone.missions.explore.ORDERS`).
+    """
     limit = default_time_limit(scenario) if time_limit is None else float(time_limit)
     sc = dataclasses.replace(scenario, time_limit=limit)
-    mission = ExplorePlanner(make_planner(planner, **planner_args))
+    mission = ExplorePlanner(make_planner(planner, **planner_args), order=order)
     sim = Simulator(sc, mission, seed=seed, perception="lidar")  # type: ignore[arg-type]
-    ep = sim.run(progress)
-    sensor = sim.sensor
-    assert isinstance(sensor, LidarPerception)
-    built = sensor.estimator.grid.snapshot()
+    # Coverage after every step (the simulator's ground truth, for the figures only: the
+    # planner never sees it). The sensor and its grid exist once the run has started.
+    curve: list[float] = []
+    area: list[NDArray[np.bool_]] = []
+
+    def covered(observed: NDArray[np.bool_]) -> float:
+        total = int(area[0].sum())
+        return float((area[0] & observed).sum()) / total if total else 1.0
+
+    def grid() -> OccupancyGrid:
+        sensor = sim.sensor
+        assert isinstance(sensor, LidarPerception)
+        return sensor.estimator.grid
+
+    def step_done(k: int, n: int) -> None:
+        if not area:
+            area.append(reachable_area(sc, grid().snapshot()))
+        curve.append(covered(grid().observed))
+        if progress is not None:
+            progress(k, n)
+
+    ep = sim.run(step_done)
+    built = grid().snapshot()
+    if not area:
+        area.append(reachable_area(sc, built))
     base = summarize(ep)
     done = [i for i, info in enumerate(ep.infos) if not info.get("exploring", True)]
     summary = {
@@ -76,10 +102,16 @@ def run_explore(
         "mission": "explore",
         "seed": int(seed),
         "perception": "lidar",
-        "coverage": round(coverage(sc, built), 4),
+        "coverage": round(covered(built.observed), 4),
         "path_length_m": base["path_length_m"],
         "time_s": base["time_s"],
         "explore_time_s": None if not done else round(float(ep.times[done[0]]), 3),
+        "order": order,
+        # Explore-Bench's figures: the time to 90 % of the reachable area observed and to all
+        # of it (the first step at the final coverage when that is below 1).
+        "t90_s": _first_time(ep, curve, 0.9),
+        "t_full_s": _first_time(ep, curve, max(curve, default=0.0)),
+        "coverage_curve": [round(c, 4) for c in curve],
         "collision": base["collision"],
         "collided_with": base["collided_with"],
         "at_fault": base["at_fault"],
@@ -97,3 +129,11 @@ def run_explore(
         ),
     }
     return ExploreResult(summary=summary, episode=ep, built=built)
+
+
+def _first_time(ep: Episode, curve: list[float], level: float) -> float | None:
+    """Time (s) after the first step whose coverage reached ``level``, or None."""
+    hit = [k for k, c in enumerate(curve) if c >= level - 1e-12]
+    if not hit or level <= 0:
+        return None
+    return round(float(ep.times[hit[0] + 1]), 3)

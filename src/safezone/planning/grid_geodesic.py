@@ -243,6 +243,18 @@ class GridGeodesicMap:
             self._goals.pop(next(iter(self._goals)))
         return hit
 
+    def cell_distances(self, sources: NDArray[np.int64]) -> FloatArray:
+        """``(len(sources), ny·nx)``: the distance of every cell centre from each source
+        cell (flat indices of free cells), m (inf: unreachable). One Dijkstra per source
+        over the same moves as :meth:`to_goal`, not cached (for one-off questions, such as
+        the lengths between exploration targets, that must not evict the goals' fields)."""
+        n = self.free_cells.size
+        src = np.asarray(sources, dtype=np.int64).reshape(-1)
+        if len(src) == 0:
+            return np.zeros((0, n))
+        mat = _symmetric_matrix(self._lengths(), self.free_cells.shape[1], src[:0], np.zeros(0))
+        return np.atleast_2d(dijkstra(mat, directed=True, indices=src))[:, :n]
+
     def length(self, start: ArrayLike, goal: ArrayLike) -> float:
         """Shortest-path length from ``start`` to ``goal``, m (inf when there is none)."""
         return float(self.to_goal(goal).distance(start)[0])

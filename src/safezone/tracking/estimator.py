@@ -32,7 +32,7 @@ from safezone.errors import check_fields, integer_at_least, non_negative, positi
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.mapping.recent_scans import RecentScans
 from safezone.tracking.tracker import Tracker, TrackerParams
-from safezone.types import StaticMap, TrackedObject
+from safezone.types import ObjectKind, StaticMap, TrackedObject
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -43,6 +43,9 @@ _SPACINGS, _EPS_MIN = 4.0, 0.12
 _OCCLUDER_GAP = 0.15
 #: Grids of up to this many cells republish the static map at every scan.
 _SMALL_GRID = 50_000
+#: A static track has moved when at least this many, and this share, of its earlier
+#: returns are seen through by a scan (one could be a beam's rounding at a corner).
+_MOVED_MIN_POINTS, _MOVED_FRACTION = 3, 0.05
 
 
 @dataclass
@@ -287,6 +290,16 @@ class LidarEstimator:
         was_free = lo < self.grid.free_below
         was_free[was_free] = self._recent.seen_through(pts[was_free])
         self._recent.add(o, ang, rng, max_range)
+        # A static track (a wall at first sight among them) that this scan sees through
+        # where it was (its earlier returns lie between beams that went beyond them) has
+        # moved: a door sliding open leaves its old place, a cart pushed away or a person
+        # who stood and walks off too. It is a mover from this scan on.
+        for tr in self.tracker.tracks.values():
+            if tr.kind == ObjectKind.STATIC and tr.moved_at is None and len(tr.clouds) >= 2:
+                before = tr.clouds[-2] if tr.last_seen == t else tr.clouds[-1]
+                gone = self._recent.seen_through(before, latest=1)
+                if gone.sum() >= max(_MOVED_MIN_POINTS, _MOVED_FRACTION * len(before)):
+                    tr.mark_moved(t, self.tracker.params)
         was_hit = np.zeros(len(pts), dtype=bool)
         was_hit[ok] = _any_near(lambda i, j: lodds[i, j] > 0, r[ok], c[ok], 1, pub.shape)
         by_wall = np.zeros(len(pts), dtype=bool)

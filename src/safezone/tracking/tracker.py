@@ -10,7 +10,13 @@ observations; each track is classified from its history:
 * **static**: it has not been seen in space known to be free in its last scans, and its
   returns keep falling where earlier returns fell (a wall, whose visible part changes as the
   robot moves so that its centre seems to move), or it has never moved faster than
-  ``v_static``;
+  ``v_static``; and from its first scan on, a *wall at first sight*: a cluster with a
+  straight run longer than any mover (``mover_size``), which no person or small mover
+  makes (:func:`straight_run`), the evidence recorded in :attr:`Track.wall_evidence`. A
+  static track that is then seen to move (its returns in space known to be free, or the
+  place of its earlier returns seen through by a scan: :meth:`Track.mark_moved`) is a mover
+  from that scan on, for good, and is handed over with the prior speed while its velocity
+  fit catches up;
 * **deterministic**: a good part of its fits by two constant-velocity pieces over sliding
   windows have tiny residuals (straight runs at steady speed, with turns between them, or
   standing still: doors, patrolling robots);
@@ -125,6 +131,15 @@ class TrackerParams:
         published as standing still (held at the mean of those positions, velocity zero,
         its history still), m/s: the noise of a standing person's seen outline is not a
         heading, and a planner that is told it stands can be wary of its restart.
+    mover_size
+        The longest straight face of a mover that can start moving unseen, m: a track
+        with a longer one is a wall at first sight (``inf``: none is, and every track
+        starts non-deterministic). 1.5 m by default (people, carts, small robots); a
+        door or anything else longer is taken for a wall until it is seen to move, one
+        scan later. A scene with cars or trucks needs its own.
+    straight_tol
+        Largest distance of a straight run's points from their chord, m (a few times the
+        range noise).
     """
 
     eps: float = 0.3
@@ -143,6 +158,8 @@ class TrackerParams:
     prior_speed: float = 1.5
     velocity_tolerance: float = 0.02
     pause_speed: float = 0.15
+    mover_size: float = 1.5
+    straight_tol: float = 0.03
 
     def __post_init__(self) -> None:
         check_fields(
@@ -164,6 +181,11 @@ class TrackerParams:
                 "prior_speed": (positive, "> 0 m/s"),
                 "velocity_tolerance": (non_negative, ">= 0 m"),
                 "pause_speed": (non_negative, ">= 0 m/s"),
+                "mover_size": (
+                    lambda v: not isinstance(v, bool) and v > 0 and not np.isnan(v),
+                    "> 0 m (inf: no wall at first sight)",
+                ),
+                "straight_tol": (positive, "> 0 m"),
             },
         )
 
@@ -197,14 +219,39 @@ class Track:
     extents: deque[FloatArray] = field(default_factory=lambda: deque(maxlen=40))
     #: Whether the last scan's returns touched a mapped wall.
     by_wall: bool = False
+    #: Why the track is a wall at first sight (e.g. ``"straight run 3.95 m > 1.5 m"``), or
+    #: None; it stays recorded after the track was seen to move.
+    wall_evidence: str | None = None
+    #: When the track was seen to move having been classed static (s), or None.
+    moved_at: float | None = None
 
     @property
     def is_moving(self) -> bool:
         """Whether the track was seen in space known to be free in at least two of its
-        last scans (one could be a beam grazing a wall)."""
-        return self.evidence.count("D") >= 2 or (
-            len(self.evidence) > 0 and self.evidence[-1] == "D" and self.observations <= 2
+        last scans (one could be a beam grazing a wall), or seen to move having been classed
+        static (:meth:`mark_moved`)."""
+        return (
+            self.evidence.count("D") >= 2
+            or (len(self.evidence) > 0 and self.evidence[-1] == "D" and self.observations <= 2)
+            or self.moved_at is not None
         )
+
+    @property
+    def wall_at_first_sight(self) -> bool:
+        """Taken for a wall from its shape and never seen to move."""
+        return self.wall_evidence is not None and self.moved_at is None
+
+    def mark_moved(self, t: float, params: TrackerParams) -> None:
+        """A track classed static (a wall at first sight among them) was seen to move at
+        time ``t`` (s): it is a mover from now on, and is reclassified at once (so the
+        planner gets its zone at this step)."""
+        if self.kind == ObjectKind.STATIC and self.moved_at is None:
+            self.moved_at = float(t)
+            self.kind = classify(self, params)
+
+    def recently_moved(self, scans: int) -> bool:
+        """Seen to move (:meth:`mark_moved`) within its last ``scans`` observations."""
+        return self.moved_at is not None and sum(x >= self.moved_at for x in self.times) < scans
 
     def note_evidence(
         self, static: bool, dynamic: bool, params: TrackerParams, by_wall: bool = False
@@ -213,6 +260,8 @@ class Track:
         they touch a mapped wall, and reclassify."""
         self.evidence.append("D" if dynamic else ("S" if static else "U"))
         self.by_wall = bool(by_wall)
+        if dynamic and self.kind == ObjectKind.STATIC and self.moved_at is None:
+            self.moved_at = float(self.times[-1])  # a static track moved: reclassified now
         self.kind = classify(self, params)
 
     def unexplained_newcomer(self, params: TrackerParams) -> bool:
@@ -222,6 +271,7 @@ class Track:
             self.observations < params.min_observations
             and "S" not in self.evidence
             and not self.by_wall
+            and not self.wall_at_first_sight
         )
 
     @property
@@ -280,15 +330,31 @@ def contain_points(
     return np.where(a <= b, np.clip(centre, a, b), 0.5 * (lo + hi))
 
 
+def straight_run(points: FloatArray, tol: float) -> float:
+    """The longest straight run of a cluster, m: its points in scan order as a polyline,
+    simplified by Douglas–Peucker (``shapely.simplify``) to within ``tol`` (m), and the
+    longest segment left. A wall seen face-on or askew gives its visible length; a person,
+    a round thing or a group of them only short pieces."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) < 3:
+        return 0.0
+    line = shapely.simplify(shapely.linestrings(pts), tol, preserve_topology=False)
+    xy = shapely.get_coordinates(line)
+    return float(np.linalg.norm(np.diff(xy, axis=0), axis=1).max()) if len(xy) > 1 else 0.0
+
+
 def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
     """The class of a track from its history (see the module docstring)."""
+    if tr.wall_at_first_sight:
+        return ObjectKind.STATIC
     if tr.observations < prm.min_observations:
         return ObjectKind.NONDETERMINISTIC
     ev = tr.evidence
-    if "D" not in ev and 2 * ev.count("S") >= len(ev) > 0:
-        return ObjectKind.STATIC  # seen again and again where it was: a wall or a parked thing
-    if tr.max_speed < prm.v_static:
-        return ObjectKind.STATIC
+    if tr.moved_at is None:  # a static track that moved is a mover for good
+        if "D" not in ev and 2 * ev.count("S") >= len(ev) > 0:
+            return ObjectKind.STATIC  # seen again and again where it was: a wall, parked thing
+        if tr.max_speed < prm.v_static:
+            return ObjectKind.STATIC
     if (
         len(tr.residuals) >= prm.min_windows
         # "At least a fraction of the fits": counted, not interpolated (with three fits,
@@ -486,6 +552,10 @@ class Tracker:
             for a, b, o, h in tr.boxes
         )
         tr.observations += 1
+        if tr.wall_evidence is None and tr.moved_at is None and not tr.is_moving:
+            run = straight_run(pts, prm.straight_tol)
+            if run > prm.mover_size:
+                tr.wall_evidence = f"straight run {run:.2f} m > {prm.mover_size:g} m"
         times = np.array(tr.times)
         pos = np.array(tr.positions)
         w = min(len(times), prm.velocity_window)
@@ -526,8 +596,10 @@ class Tracker:
             # A newcomer may be anything moving any way, and a mover seen for a short while
             # may be faster than its first positions said (its velocity fit lags a start):
             # both are handed over with the prior speed as the most they have moved.
-            young = tr.unexplained_newcomer(self.params) or (
-                tr.is_moving and tr.observations < 2 * self.params.velocity_window
+            young = (
+                tr.unexplained_newcomer(self.params)
+                or (tr.is_moving and tr.observations < 2 * self.params.velocity_window)
+                or tr.recently_moved(2 * self.params.velocity_window)
             )
             out.append(
                 TrackedObject(
@@ -537,7 +609,11 @@ class Tracker:
                     velocity=velocity,
                     kind=tr.kind,
                     history=hist,
-                    max_speed=max(tr.max_speed, self.params.prior_speed if young else 0.0),
+                    # (a wall at first sight has not moved: the drift of its seen part's
+                    # centre as the robot moves is no speed)
+                    max_speed=0.0
+                    if tr.wall_at_first_sight
+                    else max(tr.max_speed, self.params.prior_speed if young else 0.0),
                 )
             )
         return out

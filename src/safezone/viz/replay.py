@@ -41,9 +41,10 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
     """The JSON-able content of the replay (one entry per step boundary).
 
     Under lidar perception (with the perception log kept) the lidar layer is the scan the
-    robot had, the known map is the map it had at each step (``maps`` by version), and each
-    frame lists its tracks with their classes; otherwise the lidar is a scan recomputed from
-    the true scene and the known map is the true one.
+    robot had (its ranges, and its returns with the tracker's moving flag), the known map is
+    the map it had at each step (``maps`` by version), and each frame lists its tracks (id,
+    class, speed, outline); otherwise the lidar is a scan recomputed from the true scene and
+    the known map is the true one (``scan_recorded`` tells which).
     """
     sc = ep.scenario
     w = sc.world
@@ -85,11 +86,19 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
             f["map_v"] = v
             f["tracks"] = [
                 {
+                    "id": int(o.id),
                     "kind": str(o.kind),
+                    "speed": round(float(np.hypot(*o.velocity)), 3),
                     "ring": np.round(o.shape + o.position, _DECIMALS).tolist(),
                 }
                 for o in step.objects
             ]
+            # The returns of the scan the robot had, each with whether the tracker took
+            # it for a moving thing (the beams drawn are every ``stride``-th).
+            res = step.result
+            pick = res.beam % stride == 0
+            f["returns"] = np.round(res.points[pick], 2).tolist()
+            f["moving"] = [int(m) for m in res.moving[pick]]
         if k < ep.steps:
             f["mode"] = ep.modes[k]
             f["speed"] = round(float(np.hypot(*ep.robot_velocities[k + 1])), 3)
@@ -122,6 +131,9 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
             for o in w.objects
         ],
         "lidar_angles": np.round(angles, 5).tolist(),
+        # Whether the lidar layer is the robot's own recorded scan (lidar perception with its
+        # log kept) or one recomputed from the true scene.
+        "scan_recorded": sensed,
         "maps": maps,
         "frames": frames,
     }
