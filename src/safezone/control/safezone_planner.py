@@ -96,7 +96,9 @@ class SafeZonePlanner(ZonePlannerBase):
         episode (not at fault): a margin keeps it far enough to get out of the way
         (measured on ``default``, seeds 0-99: 0.4 m gives 97 successes instead of 81 with
         perfect perception, 90 instead of 63 under lidar, 4.4 s and 1.5 s slower; 0.2 m on
-        seeds 0-29: 29 and 21 instead of 24 and 18; see the README).
+        seeds 0-29: 29 and 21 instead of 24 and 18). Where people avoid the robot it only
+        costs (``crowdnav-circle``, 60 episodes: 11.43 -> 13.08 s; ``pedestrians``: 0.917 ->
+        0.850 successes); see the README.
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
