@@ -221,10 +221,16 @@ def test_a_wall_driven_along_never_reads_as_moving() -> None:
     wall = shapely.box(7.9, 2.0, 8.1, 6.0)
     room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
     poses = np.column_stack([np.full(24, 6.0), np.linspace(1.0, 9.0, 24)])
-    moved = []
-    for _, est in _scene_run(lambda k: [room, wall], poses):
+    moved, drift, published = [], 0.0, []
+    for k, est in _scene_run(lambda k: [room, wall], poses):
         moved += [tr.moved_at for tr in est.tracker.tracks.values() if tr.wall_evidence]
+        walls = {i for i, tr in est.tracker.tracks.items() if tr.wall_at_first_sight}
+        drift = max([drift] + [est.tracker.tracks[i].max_speed for i in walls])
+        published += [o.max_speed for o in est.objects(0.25 * k) if o.id in walls]
     assert moved and all(at is None for at in moved)
+    # The seen part's centre drifts as the robot drives (a "speed" of metres per second),
+    # but a wall at first sight is handed over with none.
+    assert drift > 1.0 and published and all(v == 0.0 for v in published)
 
 
 def test_a_track_classed_static_that_moves_is_a_mover_in_the_same_scan() -> None:
