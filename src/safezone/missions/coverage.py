@@ -39,8 +39,12 @@ def reachable_area(scenario: Scenario, like: GridSnapshot) -> BoolArray:
     return body & ~truth.occupied
 
 
+def covered_fraction(area: BoolArray, observed: BoolArray) -> float:
+    """Fraction of the cells of ``area`` that are ``observed`` (1 for an empty area)."""
+    total = int(area.sum())
+    return float((area & observed).sum() / total) if total else 1.0
+
+
 def coverage(scenario: Scenario, seen: GridSnapshot) -> float:
     """Fraction of the reachable free area that ``seen`` has observed."""
-    area = reachable_area(scenario, seen)
-    total = int(area.sum())
-    return float((area & seen.observed).sum() / total) if total else 1.0
+    return covered_fraction(reachable_area(scenario, seen), seen.observed)

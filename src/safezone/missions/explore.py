@@ -174,8 +174,7 @@ class ExplorePlanner:
         if not frontier.any():
             return None
         # Cells the robot can stand on within its own radius of a frontier cell.
-        r = float(np.sqrt((self.robot.shape**2).sum(axis=1)).max())
-        k = int(np.ceil((r + self.margin) / snap.cell)) + 1
+        k = self._reach_cells(snap)
         near = binary_dilation(frontier, np.ones((3, 3), bool), iterations=k)
         cand = near & geo.free_cells
         if not cand.any():
@@ -210,14 +209,19 @@ class ExplorePlanner:
         pair = geo.cell_distances(flat)[:, flat]
         return pts[stops[open_tour(d[stops], pair)[0]]]
 
+    def _reach_cells(self, snap: GridSnapshot) -> int:
+        """How many cells from a frontier cell the robot may stand and still count as at
+        it: its circumradius and the path margin, and one cell more."""
+        r = float(np.sqrt((self.robot.shape**2).sum(axis=1)).max())
+        return int(np.ceil((r + self.margin) / snap.cell)) + 1
+
     def _still_frontier(self, smap: StaticMap, target: FloatArray) -> bool:
         """Whether a frontier cell is still within the robot's reach of ``target`` (its
         region has not been seen yet)."""
         snap = smap.grid
         if snap is None:
             return False
-        r = float(np.sqrt((self.robot.shape**2).sum(axis=1)).max())
-        k = int(np.ceil((r + self.margin) / snap.cell)) + 1
+        k = self._reach_cells(snap)
         c = int(np.floor((target[0] - snap.origin[0]) / snap.cell))
         row = int(np.floor((target[1] - snap.origin[1]) / snap.cell))
         ny, nx = snap.occupied.shape

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from safezone.control import make_planner
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.metrics.summary import summarize
-from safezone.missions.coverage import reachable_area
+from safezone.missions.coverage import covered_fraction, reachable_area
 from safezone.missions.explore import ExplorePlanner
 from safezone.scenario.scenario import Scenario
 from safezone.sensing.lidar_perception import LidarPerception
@@ -72,11 +72,7 @@ def run_explore(
     # Coverage after every step (the simulator's ground truth, for the figures only: the
     # planner never sees it). The sensor and its grid exist once the run has started.
     curve: list[float] = []
-    area: list[NDArray[np.bool_]] = []
-
-    def covered(observed: NDArray[np.bool_]) -> float:
-        total = int(area[0].sum())
-        return float((area[0] & observed).sum()) / total if total else 1.0
+    area: NDArray[np.bool_] | None = None
 
     def grid() -> OccupancyGrid:
         sensor = sim.sensor
@@ -84,16 +80,17 @@ def run_explore(
         return sensor.estimator.grid
 
     def step_done(k: int, n: int) -> None:
-        if not area:
-            area.append(reachable_area(sc, grid().snapshot()))
-        curve.append(covered(grid().observed))
+        nonlocal area
+        if area is None:
+            area = reachable_area(sc, grid().snapshot())
+        curve.append(covered_fraction(area, grid().observed))
         if progress is not None:
             progress(k, n)
 
     ep = sim.run(step_done)
     built = grid().snapshot()
-    if not area:
-        area.append(reachable_area(sc, built))
+    if area is None:
+        area = reachable_area(sc, built)
     base = summarize(ep)
     done = [i for i, info in enumerate(ep.infos) if not info.get("exploring", True)]
     summary = {
@@ -102,7 +99,7 @@ def run_explore(
         "mission": "explore",
         "seed": int(seed),
         "perception": "lidar",
-        "coverage": round(covered(built.observed), 4),
+        "coverage": round(covered_fraction(area, built.observed), 4),
         "path_length_m": base["path_length_m"],
         "time_s": base["time_s"],
         "explore_time_s": None if not done else round(float(ep.times[done[0]]), 3),

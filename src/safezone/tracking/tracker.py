@@ -260,8 +260,8 @@ class Track:
         they touch a mapped wall, and reclassify."""
         self.evidence.append("D" if dynamic else ("S" if static else "U"))
         self.by_wall = bool(by_wall)
-        if dynamic and self.kind == ObjectKind.STATIC and self.moved_at is None:
-            self.moved_at = float(self.times[-1])  # a static track moved: reclassified now
+        if dynamic:  # in known-free space: a static track moved, and is reclassified now
+            self.mark_moved(self.times[-1], params)
         self.kind = classify(self, params)
 
     def unexplained_newcomer(self, params: TrackerParams) -> bool:
