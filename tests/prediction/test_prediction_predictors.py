@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from safezone.prediction.predictors import (
     KalmanPredictor,
@@ -92,3 +94,25 @@ def test_spread_hard_floor_and_prior():
     assert spread([], 0.2, prior_weight=2) == pytest.approx(0.2)  # no history: the prior
     noisy = [0.5, -0.5] * 3
     assert spread(noisy, 0.2, prior_weight=2) > 0.4  # a noisy mover keeps its own spread
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.lists(st.floats(-20, 20), min_size=4, max_size=4), min_size=0, max_size=12),
+    st.sampled_from([0.0, 2.0]),
+    st.sampled_from([1, 3]),
+    st.floats(0.0, 0.02),
+)
+def test_forecast_many_is_forecast_of_each(coords, prior_weight, window, jitter):
+    """The batched forecast gives exactly each history's own forecast (window 1 is
+    vectorised, other windows fall back to the loop); standing and slow objects included."""
+    hs = [np.array(c, dtype=float).reshape(2, 2) for c in coords]
+    hs += [np.zeros((2, 2)), np.array([[1.0, 1.0], [1.0 + jitter, 1.0]])]
+    p = WindowPredictor(
+        window=window, prior_weight=prior_weight, sigma_v_min=0.07, sigma_d_min=0.11
+    )
+    batch = p.forecast_many(hs, 0.25, 5)
+    for h, b in zip(hs, batch, strict=True):
+        a = p.forecast(h, 0.25, 5)
+        assert np.array_equal(a.speed, b.speed) and np.array_equal(a.heading, b.heading)
+        assert (a.sigma_v, a.sigma_d, a.stopped) == (b.sigma_v, b.sigma_d, b.stopped)

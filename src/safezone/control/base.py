@@ -278,24 +278,35 @@ def along_direction(
     return u * s
 
 
+def row_norms(v: FloatArray) -> FloatArray:
+    """Euclidean norm of each row of ``(m, 2)`` ``v``: the same numbers as
+    ``np.linalg.norm(v, axis=1)`` (``sqrt(x² + y²)``), without its generic machinery (this
+    runs for every candidate at every horizon step)."""
+    x, y = v[:, 0], v[:, 1]
+    return np.sqrt(x * x + y * y)
+
+
 def limit_velocities(
     desired: FloatArray, current: FloatArray, v_max: float, a_max: float, dt: float
 ) -> FloatArray:
     """Vectorised :func:`safezone.control.base.limit_velocity` over rows (m/s)."""
     v = desired.copy()
-    s = np.linalg.norm(v, axis=1)
+    s = row_norms(v)
     over = s > v_max
-    v[over] *= (v_max / s[over])[:, None]
+    if over.any():
+        v[over] *= (v_max / s[over])[:, None]
     if np.isfinite(a_max):
         dv = v - current
-        n = np.linalg.norm(dv, axis=1)
+        n = row_norms(dv)
         lim = a_max * dt
         big = n > lim
-        v[big] = current[big] + dv[big] * (lim / n[big])[:, None]
-        s = np.linalg.norm(v, axis=1)
+        if big.any():
+            v[big] = current[big] + dv[big] * (lim / n[big])[:, None]
+        s = row_norms(v)
         over = s > v_max
-        v[over] *= (v_max / s[over])[:, None]
-        c = np.linalg.norm(current, axis=1)
+        if over.any():
+            v[over] *= (v_max / s[over])[:, None]
+        c = row_norms(current)
         fast = c - lim > v_max
         if fast.any():
             v[fast] = current[fast] * ((c[fast] - lim) / c[fast])[:, None]

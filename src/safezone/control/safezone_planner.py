@@ -25,7 +25,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from safezone.control.base import limit_velocities, register
+from safezone.control.base import limit_velocities, register, row_norms
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
 from safezone.control.shield import PassiveSafetyShield, braking_plans
 from safezone.control.zone_planner import ZonePlannerBase
@@ -343,7 +343,7 @@ class SafeZonePlanner(ZonePlannerBase):
         a = self.robot.a_max
         for k in range(1, self.horizon + 1):
             rem = targets - pos[:, k - 1]
-            d = np.linalg.norm(rem, axis=1)
+            d = row_norms(rem)
             u = np.where(d[:, None] > 1e-12, rem / np.maximum(d, 1e-12)[:, None], 0.0)
             s = np.minimum(speeds, d / self.dt)
             if np.isfinite(a):

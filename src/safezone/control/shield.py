@@ -124,6 +124,9 @@ class _Scene:
     hard: shapely.Geometry
     wall_gap: float | None
     gaps: FloatArray
+    movers: NDArray[np.int64]
+    positions: FloatArray  # (len(movers), 2): their origins, m
+    cspaces: NDArray[np.object_]  # (len(movers),): their configuration-space obstacles
 
 
 class PassiveSafetyShield:
@@ -252,7 +255,7 @@ class PassiveSafetyShield:
         )  # (M, n, sub)
         t_end = (np.arange(n)[:, None] + frac[None, 1:]) * dt  # (n, sub)
         scene = self._scene(obs)
-        u, still, hard = scene.bounds, scene.still, scene.hard
+        u, hard = scene.bounds, scene.hard
         if scene.wall_gap is not None:
             gap = scene.wall_gap
             reach = np.cumsum(speed * dt, axis=1)  # (M, n): path length at each step's end
@@ -267,20 +270,24 @@ class PassiveSafetyShield:
         # Moving objects: the piece ending at τ keeps a distance >= u·τ from the shape.
         # The distance from the robot swept along a piece to the shape is the distance
         # from the piece (a segment of the reference point) to the shape's configuration-
-        # space obstacle ``shape ⊕ (−R)``, exactly: no swept polygon is built.
-        for i in np.flatnonzero(~still):
-            o = obs.objects[i]
-            cspace, gap = self._cspace(o.shape), float(scene.gaps[i])
-            need = moving[:, :, None] & (gap - covered < u[i] * t_end[None] - 1e-12)
-            need &= ok[:, None, None]
-            idx = np.nonzero(need)
-            if len(idx[0]) == 0:
-                continue
-            a = pts[idx[0], idx[1], idx[2]] - o.position
-            b = pts[idx[0], idx[1], idx[2] + 1] - o.position
-            d = shapely.distance(cspace, shapely.linestrings(np.stack([a, b], axis=1)))
-            bad = d < u[i] * t_end[idx[1], idx[2]]
-            ok[np.unique(idx[0][bad])] = False
+        # space obstacle ``shape ⊕ (−R)``, exactly: no swept polygon is built. All the
+        # (object, plan, piece) triples that come near enough go to GEOS in one call.
+        movers = scene.movers
+        if len(movers):
+            um, gm = u[movers], scene.gaps[movers]
+            need = (moving & ok[:, None])[None, :, :, None] & (
+                gm[:, None, None, None] - covered[None]
+                < um[:, None, None, None] * t_end[None, None] - 1e-12
+            )
+            kk, mm, jj, ss = np.nonzero(need)
+            if len(kk):
+                origin = scene.positions[kk]
+                a = pts[mm, jj, ss] - origin
+                b = pts[mm, jj, ss + 1] - origin
+                segs = shapely.linestrings(np.stack([a, b], axis=1))
+                d = shapely.distance(scene.cspaces[kk], segs)
+                bad = d < um[kk] * t_end[jj, ss]
+                ok[np.unique(mm[bad])] = False
         return ok
 
     def admissible_twists(self, obs: Observation, plans: FloatArray) -> BoolArray:
@@ -403,12 +410,23 @@ class PassiveSafetyShield:
                 shapely.Polygon(obs.objects[i].shape + obs.objects[i].position) for i in movers
             ]
             gaps[movers] = shapely.distance(here, np.array(shapes, dtype=object))
-        elif len(movers):
-            for i in movers:
-                o = obs.objects[i]
-                gaps[i] = shapely.distance(self._cspace(o.shape), shapely.Point(p - o.position))
+        positions = np.array([obs.objects[i].position for i in movers], float).reshape(-1, 2)
+        # (each moving object's configuration-space obstacle: the holonomic test's)
+        cspaces = np.array(
+            [] if self.turns else [self._cspace(obs.objects[i].shape) for i in movers],
+            dtype=object,
+        )
+        if len(movers) and not self.turns:
+            gaps[movers] = shapely.distance(cspaces, shapely.points(p - positions))
         scene = _Scene(
-            u, still, hard, None if overlap else float(shapely.distance(hard, here)), gaps
+            u,
+            still,
+            hard,
+            None if overlap else float(shapely.distance(hard, here)),
+            gaps,
+            movers,
+            positions,
+            cspaces,
         )
         self._scene_of = (obs, scene)
         return scene

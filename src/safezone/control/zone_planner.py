@@ -245,8 +245,9 @@ class ZonePlannerBase:
 
     def forecasts(self, obs: Observation, steps: int) -> list[Forecast | None]:
         """Forecast of each non-deterministic object (None for the others)."""
-        out: list[Forecast | None] = []
-        for o in obs.objects:
+        out: list[Forecast | None] = [None] * len(obs.objects)
+        which, histories = [], []
+        for i, o in enumerate(obs.objects):
             if o.kind == ObjectKind.NONDETERMINISTIC:
                 h = (
                     o.history[-(self.window + 1) :]
@@ -255,9 +256,16 @@ class ZonePlannerBase:
                 )
                 if len(h) < 2:  # nothing observed yet but the current velocity
                     h = np.vstack([o.position - o.velocity * self.dt, o.position])
-                out.append(self._predictor.forecast(h, self.dt, steps, self.rng))
-            else:
-                out.append(None)
+                which.append(i)
+                histories.append(h)
+        many = getattr(self._predictor, "forecast_many", None)
+        fs = (
+            many(histories, self.dt, steps, self.rng)
+            if many is not None
+            else [self._predictor.forecast(h, self.dt, steps, self.rng) for h in histories]
+        )
+        for i, f in zip(which, fs, strict=True):
+            out[i] = f
         return out
 
     def unreachable(self, act: FloatArray, v0: FloatArray) -> Decision | None:

@@ -207,6 +207,38 @@ class WindowPredictor:
             stopped=bool(speed[-1] <= STOPPED_SPEED),
         )
 
+    def forecast_many(
+        self,
+        histories: list[FloatArray],
+        dt: float,
+        steps: int,
+        rng: np.random.Generator | None = None,
+    ) -> list[Forecast]:
+        """:meth:`forecast` of each history, the same forecasts; window 1 (the last
+        observation) is computed for all the two-point histories at once (a planner
+        forecasts every object at every step)."""
+        if self.window != 1 or self.noise != 0 or any(len(h) != 2 for h in histories):
+            return [self.forecast(h, dt, steps, rng) for h in histories]
+        if not histories:
+            return []
+        h = np.asarray(histories, dtype=float)  # (n, 2, 2)
+        d = h[:, 1] - h[:, 0]
+        speed = np.hypot(d[:, 0], d[:, 1]) / dt
+        heading = np.arctan2(d[:, 1], d[:, 0]) % (2 * np.pi)
+        none = np.zeros(0)  # one observed step: no residuals, the spreads' floors
+        sigma_v = spread(none, self.sigma_v_min, self.prior_weight)
+        sigma_d = spread(none, self.sigma_d_min, self.prior_weight)
+        return [
+            Forecast(
+                np.full(steps, float(v)),
+                np.full(steps, float(a) % (2 * np.pi)),
+                sigma_v,
+                sigma_d,
+                stopped=bool(v <= STOPPED_SPEED),
+            )
+            for v, a in zip(speed, heading, strict=True)
+        ]
+
     def _forecast_last(self, speed: FloatArray, heading: FloatArray, steps: int) -> Forecast:
         """Window 1 (the last observation), vectorised: the same result as the loop."""
         rv = np.diff(speed)
