@@ -7,7 +7,7 @@ import shapely
 
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.planning.geodesic import geodesic_map
-from safezone.planning.grid_geodesic import _OFFSETS, GridGeodesicMap
+from safezone.planning.grid_geodesic import _OFFSETS, GridGeodesicMap, _MoveLayout
 from safezone.scenario import load_scenario
 from safezone.types import StaticMap
 
@@ -79,7 +79,28 @@ def _reference_distances(m: GridGeodesicMap, goal: np.ndarray) -> tuple[np.ndarr
     return dist[:n].reshape(ny, nx), pred[:n]
 
 
+def _realised(m: GridGeodesicMap, f) -> None:  # type: ignore[no-untyped-def]
+    """Every reachable cell's distance is its predecessor's plus the move between them
+    (to rounding), and every predecessor chain ends at the goal."""
+    d = f.cell_dist.reshape(-1)
+    n = len(d)
+    reach = np.flatnonzero(np.isfinite(d))
+    assert np.all(f.pred[np.flatnonzero(~np.isfinite(d))] == -9999)
+    p = f.pred[reach]
+    to_goal = p == n
+    near = dict(zip(f.near.tolist(), f.gw.tolist(), strict=True))
+    assert np.allclose(d[reach[to_goal]], [near[int(c)] for c in reach[to_goal]], rtol=1e-12)
+    a, b = reach[~to_goal], p[~to_goal]
+    step = np.linalg.norm(m._centre(a) - m._centre(b), axis=1)
+    assert np.allclose(d[a], d[b] + step, rtol=1e-12, atol=1e-12)
+    steps = {dr * m.free_cells.shape[1] + dc for dr, dc in _OFFSETS}
+    assert {int(x) for x in np.abs(b - a)} <= steps  # along a move of the grid
+
+
 def test_a_map_built_from_the_previous_one_is_the_map_built_afresh() -> None:
+    """Free cells and moves are those of a fresh build; the distance fields, repaired from
+    the previous map's, are the fresh ones to rounding, with a predecessor tree that
+    realises them (ties may pick another of several equal paths)."""
     sc = load_scenario("movingai/arena")
     truth = _truth(sc)
     rng = np.random.default_rng(3)
@@ -87,20 +108,36 @@ def test_a_map_built_from_the_previous_one_is_the_map_built_afresh() -> None:
     occupied[:, occupied.shape[1] // 2 :] = False  # half the map not yet seen
     radius = 0.31
     prev = None
-    for step in range(4):
+    repaired = 0
+    for step in range(12):
         snap = GridSnapshot(truth.origin, truth.cell, occupied.copy(), truth.observed)
         built = GridGeodesicMap.build(snap, sc.world.bounds, radius, prev)
         fresh = GridGeodesicMap.build(snap, sc.world.bounds, radius)
         assert (built._previous is not None) == (step > 0)
         assert np.array_equal(built.free_cells, fresh.free_cells)
+        ra, rb = built.graph.raster, fresh.graph.raster  # the rejection raster: the same
+        assert ra is not None and rb is not None
+        for part in ("solid", "clear", "free"):
+            assert np.array_equal(getattr(ra, part), getattr(rb, part)), part
         assert np.array_equal(built._lengths(), fresh._lengths(), equal_nan=True)
         a, b = built.to_goal(sc.goal), fresh.to_goal(sc.goal)
-        assert np.array_equal(a.cell_dist, b.cell_dist) and np.array_equal(a.pred, b.pred)
+        # The matrix, written only where moves changed, is the one written whole.
+        whole = _MoveLayout(built.free_cells.size, built.free_cells.shape[1])
+        whole.matrix(built._lengths(), object(), np.zeros(0, np.int64), np.zeros(0))
+        assert built._layout is not None
+        assert np.array_equal(built._layout.weights, whole.weights)
+        repaired += a.repaired
+        assert not b.repaired
+        assert np.allclose(a.cell_dist, b.cell_dist, rtol=1e-12, atol=1e-12, equal_nan=True)
+        assert np.array_equal(np.isfinite(a.cell_dist), np.isfinite(b.cell_dist))
+        _realised(built, a)
         ref_dist, ref_pred = _reference_distances(fresh, sc.goal)
-        assert np.array_equal(a.cell_dist, ref_dist) and np.array_equal(a.pred, ref_pred)
+        assert np.array_equal(b.cell_dist, ref_dist) and np.array_equal(b.pred, ref_pred)
         # The robot sees more: a block of the unseen half, a few stray cells, one cell less.
-        r0, c0 = rng.integers(0, occupied.shape[0] - 8), occupied.shape[1] // 2 + 4 * step
+        r0, c0 = rng.integers(0, occupied.shape[0] - 8), occupied.shape[1] // 2 + 2 * step
         occupied[r0 : r0 + 8, c0 : c0 + 4] |= truth.occupied[r0 : r0 + 8, c0 : c0 + 4]
         occupied[tuple(rng.integers(0, occupied.shape, (5, 2)).T)] = True
-        occupied[tuple(np.argwhere(occupied)[rng.integers(0, occupied.sum())])] = False
+        if step % 3 == 2:  # now and then a cell seen free again (a new move: no repair)
+            occupied[tuple(np.argwhere(occupied)[rng.integers(0, occupied.sum())])] = False
         prev = built
+    assert repaired >= 5  # most fields were repaired, not recomputed

@@ -73,6 +73,7 @@ class _Raster:
     cell: float
     solid: BoolArray  # (ny, nx): wholly outside the free region
     clear: BoolArray | None = None  # (ny, nx): the cell and its 8 neighbours wholly free
+    free: BoolArray | None = None  # (ny, nx): the cell wholly free (grid rasters)
 
     def __post_init__(self) -> None:
         self._not_clear = ~self.clear if self.clear is not None else self.solid
@@ -446,6 +447,8 @@ def grid_raster(
     cell: float,
     bounds: tuple[float, float, float, float],
     radius: float,
+    previous: _Raster | None = None,
+    changed: BoolArray | None = None,
 ) -> _Raster:
     """The rejection raster of occupied grid cells grown by a disc of ``radius`` (m).
 
@@ -453,16 +456,62 @@ def grid_raster(
     distance between its centre and every occupied centre (or the map's edge, a ring of
     occupied cells around the grid) exceeds ``radius + cell·√2`` (two boxes are at least
     their centres' distance minus ``cell·√2`` apart), and it lies inside ``bounds``.
+
+    ``previous``: the raster of the same grid before the cells ``changed`` changed (same
+    ``origin``, ``cell``, ``bounds`` and ``radius``). Only cells within that distance of a
+    changed one can change, so only a window around them is computed again, from the
+    occupied cells within the same distance of it: the same raster as a fresh one.
     """
-    pad = np.pad(occupied, 1, constant_values=True)
-    d = distance_transform_edt(~pad)[1:-1, 1:-1] * cell
-    free_cell = d - cell * np.sqrt(2.0) > radius + 1e-9
     ny, nx = occupied.shape
-    inside_x = origin[0] + (np.arange(nx) + 1) * cell <= bounds[2] + 1e-12
-    inside_y = origin[1] + (np.arange(ny) + 1) * cell <= bounds[3] + 1e-12
-    free_cell &= inside_y[:, None] & inside_x[None, :]
-    clear = binary_erosion(free_cell, structure=np.ones((3, 3), bool), border_value=0)
-    return _Raster(origin=np.array(origin, float), cell=cell, solid=occupied.copy(), clear=clear)
+    threshold = radius + 1e-9
+    if previous is None or previous.free is None or changed is None:
+        r0, r1, c0, c1 = 0, ny, 0, nx
+        free_cell = np.zeros((ny, nx), dtype=bool)
+        clear = np.zeros((ny, nx), dtype=bool)
+    else:
+        rows, cols = np.nonzero(changed)
+        if len(rows) == 0:
+            return _Raster(
+                origin=np.array(origin, float),
+                cell=cell,
+                solid=occupied.copy(),
+                clear=previous.clear,
+                free=previous.free,
+            )
+        m = int(np.ceil((threshold + cell * np.sqrt(2.0)) / cell)) + 1
+        r0, r1 = max(int(rows.min()) - m, 0), min(int(rows.max()) + m + 1, ny)
+        c0, c1 = max(int(cols.min()) - m, 0), min(int(cols.max()) + m + 1, nx)
+        free_cell = previous.free.copy()
+        assert previous.clear is not None
+        clear = previous.clear.copy()
+    # The window's free cells, from the occupied cells (and the edge ring) within m of it:
+    # a nearer occupied cell lies in that margin, a farther one cannot make a cell unfree.
+    m = int(np.ceil((threshold + cell * np.sqrt(2.0)) / cell)) + 1
+    pad = np.pad(occupied, 1, constant_values=True)
+    pr0, pr1 = max(r0 + 1 - m, 0), min(r1 + 1 + m, ny + 2)
+    pc0, pc1 = max(c0 + 1 - m, 0), min(c1 + 1 + m, nx + 2)
+    d = distance_transform_edt(~pad[pr0:pr1, pc0:pc1])
+    d = d[r0 + 1 - pr0 : r1 + 1 - pr0, c0 + 1 - pc0 : c1 + 1 - pc0] * cell
+    win = d - cell * np.sqrt(2.0) > threshold
+    inside_x = origin[0] + (np.arange(c0, c1) + 1) * cell <= bounds[2] + 1e-12
+    inside_y = origin[1] + (np.arange(r0, r1) + 1) * cell <= bounds[3] + 1e-12
+    free_cell[r0:r1, c0:c1] = win & inside_y[:, None] & inside_x[None, :]
+    # Clear: the cell and its 8 neighbours free (an erosion; one more cell around).
+    e0, e1 = max(r0 - 1, 0), min(r1 + 1, ny)
+    f0, f1 = max(c0 - 1, 0), min(c1 + 1, nx)
+    g0, g1 = max(e0 - 1, 0), min(e1 + 1, ny)
+    h0, h1 = max(f0 - 1, 0), min(f1 + 1, nx)
+    eroded = binary_erosion(
+        free_cell[g0:g1, h0:h1], structure=np.ones((3, 3), bool), border_value=0
+    )
+    clear[e0:e1, f0:f1] = eroded[e0 - g0 : e1 - g0, f0 - h0 : f1 - h0]
+    return _Raster(
+        origin=np.array(origin, float),
+        cell=cell,
+        solid=occupied.copy(),
+        clear=clear,
+        free=free_cell,
+    )
 
 
 @dataclass

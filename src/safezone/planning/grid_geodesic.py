@@ -42,6 +42,9 @@ from safezone.world.world import bound_walls
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
+#: (the previous moves' token, cells, offsets, previous lengths): see ``_changes``.
+_Changes = tuple[object, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]
+
 #: Half of the 16-neighbourhood: (row, column) offsets; the others are their opposites.
 _OFFSETS = ((0, 1), (1, -1), (1, 0), (1, 1), (1, -2), (1, 2), (2, -1), (2, 1))
 #: Quadrant segments of the buffer that grows the walls by the robot's disc: a 32-gon with
@@ -92,6 +95,16 @@ class GridGeodesicMap:
     #: The map whose moves are reused, and the cells whose moves are computed afresh.
     _previous: GridGeodesicMap | None = field(default=None, repr=False)
     _redo: BoolArray | None = field(default=None, repr=False)
+    #: The previous map's moves and goal fields, from which :meth:`to_goal` repairs the
+    #: first field it is asked for (then dropped).
+    _prior: dict[tuple[float, float], GridGoalDistances] | None = field(default=None, repr=False)
+    #: The CSR layout of the moves (shared along a chain of maps of the same grid).
+    _layout: _MoveLayout | None = field(default=None, repr=False)
+    #: Identifies the values of ``_moves`` (a new token whenever they are computed).
+    _moves_token: object | None = field(default=None, repr=False)
+    #: The previous map's moves token, the (cell, offset) pairs whose move differs from
+    #: them, and their previous lengths (NaN: not allowed).
+    _changes: _Changes | None = field(default=None, repr=False)
 
     @classmethod
     def build(
@@ -111,28 +124,41 @@ class GridGeodesicMap:
         cost) is taken from it; the result is the same as without it.
         """
         cspace = grown_walls(snapshot, bounds, radius)
-        raster = grid_raster(snapshot.occupied, snapshot.origin, snapshot.cell, bounds, radius)
+        same = previous is not None and previous._same_grid(snapshot, bounds, radius)
+        changed = None
+        if same:
+            assert previous is not None and previous.occupied is not None
+            changed = previous.occupied != snapshot.occupied
+        raster = grid_raster(
+            snapshot.occupied,
+            snapshot.origin,
+            snapshot.cell,
+            bounds,
+            radius,
+            previous.graph.raster if same and previous is not None else None,
+            changed,
+        )
         graph = VisibilityGraph.region(cspace, bounds, raster)
         xs, ys = snapshot.centres()
         redo = None
-        if previous is not None and previous._same_grid(snapshot, bounds, radius):
-            assert previous.occupied is not None
+        if same and previous is not None and changed is not None:
             # Cells within radius + 2 cells of a changed cell (a square, which holds the disc).
             k = int(np.ceil(radius / snapshot.cell)) + 2
-            dirty = binary_dilation(
-                previous.occupied != snapshot.occupied, structure=np.ones((2 * k + 1,) * 2, bool)
-            )
+            dirty = _square_dilation(changed, k)
             free = previous.free_cells.copy()
             rows, cols = np.nonzero(dirty)
             free[rows, cols] = shapely.intersects_xy(graph.free, xs[cols], ys[rows])
             if previous._moves is None:  # its moves were never needed: nothing to reuse
                 previous = None
             else:  # moves reach two cells from their start
-                redo = binary_dilation(dirty, structure=np.ones((5, 5), bool))
+                redo = _square_dilation(dirty, 2)
         else:
             previous = None
             gx, gy = np.meshgrid(xs, ys)
             free = shapely.intersects_xy(graph.free, gx.ravel(), gy.ravel()).reshape(gx.shape)
+        layout = None
+        if previous is not None:
+            layout = previous._layout
         return cls(
             cspace=cspace,
             graph=graph,
@@ -144,6 +170,7 @@ class GridGeodesicMap:
             radius=float(radius),
             _previous=previous,
             _redo=redo,
+            _layout=layout,
         )
 
     def _same_grid(
@@ -163,13 +190,31 @@ class GridGeodesicMap:
     def _lengths(self) -> FloatArray:
         """``(ny·nx, 8)``: the length of the move from each cell by each offset of
         :data:`_OFFSETS`, m (NaN: not allowed). Taken from the previous map for the cells
-        more than two cells from every dirty one, computed afresh for the others."""
+        more than two cells from every dirty one, computed afresh for the others.
+
+        The previous map's array is taken over and updated in place (on a large grid a
+        copy of it costs more than the update: the previous map recomputes its own if it
+        is ever asked again)."""
         if self._moves is None:
             prev = self._previous
             if prev is None or self._redo is None:
                 self._moves = self._move_lengths()
             else:
-                self._moves = self._move_lengths(self._redo, prev._lengths())
+                base, token = prev._lengths(), prev._moves_token
+                redo = np.flatnonzero(self._redo.reshape(-1))
+                old = base[redo]  # (a copy: fancy indexing)
+                prev._moves = prev._moves_token = None
+                self._moves = self._move_lengths(self._redo, base)
+                # The moves that differ from the previous map's (only moves from the
+                # recomputed cells can): for the matrix and the repair of the fields.
+                new = self._moves[redo]
+                differ = np.isfinite(old) != np.isfinite(new)
+                differ |= np.isfinite(old) & np.isfinite(new) & (old != new)
+                r, k = np.nonzero(differ)
+                self._changes = (token, redo[r], k, old[r, k])
+                if prev._goals:
+                    self._prior = dict(prev._goals)
+            self._moves_token = object()
             # The chain ends here: an older map is not needed again.
             self._previous = self._redo = None
         return self._moves
@@ -180,29 +225,47 @@ class GridGeodesicMap:
         """Grid moves: a move is allowed when every cell of its bounding box is free, or,
         failing that, when both ends are free and the exact test finds the segment between
         the two centres free (a corridor narrower than two cells, e.g. a diagonal one).
-        ``starts``: only the moves from these cells, the others copied from ``base``."""
+        ``starts``: only the moves from these cells, the others kept from ``base``, which
+        is updated in place and returned (only the window of rows and columns that holds
+        ``starts`` is looked at)."""
         free = self.free_cells
         ny, nx = free.shape
-        out = np.full((ny * nx, len(_OFFSETS)), np.nan) if base is None else base.copy()
+        out = np.full((ny * nx, len(_OFFSETS)), np.nan) if base is None else base
+        r_lo, r_hi, c_lo, c_hi = 0, ny, 0, nx
         if starts is not None:
-            out[starts.reshape(-1)] = np.nan
+            rows, cols = np.nonzero(starts)
+            if len(rows) == 0:
+                return out
+            r_lo, r_hi = int(rows.min()), int(rows.max()) + 1
+            c_lo, c_hi = int(cols.min()), int(cols.max()) + 1
+            out[rows * nx + cols] = np.nan
         narrow: list[tuple[NDArray[np.int64], NDArray[np.int64], int]] = []
         for k, (dr, dc) in enumerate(_OFFSETS):
             c0, c1 = min(0, dc), max(0, dc)
-            h, w = ny - dr, nx - (c1 - c0)
+            # Moves are indexed by the lower-left corner (row, column) of their bounding
+            # box: corners of the start window's moves that stay on the grid.
+            ra, rb = r_lo, min(r_hi, ny - dr)
+            ca, cb = max(c_lo + c0, 0), min(c_hi + c0, nx - (c1 - c0))
+            h, w = rb - ra, cb - ca
+            if h <= 0 or w <= 0:
+                continue
             box = np.ones((h, w), dtype=bool)
             for r in range(dr + 1):
                 for c in range(c0, c1 + 1):
-                    box &= free[r : r + h, c - c0 : c - c0 + w]
-            # ``box`` is indexed by the lower-left corner of the move's bounding box.
-            ends = free[0:h, -c0 : -c0 + w] & free[dr : dr + h, dc - c0 : dc - c0 + w]
+                    box &= free[ra + r : ra + r + h, ca + c - c0 : ca + c - c0 + w]
+            s0 = ca - c0  # the start's column for corner column ca
+            ends = (
+                free[ra : ra + h, s0 : s0 + w] & free[ra + dr : ra + dr + h, s0 + dc : s0 + dc + w]
+            )
             if starts is not None:
-                box &= starts[0:h, -c0 : -c0 + w]
-                ends &= starts[0:h, -c0 : -c0 + w]
+                box &= starts[ra : ra + h, s0 : s0 + w]
+                ends &= starts[ra : ra + h, s0 : s0 + w]
             rs, cs = np.nonzero(box)
-            out[rs * nx + cs - c0, k] = self.cell * np.hypot(dr, dc)
+            out[(ra + rs) * nx + s0 + cs, k] = self.cell * np.hypot(dr, dc)
             rs, cs = np.nonzero(ends & ~box)
-            narrow.append((rs * nx + cs - c0, (rs + dr) * nx + cs - c0 + dc, k))
+            narrow.append(((ra + rs) * nx + s0 + cs, (ra + rs + dr) * nx + s0 + cs + dc, k))
+        if not narrow:
+            return out
         a = np.concatenate([n[0] for n in narrow])
         if len(a):
             b = np.concatenate([n[1] for n in narrow])
@@ -215,10 +278,11 @@ class GridGeodesicMap:
     def to_goal(self, goal: ArrayLike) -> GridGoalDistances:
         """Distances to ``goal`` (cached per goal), m.
 
-        One Dijkstra (scipy.sparse.csgraph) over the grid's moves, both ways, from the goal.
-        The symmetric matrix is assembled row by row from the move lengths (each row's
-        neighbours in increasing order, as the canonical CSR of those edges has them), so
-        no sort of the millions of edges of a large grid is needed.
+        One Dijkstra (scipy.sparse.csgraph) over the grid's moves, both ways, from the goal,
+        on a matrix of fixed layout (:class:`_MoveLayout`). A map built from the previous
+        one repairs the previous field of the same goal instead where it can
+        (:func:`_repaired`): only the cells whose path used a move no longer allowed are
+        searched again.
         """
         g = np.asarray(goal, dtype=float).reshape(2)
         key = (float(g[0]), float(g[1]))
@@ -235,13 +299,32 @@ class GridGeodesicMap:
             near = near[self.graph.visible(g, self._centre(near))]
         near = np.sort(near)
         gw = np.maximum(np.linalg.norm(self._centre(near) - g, axis=1), 1e-12)
-        mat = _symmetric_matrix(self._lengths(), nx, near, gw)
-        dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True)
-        hit = GridGoalDistances(self, g, dist[:n].reshape(ny, nx), pred[:n].astype(np.int64))
+        lengths = self._lengths()
+        mat = self._matrix(lengths, near, gw)
+        hit = None
+        if self._prior is not None:
+            before = self._prior.get(key)
+            if before is not None:
+                assert self._changes is not None
+                hit = _repaired(self, before, self._changes, lengths, mat, near, gw)
+        if hit is None:
+            dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True)
+            hit = GridGoalDistances(
+                self, g, dist[:n].reshape(ny, nx), pred[:n].astype(np.int64), near, gw
+            )
+        # The previous map is let go (it would otherwise keep its own predecessors alive).
+        self._prior = self._changes = None
         self._goals[key] = hit
         while len(self._goals) > 16:
             self._goals.pop(next(iter(self._goals)))
         return hit
+
+    def _matrix(self, lengths: FloatArray, near: NDArray[np.int64], gw: FloatArray) -> csr_matrix:
+        """The moves both ways and the goal's edges as a CSR matrix (see :class:`_MoveLayout`)."""
+        ny, nx = self.free_cells.shape
+        if self._layout is None or self._layout.n != ny * nx or self._layout.nx != nx:
+            self._layout = _MoveLayout(ny * nx, nx)
+        return self._layout.matrix(lengths, self._moves_token, near, gw, self._changes)
 
     def cell_distances(self, sources: NDArray[np.int64]) -> FloatArray:
         """``(len(sources), ny·nx)``: the distance of every cell centre from each source
@@ -252,7 +335,7 @@ class GridGeodesicMap:
         src = np.asarray(sources, dtype=np.int64).reshape(-1)
         if len(src) == 0:
             return np.zeros((0, n))
-        mat = _symmetric_matrix(self._lengths(), self.free_cells.shape[1], src[:0], np.zeros(0))
+        mat = self._matrix(self._lengths(), src[:0], np.zeros(0))
         return np.atleast_2d(dijkstra(mat, directed=True, indices=src))[:, :n]
 
     def length(self, start: ArrayLike, goal: ArrayLike) -> float:
@@ -298,12 +381,20 @@ class GridGoalDistances:
         ``(ny, nx)`` distance of each cell centre to the goal, m (inf: unreachable).
     pred
         Next cell towards the goal of each cell (the goal node is ``ny·nx``; −9999: none).
+    near, gw
+        The cells joined to the goal and the lengths of those edges, m.
+    repaired
+        Whether the field was repaired from the previous map's (:func:`_repaired`) rather
+        than computed by a Dijkstra over the whole grid.
     """
 
     geo: GridGeodesicMap
     goal: FloatArray
     cell_dist: FloatArray
     pred: NDArray[np.int64]
+    near: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
+    gw: FloatArray = field(default_factory=lambda: np.zeros(0))
+    repaired: bool = False
 
     def distance(self, points: ArrayLike) -> FloatArray:
         """Length of the shortest path from each point to the goal, m (inf if none or not free).
@@ -385,41 +476,221 @@ class GridGoalDistances:
         return _pull_tight(geo.graph, pts)
 
 
-def _symmetric_matrix(
-    lengths: FloatArray, nx: int, near: NDArray[np.int64], gw: FloatArray
-) -> csr_matrix:
-    """The ``(n + 1)²`` CSR matrix of the moves both ways, and of the goal (node ``n``)
-    joined to the cells ``near`` (sorted) with lengths ``gw``, m, for a Dijkstra from the
-    goal (the edges into the goal, which such a search never uses, are left out).
+#: Slots of the goal's row: the cells within two cells of the goal's (5 × 5).
+_GOAL_SLOTS = 25
 
-    Row ``s`` holds the moves that end at ``s`` (from ``s − d``, for the offsets' flat steps
-    ``d`` in decreasing order), then those that start there (``s + d``, increasing): its
-    columns increase, as in the canonical matrix of the same edges.
+
+class _MoveLayout:
+    """A fixed CSR layout of a grid's moves, both ways, and the goal's edges, for a
+    Dijkstra from the goal (node ``n``; the edges into it, which such a search never uses,
+    are left out).
+
+    Row ``s`` has one slot per move that ends at ``s`` (from ``s − d``, for the offsets'
+    flat steps ``d`` in decreasing order), then one per move that starts there (``s + d``,
+    increasing), whether the move is allowed or not: a move not allowed has length inf,
+    which the Dijkstra never relaxes, and a slot off the grid points at ``s`` itself. The
+    allowed moves of each row come in increasing column order, as in the canonical matrix
+    of the same edges, so the search visits them in the same order as on that matrix.
+    Because the indices never change, a map of the same grid only writes the lengths into
+    one reused buffer: no matrix of millions of edges is assembled (its fresh memory cost
+    hundreds of ms per map on the large maps, most of it page faults).
+
+    The buffer is shared by every map of a chain: a matrix returned by :meth:`matrix` is
+    valid until the next call (each caller runs its Dijkstra at once).
     """
-    n = len(lengths)
-    steps = np.array([dr * nx + dc for dr, dc in _OFFSETS], dtype=np.int64)
-    up = np.argsort(steps)
-    m = len(steps)
-    weights = np.empty((n, 2 * m))
-    for col, k in enumerate(up[::-1]):
-        d = int(steps[k])
-        weights[:d, col] = np.nan
-        weights[d:, col] = lengths[: n - d, k]
-    weights[:, m:] = lengths[:, up]
-    mask = np.isfinite(weights)
-    offset = np.concatenate([-steps[up[::-1]], steps[up]]).astype(np.int32)
-    indices = (np.arange(n, dtype=np.int32)[:, None] + offset[None])[mask]
-    indptr = np.zeros(n + 2, dtype=np.int32)
-    np.cumsum(mask.sum(axis=1), out=indptr[1 : n + 1])
-    indptr[n + 1] = indptr[n] + len(near)
-    return csr_matrix(
-        (
-            np.concatenate([weights[mask], gw]),
-            np.concatenate([indices, near.astype(np.int32)]),
-            indptr,
-        ),
-        shape=(n + 1, n + 1),
+
+    def __init__(self, n: int, nx: int):
+        self.n, self.nx = n, nx
+        steps = np.array([dr * nx + dc for dr, dc in _OFFSETS], dtype=np.int64)
+        self.up = np.argsort(steps)
+        self.steps = steps
+        m = len(steps)
+        offset = np.concatenate([-steps[self.up[::-1]], steps[self.up]]).astype(np.int32)
+        self.indices = np.empty(n * 2 * m + _GOAL_SLOTS, dtype=np.int32)
+        self.cols = self.indices[: n * 2 * m].reshape(n, 2 * m)  # (n, 2m), a view
+        rows = np.arange(n, dtype=np.int32)[:, None]
+        np.add(rows, offset[None], out=self.cols)
+        np.copyto(self.cols, rows, where=(self.cols < 0) | (self.cols >= n))
+        self.indptr = np.arange(n + 2, dtype=np.int32) * (2 * m)
+        self.indptr[n + 1] = n * 2 * m + _GOAL_SLOTS
+        self.data = np.empty(n * 2 * m + _GOAL_SLOTS)
+        self.weights = self.data[: n * 2 * m].reshape(n, 2 * m)  # a view of the buffer
+        #: Position of each offset among the increasing steps (its slot in a row's half).
+        self.slot_of = np.argsort(self.up)
+        #: The token of the lengths whose values the buffer holds.
+        self.written: object | None = None
+
+    def matrix(
+        self,
+        lengths: FloatArray,
+        token: object,
+        near: NDArray[np.int64],
+        gw: FloatArray,
+        changes: _Changes | None = None,
+    ) -> csr_matrix:
+        """The ``(n + 1)²`` matrix of ``lengths`` (:meth:`GridGeodesicMap._lengths`; NaN:
+        not allowed) and of the goal joined to the cells ``near`` (sorted) by ``gw``, m.
+
+        ``token`` identifies the values of ``lengths``; ``changes`` (see
+        ``GridGeodesicMap._changes``) the previous lengths' token and the moves that
+        differ from them. When the buffer holds those previous lengths, only the two slots
+        of each changed move are written (a few hundred instead of millions)."""
+        n, m = self.n, len(self.steps)
+        w = self.weights
+        if token is not None and self.written is token:
+            pass  # the buffer holds these lengths already
+        elif changes is not None and self.written is changes[0]:
+            _, rows, ks, _ = changes
+            val = lengths[rows, ks]
+            val = np.where(np.isnan(val), np.inf, val)
+            w[rows, m + self.slot_of[ks]] = val  # the move from the cell
+            w[rows + self.steps[ks], m - 1 - self.slot_of[ks]] = val  # and into its end
+        else:
+            for col, k in enumerate(self.up[::-1]):
+                d = int(self.steps[k])
+                w[:d, col] = np.inf
+                w[d:, col] = lengths[: n - d, k]
+            w[:, m:] = lengths[:, self.up]
+            np.copyto(w, np.inf, where=np.isnan(w))
+        self.written = token
+        if len(near) > _GOAL_SLOTS:  # (never for the 5 × 5 cells about the goal)
+            raise ValueError(f"at most {_GOAL_SLOTS} goal edges, got {len(near)}")
+        tail = slice(n * 2 * m, n * 2 * m + _GOAL_SLOTS)
+        self.indices[tail] = n  # unused slots: a loop at the goal, never relaxed
+        self.indices[tail][: len(near)] = near
+        self.data[tail] = np.inf
+        self.data[tail][: len(near)] = gw
+        return csr_matrix((self.data, self.indices, self.indptr), shape=(n + 1, n + 1), copy=False)
+
+    def edges_of(self, rows: NDArray[np.int64]) -> tuple[NDArray[np.int32], FloatArray]:
+        """The neighbour columns and lengths (inf: no move) of each row ``(len(rows), 2m)``,
+        as last written by :meth:`matrix`."""
+        return self.cols[rows], self.weights[rows]
+
+
+#: Repair a field only when the cells whose distance may change are at most this share
+#: of the grid (beyond it, one Dijkstra over the whole grid costs no more).
+_REPAIR_SHARE = 0.5
+
+
+def _repaired(
+    geo: GridGeodesicMap,
+    before: GridGoalDistances,
+    changes: _Changes,
+    lengths: FloatArray,
+    mat: csr_matrix,
+    near: NDArray[np.int64],
+    gw: FloatArray,
+) -> GridGoalDistances | None:
+    """The goal's field on ``geo`` repaired from the previous map's field ``before``, or
+    None when a whole Dijkstra is needed (the goal's edges changed, a new move shortens
+    some path, or most of the grid is affected).
+
+    Exact (the shortest distances of the new moves): the moves that the new map no longer
+    allows change only the distances of the cells whose path to the goal used one of them
+    (the subtrees of the shortest-path tree below the removed tree edges, found by pointer
+    jumping); those are recomputed by one Dijkstra restricted to them, from a source
+    joined to each by its best move from an unaffected neighbour (whose distance stands).
+    The result is then checked against every move at the changed cells and the affected
+    ones (``D(a) ≤ D(b) + |ab|`` both ways): with every move satisfied and every distance
+    realised by its predecessor chain, the distances are the shortest; a violation (a new
+    move that shortens a path) falls back to the whole Dijkstra. Distances agree with a
+    fresh build to rounding (the sums may run along another of several equal paths).
+    """
+    if not (np.array_equal(before.near, near) and np.array_equal(before.gw, gw)):
+        return None
+    ny, nx = geo.free_cells.shape
+    n = ny * nx
+    layout = geo._layout
+    assert layout is not None
+    _, rows, ks, old = changes
+    dist = np.append(before.cell_dist.reshape(-1), 0.0)  # (n + 1): the goal is node n
+    pred = before.pred
+    if len(rows) == 0:
+        return GridGoalDistances(geo, before.goal, before.cell_dist, before.pred, near, gw, True)
+    a = rows.astype(np.int64)
+    b = a + layout.steps[ks]
+    removed = np.isfinite(old) & ~np.isfinite(lengths[rows, ks])
+    # Removed tree edges: the cell whose predecessor was the other end loses its path.
+    ra, rb = a[removed], b[removed]
+    roots = np.concatenate([ra[pred[ra] == rb], rb[pred[rb] == ra]])
+    affected = np.zeros(n + 1, dtype=bool)
+    if len(roots):
+        affected[roots] = True
+        parent = np.where(pred >= 0, pred, n)
+        parent = np.append(parent, n)
+        # Pointer jumping: after round j, affected covers the first 2^j ancestors.
+        while True:
+            grown = affected | affected[parent]
+            parent = parent[parent]
+            if np.array_equal(grown, affected) and np.all(parent == n):
+                break
+            affected = grown
+        affected[n] = False
+    idx = np.flatnonzero(affected[:n])
+    if len(idx) > _REPAIR_SHARE * n:
+        return None
+    new_dist = dist.copy()
+    new_pred = pred.copy()
+    if len(idx):
+        nb, w = layout.edges_of(idx)
+        outside = ~affected[nb]
+        with np.errstate(invalid="ignore"):
+            cand = np.where(outside & np.isfinite(w), dist[nb] + w, np.inf)
+        best = cand.argmin(axis=1)
+        seed = cand[np.arange(len(idx)), best]
+        via = nb[np.arange(len(idx)), best].astype(np.int64)
+        # The goal's own edges to affected cells.
+        pos = np.searchsorted(idx, near)
+        hit = (pos < len(idx)) & (idx[np.minimum(pos, len(idx) - 1)] == near)
+        for p, length in zip(pos[hit], gw[hit], strict=True):
+            if length < seed[p]:
+                seed[p], via[p] = length, n
+        sub = mat[idx][:, idx]
+        k = len(idx)
+        src = np.flatnonzero(np.isfinite(seed))
+        ext = csr_matrix(
+            (
+                np.concatenate([sub.data, seed[src]]),
+                np.concatenate([sub.indices, src]).astype(np.int32),
+                np.append(sub.indptr, sub.indptr[-1] + len(src)).astype(np.int32),
+            ),
+            shape=(k + 1, k + 1),
+        )
+        d_sub, p_sub = dijkstra(ext, directed=True, indices=k, return_predecessors=True)
+        new_dist[idx] = d_sub[:k]
+        inner = (p_sub[:k] >= 0) & (p_sub[:k] < k)
+        new_pred[idx] = np.where(inner, idx[np.clip(p_sub[:k], 0, k - 1)], via)
+        new_pred[idx[~np.isfinite(d_sub[:k])]] = -9999
+    # Every move at a changed or affected cell, both ways.
+    check = np.unique(np.concatenate([a, b, idx]))
+    check = check[check < n]
+    nb, w = layout.edges_of(check)
+    with np.errstate(invalid="ignore"):
+        d0, d1 = new_dist[check][:, None], new_dist[nb]
+        if np.any(d0 > d1 + w) or np.any(d1 > d0 + w):
+            return None
+        if np.any(new_dist[near] > gw):
+            return None
+    return GridGoalDistances(
+        geo, before.goal, new_dist[:n].reshape(ny, nx), new_pred, near, gw, True
     )
+
+
+def _square_dilation(mask: BoolArray, k: int) -> BoolArray:
+    """``mask`` dilated by the ``(2k + 1)²`` square (as ``binary_dilation`` with that
+    structure), computed only in the window of its True cells grown by ``k``."""
+    out = np.zeros_like(mask)
+    rows, cols = np.nonzero(mask)
+    if len(rows) == 0:
+        return out
+    ny, nx = mask.shape
+    r0, r1 = max(int(rows.min()) - k, 0), min(int(rows.max()) + k + 1, ny)
+    c0, c1 = max(int(cols.min()) - k, 0), min(int(cols.max()) + k + 1, nx)
+    out[r0:r1, c0:c1] = binary_dilation(
+        mask[r0:r1, c0:c1], structure=np.ones((2 * k + 1, 2 * k + 1), bool)
+    )
+    return out
 
 
 def _pull_tight(graph: VisibilityGraph, pts: FloatArray, window: int = 64) -> FloatArray:
