@@ -78,6 +78,10 @@ def _navigate(job: tuple[str, int, str]) -> dict[str, object]:
         "time_s": s["time_s"],
         "plan_ms_median": s["plan_ms_median"],
         "plan_ms_p99": s["plan_ms_p99"],
+        # CPU time of the planning thread (the wall time above also holds what the host
+        # took the core away for)
+        "plan_cpu_ms_median": s["plan_cpu_ms_median"],
+        "plan_cpu_ms_p99": s["plan_cpu_ms_p99"],
     }
 
 
@@ -153,6 +157,13 @@ def main() -> None:
         ok = [r for r in rs if r["outcome"] == "success"]
         col = sum(r["outcome"] == "collision" for r in rs)
         ratios = [float(r["ratio"]) for r in ok if r["ratio"]]  # type: ignore[arg-type]
+        cpu = [float(r["plan_cpu_ms_p99"]) for r in rs if r.get("plan_cpu_ms_p99") is not None]
+        if cpu:
+            print(
+                f"navigate {m}: plan CPU p99 per episode: worst {max(cpu):.0f} ms, median "
+                f"{np.median(cpu):.0f} ms; wall p99 worst "
+                f"{max(float(r['plan_ms_p99']) for r in rs):.0f} ms"  # type: ignore[arg-type]
+            )
         print(
             f"navigate {m}: {len(ok)}/{len(rs)} reached, {col} collisions; path / known-map "
             f"shortest path: median {np.median(ratios):.3f}, mean {np.mean(ratios):.3f}, "

@@ -18,6 +18,7 @@ from safezone.control.base import limit_velocity, planning_robot
 from safezone.control.candidates import BudgetExceeded
 from safezone.errors import SafezoneError
 from safezone.planning.geodesic import GeodesicMap, geodesic_map
+from safezone.planning.grid_geodesic import GridGeodesicMap
 from safezone.prediction.predictors import Forecast, make_predictor, predictor_names
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
 from safezone.types import Decision, DecisionMode, ObjectKind, Observation, RobotSpec, StaticMap
@@ -183,6 +184,11 @@ class ZonePlannerBase:
         #: Whether the robot has a heading (commanded in twists).
         self._turns = not robot.kinematics.holonomic
         self._load_maps(static_map)
+        if isinstance(self._geo_margin, GridGeodesicMap):
+            # The goal's distance field (and the grid's matrix layout) is computed now,
+            # in the setup, rather than in the first step: a map built from sensing
+            # afterwards repairs it.
+            self._geo_margin.to_goal(self.goal)
         self._builder = self._make_builder()
         b = static_map.bounds
         self._ray_length = min(float(np.hypot(b[2] - b[0], b[3] - b[1])), self.max_range)

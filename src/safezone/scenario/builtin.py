@@ -13,8 +13,7 @@ import yaml
 from shapely.ops import nearest_points
 
 from safezone.errors import ScenarioError, UnknownNameError
-from safezone.geometry.minkowski import configuration_space
-from safezone.geometry.shapes import disc_vertices
+from safezone.scenario.free_space import FreeSpace
 from safezone.scenario.loader import spec_from_mapping
 from safezone.scenario.movingai import GridMap, ScenLine, builtin_map_names, load_builtin
 from safezone.scenario.scenario import Scenario, build_scenario
@@ -61,29 +60,15 @@ def builtin_descriptions() -> dict[str, str]:
 
 
 @cache
-def _movingai_free(name: str) -> tuple[GridMap, list[ScenLine], shapely.Geometry]:
+def _movingai_free(name: str) -> tuple[GridMap, list[ScenLine], FreeSpace]:
     grid, lines = load_builtin(name)
-    return grid, lines, free_region(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+    return grid, lines, FreeSpace(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
 
 
-def free_region(grid: GridMap, cell: float, radius: float) -> shapely.Geometry:
-    """Where a disc robot of ``radius`` (m) may stand on ``grid`` with cells of ``cell``
-    m (prepared)."""
-    r = grid.rectangles(cell)
-    pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in r]
-    cspace = configuration_space(pieces, disc_vertices(radius, 16))
-    free = shapely.box(*grid.bounds(cell)).buffer(-radius * 1.05, join_style="mitre")
-    free = shapely.difference(free, cspace)
-    shapely.prepare(free)
-    return free
-
-
-def _snap(
-    free: shapely.Geometry, p: np.ndarray, max_snap: float = MOVINGAI_MAX_SNAP
-) -> np.ndarray | None:
+def _snap(free: FreeSpace, p: np.ndarray, max_snap: float = MOVINGAI_MAX_SNAP) -> np.ndarray | None:
     """The nearest point at least a small margin inside the free region, within reach."""
     pt = shapely.Point(p)
-    local = shapely.intersection(free, shapely.box(*(p - 1.0), *(p + 1.0)))
+    local = free.local(p - 1.0, p + 1.0)
     inner = local.buffer(-_SNAP_MARGIN)
     if inner.is_empty:
         return None
@@ -104,7 +89,7 @@ def _movingai_problem(name: str, index: int | None) -> tuple[int, np.ndarray, np
 def map_problem(
     grid: GridMap,
     lines: list[ScenLine],
-    free: shapely.Geometry,
+    free: FreeSpace,
     index: int | None,
     cell: float,
     radius: float,
@@ -129,10 +114,7 @@ def map_problem(
         g = _snap(free, np.array(grid.cell_centre(*ln.goal, cell)), max_snap)
         if s is None or g is None:
             return None
-        for part in shapely.get_parts(free):
-            if part.covers(shapely.Point(s)):
-                return (s, g) if part.covers(shapely.Point(g)) else None
-        return None
+        return (s, g) if free.connected(s, g) else None
 
     if index is not None:
         if not 0 <= index < len(lines):
@@ -182,7 +164,7 @@ def map_file_scenario_data(
         )
     grid = read_map(mp)
     lines = read_scen(sp)
-    free = free_region(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+    free = FreeSpace(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
     index, start, goal = map_problem(
         grid, lines, free, scen_line, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS, str(sp)
     )

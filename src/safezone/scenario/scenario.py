@@ -137,7 +137,8 @@ def _with_scen_problem(
     spec: ScenarioSpec, grid: GridMap, cell: float, base_dir: Path | None
 ) -> ScenarioSpec:
     """``spec`` with the robot's start and goal from its map's ``.scen`` problem."""
-    from safezone.scenario.builtin import free_region, map_problem
+    from safezone.scenario.builtin import map_problem
+    from safezone.scenario.free_space import FreeSpace
     from safezone.scenario.movingai import read_scen
 
     assert spec.map is not None and spec.map.scen is not None
@@ -150,7 +151,7 @@ def _with_scen_problem(
         radius = float(shape.radius)
     else:
         radius = float(np.sqrt((shape_vertices(shape) ** 2).sum(axis=1)).max())
-    free = free_region(grid, cell, radius)
+    free = FreeSpace(grid, cell, radius)
     _, start, goal = map_problem(grid, lines, free, spec.map.line, cell, radius, str(sp))
     robot = spec.robot.model_copy(update={"start": tuple(start), "goal": tuple(goal)})
     return spec.model_copy(update={"robot": robot})

@@ -1,0 +1,164 @@
+"""Where a disc robot may stand on a grid map, computed only where a question needs it.
+
+A map problem's start and goal are moved clear of the walls (within a small box around
+each) and must lie in one connected part of the free region. On a large map (512 × 512
+cells, tens of thousands of wall rectangles) the whole configuration space takes seconds
+to build, so :class:`FreeSpace` answers both questions locally and exactly:
+
+* the free region within a box comes from the wall rectangles near it only (the others'
+  configuration-space obstacles cannot reach it): the same region as the whole one
+  clipped to the box;
+* connectivity is first asked of the cells that lie wholly in the free region (each
+  wholly free cell, and the segment between the centres of two side-by-side ones, is free,
+  so cells connected side by side are connected in the free region too); a point joins
+  the wholly free cells it sees within its box. Disconnection is asked of the cells that
+  may hold free points (every cell but the wall cells and those that the grown walls on
+  two opposite sides cover): a path in the free region runs through such cells, each
+  next to the last by a side or a corner, so points in different groups of them are not
+  connected. Only when neither proves anything (a passage narrower than a wholly free
+  cell) is the whole region built and asked.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy.ndimage import binary_dilation, distance_transform_edt, label
+
+from safezone.geometry.minkowski import configuration_space
+from safezone.geometry.shapes import disc_vertices
+from safezone.scenario.movingai import GridMap
+
+FloatArray = NDArray[np.float64]
+
+#: The disc robot is this polygon (as the scenarios build it).
+_DISC_VERTICES = 16
+#: The map's edge is kept this multiple of the radius away (a mitred inward buffer).
+_EDGE_FACTOR = 1.05
+#: Half side of the box about a point in which it looks for wholly free cells, m.
+_LINK_REACH = 1.5
+
+
+class FreeSpace:
+    """The closed region where the reference point of a disc robot of ``radius`` (m) may
+    be on ``grid`` with cells of ``cell`` m: inside the map's box shrunk by
+    ``1.05·radius`` (mitred), outside every wall cell grown by the robot's 16-gon."""
+
+    def __init__(self, grid: GridMap, cell: float, radius: float):
+        self.grid, self.cell, self.radius = grid, float(cell), float(radius)
+        self.rects = np.asarray(grid.rectangles(cell), dtype=float).reshape(-1, 4)
+        self.bounds = tuple(float(b) for b in grid.bounds(cell))
+        self._disc = disc_vertices(radius, _DISC_VERTICES)
+        self._inner = shapely.box(*self.bounds).buffer(-radius * _EDGE_FACTOR, join_style="mitre")
+        self._whole: shapely.Geometry | None = None
+        self._labels: NDArray[np.int32] | None = None
+        self._possible: NDArray[np.int32] | None = None
+
+    # ------------------------------------------------------------------------ regions
+    def local(self, lo: FloatArray, hi: FloatArray) -> shapely.Geometry:
+        """The free region within the box ``lo``–``hi`` (m), exact."""
+        box = shapely.box(lo[0], lo[1], hi[0], hi[1])
+        r = self.radius
+        near = (
+            (self.rects[:, 0] <= hi[0] + r)
+            & (self.rects[:, 2] >= lo[0] - r)
+            & (self.rects[:, 1] <= hi[1] + r)
+            & (self.rects[:, 3] >= lo[1] - r)
+        )
+        region = shapely.intersection(self._inner, box)
+        if near.any():
+            pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in self.rects[near]]
+            region = shapely.difference(region, configuration_space(pieces, self._disc))
+        return region
+
+    def whole(self) -> shapely.Geometry:
+        """The whole free region (prepared; built on first use: seconds on a large map)."""
+        if self._whole is None:
+            pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in self.rects]
+            free = self._inner
+            if pieces:
+                free = shapely.difference(free, configuration_space(pieces, self._disc))
+            shapely.prepare(free)
+            self._whole = free
+        return self._whole
+
+    # -------------------------------------------------------------------- connectivity
+    def connected(self, s: FloatArray, g: FloatArray) -> bool:
+        """Whether ``s`` and ``g`` (free points, m) lie in one connected part of the free
+        region."""
+        a, b = self._links(s), self._links(g)
+        if a & b:
+            return True
+        la, lb = self._possible_label(s), self._possible_label(g)
+        if la and lb and la != lb:
+            return False
+        whole = self.whole()
+        for part in shapely.get_parts(whole):
+            if part.covers(shapely.Point(s)):
+                return bool(part.covers(shapely.Point(g)))
+        return False
+
+    def _cell_labels(self) -> NDArray[np.int32]:
+        """Labels of the side-by-side connected parts of the wholly free cells (0: not
+        wholly free). A cell is wholly free when every wall cell, and the map's edge (a
+        ring of wall cells), is farther from it than ``1.05·radius``: the robot's polygon
+        lies in its circle, so the cell then meets no configuration-space obstacle and
+        lies in the shrunk box. The distance between two cells' boxes is that between the
+        first's centre and the 3 × 3 block of centres about the second (per axis, the
+        index gap less one, not below zero), so one distance transform of the wall cells
+        grown by that block gives it exactly."""
+        if self._labels is None:
+            # (flipped so that row i lies at y = i·cell, as the rectangles)
+            occ = np.pad(self.grid.occupied[::-1], 1, constant_values=True)
+            grown = binary_dilation(occ, structure=np.ones((3, 3), bool))
+            gap = distance_transform_edt(~grown)[1:-1, 1:-1] * self.cell
+            wholly = gap > self.radius * _EDGE_FACTOR + 1e-9
+            self._labels = label(wholly)[0].astype(np.int32)
+        return self._labels
+
+    def _possible_label(self, p: FloatArray) -> int:
+        """The group (8-connected) of cells that may hold free points in which ``p`` lies
+        (0: its cell is not among them, when ``p`` lies on the edge of a covered one)."""
+        if self._possible is None:
+            occ = np.pad(self.grid.occupied[::-1], 1, constant_values=True)
+            # The robot's polygon reaches out at least its inradius along the axes (and the
+            # shrunk edge 1.05·radius): a cell no wider than twice that between two wall
+            # cells (or a wall and the edge) is covered.
+            reach = min(self.radius * np.cos(np.pi / _DISC_VERTICES), self.radius * _EDGE_FACTOR)
+            covered = occ[1:-1, 1:-1].copy()
+            if self.cell <= 2 * reach:
+                covered |= occ[:-2, 1:-1] & occ[2:, 1:-1]  # below and above
+                covered |= occ[1:-1, :-2] & occ[1:-1, 2:]  # left and right
+            self._possible = label(~covered, structure=np.ones((3, 3), bool))[0]
+        ny, nx = self._possible.shape
+        c = int(np.floor((p[0] - self.bounds[0]) / self.cell))
+        r = int(np.floor((p[1] - self.bounds[1]) / self.cell))
+        if not (0 <= r < ny and 0 <= c < nx):
+            return 0
+        return int(self._possible[r, c])
+
+    def _links(self, p: FloatArray) -> set[int]:
+        """Labels of the wholly free cells whose centre ``p`` sees within its box."""
+        labels = self._cell_labels()
+        ny, nx = labels.shape
+        x0, y0 = self.bounds[0], self.bounds[1]
+        k = int(np.ceil(_LINK_REACH / self.cell))
+        c = int(np.floor((p[0] - x0) / self.cell))
+        r = int(np.floor((p[1] - y0) / self.cell))
+        rr, cc = np.mgrid[max(r - k, 0) : min(r + k + 1, ny), max(c - k, 0) : min(c + k + 1, nx)]
+        rr, cc = rr.ravel(), cc.ravel()
+        keep = labels[rr, cc] > 0
+        rr, cc = rr[keep], cc[keep]
+        if len(rr) == 0:
+            return set()
+        centres = np.column_stack([x0 + (cc + 0.5) * self.cell, y0 + (rr + 0.5) * self.cell])
+        inside = (cc == c) & (rr == r)
+        if inside.any():  # p lies in a wholly free cell
+            return {int(labels[rr[inside][0], cc[inside][0]])}
+        lo = np.minimum(centres.min(axis=0), p) - 1e-6
+        hi = np.maximum(centres.max(axis=0), p) + 1e-6
+        region = self.local(lo, hi)
+        segs = shapely.linestrings(np.stack([np.broadcast_to(p, centres.shape), centres], 1))
+        seen = shapely.covers(region, segs)
+        return {int(v) for v in labels[rr[seen], cc[seen]]}

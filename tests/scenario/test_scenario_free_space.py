@@ -1,0 +1,64 @@
+"""Where a disc robot may stand on a grid map: local regions and connectivity, exact."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from safezone.scenario.builtin import MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS
+from safezone.scenario.free_space import FreeSpace
+from safezone.scenario.movingai import load_builtin, read_map
+
+
+def _space(name: str = "arena") -> FreeSpace:
+    grid, _ = load_builtin(name)
+    return FreeSpace(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+
+
+def test_the_local_region_is_the_whole_one_clipped() -> None:
+    space = _space()
+    whole = space.whole()
+    rng = np.random.default_rng(0)
+    for p in rng.uniform(0, 24.5, (12, 2)):
+        lo, hi = p - 1.0, p + 1.0
+        local = space.local(lo, hi)
+        clipped = shapely.intersection(whole, shapely.box(*lo, *hi))
+        assert shapely.symmetric_difference(local, clipped).area < 1e-9
+
+
+def _corridors(gap_cells: int) -> FreeSpace:
+    """Two open rooms joined by a corridor ``gap_cells`` wide: one cell (0.5 m) is
+    closed to the 0.6 m disc, two are open but hold no wholly free cell (the connectivity
+    then comes from the whole region), three hold a wholly free cell."""
+    rows = ["@" * 21]
+    for r in range(1, 14):
+        row = ["."] * 21
+        row[0] = row[-1] = "@"
+        row[10] = "." if 5 <= r < 5 + gap_cells else "@"
+        rows.append("".join(row))
+    rows.append("@" * 21)
+    text = f"type octile\nheight {len(rows)}\nwidth 21\nmap\n" + "\n".join(rows) + "\n"
+    return FreeSpace(read_map("rooms.map", text), MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+
+
+def test_connectivity_agrees_with_the_whole_region() -> None:
+    left, right = np.array([2.5, 3.5]), np.array([8.25, 3.5])
+    for gap, joined in ((1, False), (2, True), (3, True)):
+        space = _corridors(gap)
+        assert space.connected(left, right) is joined, gap
+        assert space.connected(left, left + 1.0)  # within one room
+        parts = [p for p in shapely.get_parts(space.whole()) if p.covers(shapely.Point(left))]
+        assert bool(parts[0].covers(shapely.Point(right))) is joined
+
+
+def test_connectivity_needs_no_whole_region_when_cells_prove_it() -> None:
+    left, right = np.array([2.5, 3.5]), np.array([8.25, 3.5])
+    space = _corridors(3)
+    assert space.connected(left, right)
+    assert space._whole is None  # proved by wholly free cells alone
+    space = _corridors(1)
+    assert not space.connected(left, right)
+    assert space._whole is None  # disproved by the cells that may hold free points
+    space = _corridors(2)
+    assert space.connected(left, right)
+    assert space._whole is not None  # neither: decided on the whole region
