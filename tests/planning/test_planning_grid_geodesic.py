@@ -97,10 +97,15 @@ def _realised(m: GridGeodesicMap, f) -> None:  # type: ignore[no-untyped-def]
     assert {int(x) for x in np.abs(b - a)} <= steps  # along a move of the grid
 
 
-def test_a_map_built_from_the_previous_one_is_the_map_built_afresh() -> None:
+def test_a_map_built_from_the_previous_one_is_the_map_built_afresh(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """Free cells and moves are those of a fresh build; the distance fields, repaired from
     the previous map's, are the fresh ones to rounding, with a predecessor tree that
-    realises them (ties may pick another of several equal paths)."""
+    realises them (ties may pick another of several equal paths). On this small grid a
+    change affects a larger share of it than the planner would repair (it would run the
+    whole Dijkstra): the share is raised so that the repair itself is tested."""
+    import safezone.planning.grid_geodesic as gg
+
+    monkeypatch.setattr(gg, "_REPAIR_SHARE", 0.5)
     sc = load_scenario("movingai/arena")
     truth = _truth(sc)
     rng = np.random.default_rng(3)

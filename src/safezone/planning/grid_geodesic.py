@@ -569,8 +569,10 @@ class _MoveLayout:
 
 
 #: Repair a field only when the cells whose distance may change are at most this share
-#: of the grid (beyond it, one Dijkstra over the whole grid costs no more).
-_REPAIR_SHARE = 0.5
+#: of the grid: beyond it, one Dijkstra over the whole grid costs less than cutting out
+#: and searching the region (measured on lak303d problem 94 under lidar, 76 steps: with
+#: 0.5 the slowest repairs took 0.6-0.9 s, with 0.1 no step took over 97 ms).
+_REPAIR_SHARE = 0.05
 
 
 def _repaired(
