@@ -790,6 +790,34 @@ def _blocked_by_walls(graph: VisibilityGraph, a: FloatArray, b: FloatArray) -> B
         return blocked
     # Depth below the free region's edge of each start, middle and end, in one call.
     ends = np.concatenate([a[idx], 0.5 * (a[idx] + b[idx]), b[idx]])
-    depth_a, depth_m, depth_b = shapely.distance(graph.free, shapely.points(ends)).reshape(3, -1)
+    depth = _depth(graph, ends)
+    depth_a, depth_m, depth_b = depth.reshape(3, -1)
     blocked[idx] = ~((depth_b < depth_a - 1e-6) & (depth_m <= depth_a + 1e-9))
     return blocked
+
+
+#: The distances below the free region's edge are taken on the region within this much
+#: (m) of the points where the region is large (see :func:`_depth`).
+_DEPTH_REACH = 1.0
+
+
+def _depth(graph: VisibilityGraph, pts: FloatArray) -> FloatArray:
+    """Distance (m) from each point to the free region, exactly.
+
+    On a large region (a 512 × 512 map: tens of thousands of vertices, 30 ms per GEOS
+    distance call) it is taken on the region clipped to a box about the points, cached:
+    exact wherever the distance found is at most the point's distance to the box's edge
+    (a nearer free point outside the box would be farther than that); the others, if
+    any, are asked of the whole region."""
+    lo, hi = pts.min(axis=0) - _DEPTH_REACH, pts.max(axis=0) + _DEPTH_REACH
+    region, box = graph.region_within(lo[None], hi[None])
+    d = shapely.distance(region, shapely.points(pts))
+    if box is None:
+        return d
+    edge = np.minimum.reduce(
+        [pts[:, 0] - box[0], box[2] - pts[:, 0], pts[:, 1] - box[1], box[3] - pts[:, 1]]
+    )
+    far = ~(d <= edge)
+    if far.any():
+        d[far] = shapely.distance(graph.free, shapely.points(pts[far]))
+    return d

@@ -588,6 +588,7 @@ class ShieldedPlanner:
         """See :class:`~safezone.control.base.Planner`."""
         self.planner.reset(goal, static_map, robot, dt, rng)
         self.shield.reset(robot, dt)
+        self.shield.walls(static_map)  # (built in the setup rather than the first step)
 
     def plan(self, obs: Observation) -> Decision:
         """The wrapped planner's decision, its command passed through the shield (for a

@@ -184,14 +184,15 @@ class ZonePlannerBase:
         #: Whether the robot has a heading (commanded in twists).
         self._turns = not robot.kinematics.holonomic
         self._load_maps(static_map)
-        if isinstance(self._geo_margin, GridGeodesicMap):
-            # The goal's distance field (and the grid's matrix layout) is computed now,
-            # in the setup, rather than in the first step: a map built from sensing
-            # afterwards repairs it.
-            self._geo_margin.to_goal(self.goal)
         self._builder = self._make_builder()
         b = static_map.bounds
         self._ray_length = min(float(np.hypot(b[2] - b[0], b[3] - b[1])), self.max_range)
+        # What the first step would build for this map is built now, in the setup: the
+        # index of the free region's edges, and on a grid the goal's distance field (and
+        # the grid's matrix layout), which a map built from sensing afterwards repairs.
+        self._local_walls(self._geo_margin, self.goal)
+        if isinstance(self._geo_margin, GridGeodesicMap):
+            self._geo_margin.to_goal(self.goal)
 
     def _load_maps(self, static_map: StaticMap) -> None:
         self._geo_margin = geodesic_map(static_map, self.robot.shape, self.margin)

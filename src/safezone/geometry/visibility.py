@@ -299,16 +299,23 @@ class VisibilityGraph:
         few hundred. The box is snapped outwards to a grid of ``_CLIP_TILE`` m, so that the
         queries of nearby points share it.
         """
+        return self.region_within(p, q)[0]
+
+    def region_within(
+        self, p: FloatArray, q: FloatArray
+    ) -> tuple[shapely.Geometry, FloatArray | None]:
+        """:meth:`_region_around` of the points ``p`` and ``q`` and the box it was clipped
+        to, ``(xmin, ymin, xmax, ymax)`` m (None: the whole region)."""
         n_vertices = self._n_vertices
         if n_vertices < _CLIP_MIN_VERTICES or len(p) == 0:
-            return self.free
+            return self.free, None
         lo = np.minimum(p.min(axis=0), q.min(axis=0))
         hi = np.maximum(p.max(axis=0), q.max(axis=0))
         key = (*np.floor(lo / _CLIP_TILE).astype(int), *np.ceil(hi / _CLIP_TILE).astype(int))
         x0, y0, x1, y1 = self.free.bounds
         box = np.array(key, dtype=float) * _CLIP_TILE
         if (box[2] - box[0]) * (box[3] - box[1]) > 0.25 * (x1 - x0) * (y1 - y0):
-            return self.free
+            return self.free, None
         hit = self._clipped.get(key)
         if hit is None:
             hit = shapely.intersection(self.free, shapely.box(*box))
@@ -316,7 +323,7 @@ class VisibilityGraph:
             if len(self._clipped) >= _CLIP_CACHE:
                 self._clipped.pop(next(iter(self._clipped)))
             self._clipped[key] = hit
-        return hit
+        return hit, box
 
     @cached_property
     def _n_vertices(self) -> int:

@@ -306,7 +306,7 @@ class GridGeodesicMap:
             before = self._prior.get(key)
             if before is not None:
                 assert self._changes is not None
-                hit = _repaired(self, before, self._changes, lengths, mat, near, gw)
+                hit = _repaired(self, before, self._changes, lengths, near, gw)
         if hit is None:
             dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True)
             hit = GridGoalDistances(
@@ -506,15 +506,20 @@ class _MoveLayout:
         self.steps = steps
         m = len(steps)
         offset = np.concatenate([-steps[self.up[::-1]], steps[self.up]]).astype(np.int32)
-        self.indices = np.empty(n * 2 * m + _GOAL_SLOTS, dtype=np.int32)
-        self.cols = self.indices[: n * 2 * m].reshape(n, 2 * m)  # (n, 2m), a view
+        moves = n * 2 * m
+        self.end = moves + _GOAL_SLOTS  # the matrix's entries end here
+        # Beyond them, the row of a source (node n + 1) for repairs: one slot per cell.
+        self.indices = np.empty(self.end + n, dtype=np.int32)
+        self.cols = self.indices[:moves].reshape(n, 2 * m)  # (n, 2m), a view
         rows = np.arange(n, dtype=np.int32)[:, None]
         np.add(rows, offset[None], out=self.cols)
         np.copyto(self.cols, rows, where=(self.cols < 0) | (self.cols >= n))
         self.indptr = np.arange(n + 2, dtype=np.int32) * (2 * m)
-        self.indptr[n + 1] = n * 2 * m + _GOAL_SLOTS
-        self.data = np.empty(n * 2 * m + _GOAL_SLOTS)
-        self.weights = self.data[: n * 2 * m].reshape(n, 2 * m)  # a view of the buffer
+        self.indptr[n + 1] = self.end
+        self.data = np.empty(self.end + n)
+        self.weights = self.data[:moves].reshape(n, 2 * m)  # a view of the buffer
+        self.indices[self.end :] = n + 1  # unused source slots: a loop, never relaxed
+        self.data[self.end :] = np.inf
         #: Position of each offset among the increasing steps (its slot in a row's half).
         self.slot_of = np.argsort(self.up)
         #: The token of the lengths whose values the buffer holds.
@@ -555,12 +560,48 @@ class _MoveLayout:
         self.written = token
         if len(near) > _GOAL_SLOTS:  # (never for the 5 × 5 cells about the goal)
             raise ValueError(f"at most {_GOAL_SLOTS} goal edges, got {len(near)}")
-        tail = slice(n * 2 * m, n * 2 * m + _GOAL_SLOTS)
+        tail = slice(self.end - _GOAL_SLOTS, self.end)
         self.indices[tail] = n  # unused slots: a loop at the goal, never relaxed
         self.indices[tail][: len(near)] = near
         self.data[tail] = np.inf
         self.data[tail][: len(near)] = gw
-        return csr_matrix((self.data, self.indices, self.indptr), shape=(n + 1, n + 1), copy=False)
+        return csr_matrix(
+            (self.data[: self.end], self.indices[: self.end], self.indptr),
+            shape=(n + 1, n + 1),
+            copy=False,
+        )
+
+    def search_within(
+        self, region: NDArray[np.int64], inside: BoolArray, seeds: FloatArray
+    ) -> tuple[FloatArray, NDArray[np.int32]]:
+        """A Dijkstra over the cells ``region`` only (``inside``: the same as a mask of
+        all cells), from a source joined to each region cell by ``seeds`` (m; inf: not
+        joined), on the moves last written by :meth:`matrix`.
+
+        The moves that leave the region are cut (set to inf) for the search and restored
+        after it, and the source is node ``n + 1``, whose row has a slot for every cell:
+        the search never leaves the region, so it costs what the region holds, not the
+        grid. Returns the distances and predecessors of all ``n + 2`` nodes (inf and
+        −9999 outside the region; a predecessor ``n + 1`` is the source)."""
+        n = self.n
+        w = self.weights[region]
+        leave = ~inside[self.cols[region]] & np.isfinite(w)
+        rr, jj = np.nonzero(leave)
+        saved = w[rr, jj]
+        src = np.flatnonzero(np.isfinite(seeds))
+        slots = slice(self.end, self.end + len(src))
+        try:
+            self.weights[region[rr], jj] = np.inf
+            self.indices[slots] = region[src]
+            self.data[slots] = seeds[src]
+            indptr = np.append(self.indptr, self.end + n)
+            mat = csr_matrix((self.data, self.indices, indptr), shape=(n + 2, n + 2), copy=False)
+            dist, pred = dijkstra(mat, directed=True, indices=n + 1, return_predecessors=True)
+        finally:
+            self.weights[region[rr], jj] = saved
+            self.indices[slots] = n + 1
+            self.data[slots] = np.inf
+        return dist, pred
 
     def edges_of(self, rows: NDArray[np.int64]) -> tuple[NDArray[np.int32], FloatArray]:
         """The neighbour columns and lengths (inf: no move) of each row ``(len(rows), 2m)``,
@@ -569,10 +610,8 @@ class _MoveLayout:
 
 
 #: Repair a field only when the cells whose distance may change are at most this share
-#: of the grid: beyond it, one Dijkstra over the whole grid costs less than cutting out
-#: and searching the region (measured on lak303d problem 94 under lidar, 76 steps: with
-#: 0.5 the slowest repairs took 0.6-0.9 s, with 0.1 no step took over 97 ms).
-_REPAIR_SHARE = 0.05
+#: of the grid: beyond it, one Dijkstra over the whole grid costs no more than the repair.
+_REPAIR_SHARE = 0.3
 
 
 def _repaired(
@@ -580,7 +619,6 @@ def _repaired(
     before: GridGoalDistances,
     changes: _Changes,
     lengths: FloatArray,
-    mat: csr_matrix,
     near: NDArray[np.int64],
     gw: FloatArray,
 ) -> GridGoalDistances | None:
@@ -591,8 +629,9 @@ def _repaired(
     Exact (the shortest distances of the new moves): the moves that the new map no longer
     allows change only the distances of the cells whose path to the goal used one of them
     (the subtrees of the shortest-path tree below the removed tree edges, found by pointer
-    jumping); those are recomputed by one Dijkstra restricted to them, from a source
-    joined to each by its best move from an unaffected neighbour (whose distance stands).
+    jumping); those are recomputed by one Dijkstra restricted to them
+    (:meth:`_MoveLayout.search_within`), from a source joined to each by its best move
+    from an unaffected neighbour (whose distance stands).
     The result is then checked against every move at the changed cells and the affected
     ones (``D(a) ≤ D(b) + |ab|`` both ways): with every move satisfied and every distance
     realised by its predecessor chain, the distances are the shortest; a violation (a new
@@ -648,22 +687,11 @@ def _repaired(
         for p, length in zip(pos[hit], gw[hit], strict=True):
             if length < seed[p]:
                 seed[p], via[p] = length, n
-        sub = mat[idx][:, idx]
-        k = len(idx)
-        src = np.flatnonzero(np.isfinite(seed))
-        ext = csr_matrix(
-            (
-                np.concatenate([sub.data, seed[src]]),
-                np.concatenate([sub.indices, src]).astype(np.int32),
-                np.append(sub.indptr, sub.indptr[-1] + len(src)).astype(np.int32),
-            ),
-            shape=(k + 1, k + 1),
-        )
-        d_sub, p_sub = dijkstra(ext, directed=True, indices=k, return_predecessors=True)
-        new_dist[idx] = d_sub[:k]
-        inner = (p_sub[:k] >= 0) & (p_sub[:k] < k)
-        new_pred[idx] = np.where(inner, idx[np.clip(p_sub[:k], 0, k - 1)], via)
-        new_pred[idx[~np.isfinite(d_sub[:k])]] = -9999
+        d_all, p_all = layout.search_within(idx, affected[:n], seed)
+        new_dist[idx] = d_all[idx]
+        p = p_all[idx]
+        new_pred[idx] = np.where(p == n + 1, via, p)
+        new_pred[idx[~np.isfinite(d_all[idx])]] = -9999
     # Every move at a changed or affected cell, both ways.
     check = np.unique(np.concatenate([a, b, idx]))
     check = check[check < n]
