@@ -127,7 +127,7 @@ class FreeSpace:
             # cells (or a wall and the edge) is covered.
             reach = min(self.radius * np.cos(np.pi / _DISC_VERTICES), self.radius * _EDGE_FACTOR)
             covered = occ[1:-1, 1:-1].copy()
-            if self.cell <= 2 * reach:
+            if self.cell < 2 * reach:  # (strictly: touching grown walls leave a seam)
                 covered |= occ[:-2, 1:-1] & occ[2:, 1:-1]  # below and above
                 covered |= occ[1:-1, :-2] & occ[1:-1, 2:]  # left and right
             self._possible = label(~covered, structure=np.ones((3, 3), bool))[0]
