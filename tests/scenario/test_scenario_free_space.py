@@ -26,10 +26,11 @@ def test_the_local_region_is_the_whole_one_clipped() -> None:
         assert shapely.symmetric_difference(local, clipped).area < 1e-9
 
 
-def _corridors(gap_cells: int) -> FreeSpace:
-    """Two open rooms joined by a corridor ``gap_cells`` wide: one cell (0.5 m) is
-    closed to the 0.6 m disc, two are open but hold no wholly free cell (the connectivity
-    then comes from the whole region), three hold a wholly free cell."""
+def _corridors(gap_cells: int, cell: float = MOVINGAI_CELL) -> FreeSpace:
+    """Two open rooms joined by a door ``gap_cells`` wide in a wall one cell thick. With
+    0.5 m cells one cell is closed to the 0.6 m disc, two and three are open and hold
+    wholly free sub-cells; with 0.7 m cells one is open but too narrow for a wholly free
+    sub-cell (then the whole region decides)."""
     rows = ["@" * 21]
     for r in range(1, 14):
         row = ["."] * 21
@@ -38,13 +39,13 @@ def _corridors(gap_cells: int) -> FreeSpace:
         rows.append("".join(row))
     rows.append("@" * 21)
     text = f"type octile\nheight {len(rows)}\nwidth 21\nmap\n" + "\n".join(rows) + "\n"
-    return FreeSpace(read_map("rooms.map", text), MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+    return FreeSpace(read_map("rooms.map", text), cell, MOVINGAI_ROBOT_RADIUS)
 
 
 def test_connectivity_agrees_with_the_whole_region() -> None:
-    left, right = np.array([2.5, 3.5]), np.array([8.25, 3.5])
-    for gap, joined in ((1, False), (2, True), (3, True)):
-        space = _corridors(gap)
+    for gap, cell, joined in ((1, 0.5, False), (2, 0.5, True), (3, 0.5, True), (1, 0.7, True)):
+        left, right = np.array([5.0, 7.0]) * cell, np.array([16.5, 7.0]) * cell
+        space = _corridors(gap, cell)
         assert space.connected(left, right) is joined, gap
         assert space.connected(left, left + 1.0)  # within one room
         parts = [p for p in shapely.get_parts(space.whole()) if p.covers(shapely.Point(left))]
@@ -53,12 +54,13 @@ def test_connectivity_agrees_with_the_whole_region() -> None:
 
 def test_connectivity_needs_no_whole_region_when_cells_prove_it() -> None:
     left, right = np.array([2.5, 3.5]), np.array([8.25, 3.5])
-    space = _corridors(3)
-    assert space.connected(left, right)
-    assert space._whole is None  # proved by wholly free cells alone
+    for gap in (2, 3):
+        space = _corridors(gap)
+        assert space.connected(left, right)
+        assert space._whole is None  # proved by wholly free sub-cells alone
     space = _corridors(1)
     assert not space.connected(left, right)
     assert space._whole is None  # disproved by the cells that may hold free points
-    space = _corridors(2)
-    assert space.connected(left, right)
+    space = _corridors(1, 0.7)
+    assert space.connected(left / 0.5 * 0.7, right / 0.5 * 0.7)
     assert space._whole is not None  # neither: decided on the whole region

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from scipy.ndimage import binary_dilation, distance_transform_edt, label
+from scipy.ndimage import binary_dilation, label
 
 from safezone.geometry.minkowski import configuration_space
 from safezone.geometry.shapes import disc_vertices
@@ -36,8 +36,10 @@ FloatArray = NDArray[np.float64]
 _DISC_VERTICES = 16
 #: The map's edge is kept this multiple of the radius away (a mitred inward buffer).
 _EDGE_FACTOR = 1.05
-#: Half side of the box about a point in which it looks for wholly free cells, m.
+#: Half side of the box about a point in which it looks for wholly free sub-cells, m.
 _LINK_REACH = 1.5
+#: Each cell is split this many times along each axis for the wholly free test.
+_SPLIT = 4
 
 
 class FreeSpace:
@@ -100,20 +102,29 @@ class FreeSpace:
         return False
 
     def _cell_labels(self) -> NDArray[np.int32]:
-        """Labels of the side-by-side connected parts of the wholly free cells (0: not
-        wholly free). A cell is wholly free when every wall cell, and the map's edge (a
-        ring of wall cells), is farther from it than ``1.05·radius``: the robot's polygon
-        lies in its circle, so the cell then meets no configuration-space obstacle and
-        lies in the shrunk box. The distance between two cells' boxes is that between the
-        first's centre and the 3 × 3 block of centres about the second (per axis, the
-        index gap less one, not below zero), so one distance transform of the wall cells
-        grown by that block gives it exactly."""
+        """Labels of the side-by-side connected parts of the wholly free sub-cells (a
+        cell split :data:`_SPLIT` × :data:`_SPLIT`; 0: not wholly free). A sub-cell is
+        wholly free when every wall cell, and the map's edge (a ring of wall cells), is
+        farther from it than ``1.05·radius``: the robot's polygon lies in its circle, so
+        the sub-cell then meets no configuration-space obstacle and lies in the shrunk
+        box. Walls are unions of sub-cells, and the distance between two sub-cells' boxes
+        is that between the first's centre and the 3 × 3 block of centres about the
+        second (per axis, the index gap less one, not below zero), so one distance
+        transform of the wall sub-cells grown by that block gives it exactly. (Sub-cells,
+        not cells: the free passage through a door one cell wide lies in its middle.)"""
         if self._labels is None:
             # (flipped so that row i lies at y = i·cell, as the rectangles)
             occ = np.pad(self.grid.occupied[::-1], 1, constant_values=True)
+            occ = np.repeat(np.repeat(occ, _SPLIT, axis=0), _SPLIT, axis=1)
             grown = binary_dilation(occ, structure=np.ones((3, 3), bool))
-            gap = distance_transform_edt(~grown)[1:-1, 1:-1] * self.cell
-            wholly = gap > self.radius * _EDGE_FACTOR + 1e-9
+            # Within 1.05·radius of a grown sub-cell's centre: a dilation by the disc of
+            # that radius in sub-cells (the same as a distance transform's threshold, and
+            # cheaper on millions of sub-cells).
+            reach = (self.radius * _EDGE_FACTOR + 1e-9) / (self.cell / _SPLIT)
+            k = int(np.floor(reach))
+            dy, dx = np.mgrid[-k : k + 1, -k : k + 1]
+            near = binary_dilation(grown, structure=dx * dx + dy * dy <= reach * reach)
+            wholly = ~near[_SPLIT:-_SPLIT, _SPLIT:-_SPLIT]
             self._labels = label(wholly)[0].astype(np.int32)
         return self._labels
 
@@ -139,26 +150,32 @@ class FreeSpace:
         return int(self._possible[r, c])
 
     def _links(self, p: FloatArray) -> set[int]:
-        """Labels of the wholly free cells whose centre ``p`` sees within its box."""
+        """Labels of the wholly free sub-cells whose centre ``p`` sees within its box."""
         labels = self._cell_labels()
         ny, nx = labels.shape
         x0, y0 = self.bounds[0], self.bounds[1]
-        k = int(np.ceil(_LINK_REACH / self.cell))
-        c = int(np.floor((p[0] - x0) / self.cell))
-        r = int(np.floor((p[1] - y0) / self.cell))
+        sub = self.cell / _SPLIT
+        k = int(np.ceil(_LINK_REACH / sub))
+        c = int(np.floor((p[0] - x0) / sub))
+        r = int(np.floor((p[1] - y0) / sub))
+        if 0 <= r < ny and 0 <= c < nx and labels[r, c] > 0:  # p in a wholly free one
+            return {int(labels[r, c])}
         rr, cc = np.mgrid[max(r - k, 0) : min(r + k + 1, ny), max(c - k, 0) : min(c + k + 1, nx)]
         rr, cc = rr.ravel(), cc.ravel()
         keep = labels[rr, cc] > 0
         rr, cc = rr[keep], cc[keep]
         if len(rr) == 0:
             return set()
-        centres = np.column_stack([x0 + (cc + 0.5) * self.cell, y0 + (rr + 0.5) * self.cell])
-        inside = (cc == c) & (rr == r)
-        if inside.any():  # p lies in a wholly free cell
-            return {int(labels[rr[inside][0], cc[inside][0]])}
-        lo = np.minimum(centres.min(axis=0), p) - 1e-6
-        hi = np.maximum(centres.max(axis=0), p) + 1e-6
+        # One sub-cell per group is enough: the nearest of each.
+        centres = np.column_stack([x0 + (cc + 0.5) * sub, y0 + (rr + 0.5) * sub])
+        order = np.argsort(np.hypot(*(centres - p).T), kind="stable")
+        lab = labels[rr[order], cc[order]]
+        first = np.unique(lab, return_index=True)[1]
+        pick = order[np.sort(first)]
+        lo = np.minimum(centres[pick].min(axis=0), p) - 1e-6
+        hi = np.maximum(centres[pick].max(axis=0), p) + 1e-6
         region = self.local(lo, hi)
-        segs = shapely.linestrings(np.stack([np.broadcast_to(p, centres.shape), centres], 1))
+        ends = centres[pick]
+        segs = shapely.linestrings(np.stack([np.broadcast_to(p, ends.shape), ends], 1))
         seen = shapely.covers(region, segs)
-        return {int(v) for v in labels[rr[seen], cc[seen]]}
+        return {int(v) for v in labels[rr[pick][seen], cc[pick][seen]]}
