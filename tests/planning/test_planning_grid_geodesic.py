@@ -146,3 +146,35 @@ def test_a_map_built_from_the_previous_one_is_the_map_built_afresh(monkeypatch) 
             occupied[tuple(np.argwhere(occupied)[rng.integers(0, occupied.sum())])] = False
         prev = built
     assert repaired >= 5  # most fields were repaired, not recomputed
+
+
+def test_repairs_with_walls_added_and_removed_at_once(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Walls appear and disappear in the same map change (a cell seen free again inside a
+    region whose paths a new wall cut): the repaired field is a fresh one's to rounding,
+    or the whole Dijkstra ran; never a field that misses a shorter path."""
+    import safezone.planning.grid_geodesic as gg
+
+    monkeypatch.setattr(gg, "_REPAIR_SHARE", 0.9)
+    sc = load_scenario("movingai/arena")
+    truth = _truth(sc)
+    rng = np.random.default_rng(11)
+    occupied = truth.occupied.copy()
+    radius = 0.31
+    prev = None
+    repaired = 0
+    ny, nx = occupied.shape
+    for _ in range(25):
+        snap = GridSnapshot(truth.origin, truth.cell, occupied.copy(), truth.observed)
+        built = GridGeodesicMap.build(snap, sc.world.bounds, radius, prev)
+        fresh = GridGeodesicMap.build(snap, sc.world.bounds, radius)
+        a, b = built.to_goal(sc.goal), fresh.to_goal(sc.goal)
+        repaired += a.repaired
+        assert np.allclose(a.cell_dist, b.cell_dist, rtol=1e-12, atol=1e-12, equal_nan=True)
+        _realised(built, a)
+        # A wall block appears somewhere, and another somewhere else is cleared.
+        r, c = rng.integers(4, ny - 8), rng.integers(4, nx - 8)
+        occupied[r : r + 4, c : c + 4] = True
+        r, c = rng.integers(4, ny - 8), rng.integers(4, nx - 8)
+        occupied[r : r + 4, c : c + 4] = False
+        prev = built
+    assert repaired >= 3

@@ -632,8 +632,9 @@ def _repaired(
     jumping); those are recomputed by one Dijkstra restricted to them
     (:meth:`_MoveLayout.search_within`), from a source joined to each by its best move
     from an unaffected neighbour (whose distance stands).
-    The result is then checked against every move at the changed cells and the affected
-    ones (``D(a) ≤ D(b) + |ab|`` both ways): with every move satisfied and every distance
+    The result is then checked against every move at the changed cells and at the rim of
+    the affected ones (``D(a) ≤ D(b) + |ab|`` both ways; the moves within the region were
+    relaxed by its search, those outside it kept): with every move satisfied and every distance
     realised by its predecessor chain, the distances are the shortest; a violation (a new
     move that shortens a path) falls back to the whole Dijkstra. Distances agree with a
     fresh build to rounding (the sums may run along another of several equal paths).
@@ -673,9 +674,12 @@ def _repaired(
         return None
     new_dist = dist.copy()
     new_pred = pred.copy()
+    rim = idx[:0]
     if len(idx):
         nb, w = layout.edges_of(idx)
         outside = ~affected[nb]
+        # The affected cells with a move to an unaffected one: the region's rim.
+        rim = idx[(outside & np.isfinite(w)).any(axis=1)]
         with np.errstate(invalid="ignore"):
             cand = np.where(outside & np.isfinite(w), dist[nb] + w, np.inf)
         best = cand.argmin(axis=1)
@@ -692,8 +696,10 @@ def _repaired(
         p = p_all[idx]
         new_pred[idx] = np.where(p == n + 1, via, p)
         new_pred[idx[~np.isfinite(d_all[idx])]] = -9999
-    # Every move at a changed or affected cell, both ways.
-    check = np.unique(np.concatenate([a, b, idx]))
+    # Every move at a changed cell or at the rim, both ways (the moves within the region
+    # were relaxed by its Dijkstra, the others outside it are unchanged and keep the
+    # previous field's distances, which satisfied them).
+    check = np.unique(np.concatenate([a, b, rim]))
     check = check[check < n]
     nb, w = layout.edges_of(check)
     with np.errstate(invalid="ignore"):
