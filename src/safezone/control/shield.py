@@ -326,14 +326,14 @@ class PassiveSafetyShield:
         )  # (M, n, sub)
         t_end = (np.arange(n)[:, None] + frac[None, 1:]) * dt  # (n, sub)
         scene = self._scene(obs)
-        u, still, hard = scene.bounds, scene.still, scene.hard
+        u, hard = scene.bounds, scene.hard
         need_hull = moving[:, :, None] & np.ones((1, 1, sub), dtype=bool)
         if scene.wall_gap is not None:
             wall_need = need_hull & (covered + margin[:, :, None] >= scene.wall_gap - 1e-9)
         else:
             wall_need = np.zeros_like(need_hull)
         obj_need = np.zeros_like(need_hull)
-        movers = np.flatnonzero(~still)
+        movers = scene.movers
         for i in movers:
             obj_need |= need_hull & (
                 scene.gaps[i] - covered < u[i] * t_end[None] + margin[:, :, None] + 1e-12

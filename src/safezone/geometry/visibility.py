@@ -471,6 +471,8 @@ def grid_raster(
     """
     ny, nx = occupied.shape
     threshold = radius + 1e-9
+    # Cells farther than m from a changed one keep their state (see below).
+    m = int(np.ceil((threshold + cell * np.sqrt(2.0)) / cell)) + 1
     if previous is None or previous.free is None or changed is None:
         r0, r1, c0, c1 = 0, ny, 0, nx
         free_cell = np.zeros((ny, nx), dtype=bool)
@@ -485,7 +487,6 @@ def grid_raster(
                 clear=previous.clear,
                 free=previous.free,
             )
-        m = int(np.ceil((threshold + cell * np.sqrt(2.0)) / cell)) + 1
         r0, r1 = max(int(rows.min()) - m, 0), min(int(rows.max()) + m + 1, ny)
         c0, c1 = max(int(cols.min()) - m, 0), min(int(cols.max()) + m + 1, nx)
         free_cell = previous.free.copy()
@@ -493,11 +494,16 @@ def grid_raster(
         clear = previous.clear.copy()
     # The window's free cells, from the occupied cells (and the edge ring) within m of it:
     # a nearer occupied cell lies in that margin, a farther one cannot make a cell unfree.
-    m = int(np.ceil((threshold + cell * np.sqrt(2.0)) / cell)) + 1
-    pad = np.pad(occupied, 1, constant_values=True)
+    # Rows and columns pr0..pr1, pc0..pc1 of the grid padded by a ring of occupied cells
+    # (the map's edge), built for the window only.
     pr0, pr1 = max(r0 + 1 - m, 0), min(r1 + 1 + m, ny + 2)
     pc0, pc1 = max(c0 + 1 - m, 0), min(c1 + 1 + m, nx + 2)
-    d = distance_transform_edt(~pad[pr0:pr1, pc0:pc1])
+    window = np.ones((pr1 - pr0, pc1 - pc0), dtype=bool)
+    gr0, gr1, gc0, gc1 = max(pr0 - 1, 0), min(pr1 - 1, ny), max(pc0 - 1, 0), min(pc1 - 1, nx)
+    window[gr0 + 1 - pr0 : gr1 + 1 - pr0, gc0 + 1 - pc0 : gc1 + 1 - pc0] = occupied[
+        gr0:gr1, gc0:gc1
+    ]
+    d = distance_transform_edt(~window)
     d = d[r0 + 1 - pr0 : r1 + 1 - pr0, c0 + 1 - pc0 : c1 + 1 - pc0] * cell
     win = d - cell * np.sqrt(2.0) > threshold
     inside_x = origin[0] + (np.arange(c0, c1) + 1) * cell <= bounds[2] + 1e-12

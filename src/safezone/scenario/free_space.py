@@ -70,20 +70,28 @@ class FreeSpace:
         )
         region = shapely.intersection(self._inner, box)
         if near.any():
-            pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in self.rects[near]]
-            region = shapely.difference(region, configuration_space(pieces, self._disc))
+            region = shapely.difference(region, self._cspace(self.rects[near]))
         return region
 
     def whole(self) -> shapely.Geometry:
         """The whole free region (prepared; built on first use: seconds on a large map)."""
         if self._whole is None:
-            pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in self.rects]
             free = self._inner
-            if pieces:
-                free = shapely.difference(free, configuration_space(pieces, self._disc))
+            if len(self.rects):
+                free = shapely.difference(free, self._cspace(self.rects))
             shapely.prepare(free)
             self._whole = free
         return self._whole
+
+    def _cspace(self, rects: FloatArray) -> shapely.Geometry:
+        """The configuration-space obstacles of wall rectangles ``(k, 4)`` (m)."""
+        pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in rects]
+        return configuration_space(pieces, self._disc)
+
+    def _padded(self) -> NDArray[np.bool_]:
+        """The wall cells, flipped so that row i lies at y = i·cell (as the rectangles),
+        with a ring of wall cells around them (the map's edge)."""
+        return np.pad(self.grid.occupied[::-1], 1, constant_values=True)
 
     # -------------------------------------------------------------------- connectivity
     def connected(self, s: FloatArray, g: FloatArray) -> bool:
@@ -109,13 +117,11 @@ class FreeSpace:
         the sub-cell then meets no configuration-space obstacle and lies in the shrunk
         box. Walls are unions of sub-cells, and the distance between two sub-cells' boxes
         is that between the first's centre and the 3 × 3 block of centres about the
-        second (per axis, the index gap less one, not below zero), so one distance
-        transform of the wall sub-cells grown by that block gives it exactly. (Sub-cells,
+        second (per axis, the index gap less one, not below zero), so growing the wall
+        sub-cells by that block and then by the disc of that radius gives it exactly. (Sub-cells,
         not cells: the free passage through a door one cell wide lies in its middle.)"""
         if self._labels is None:
-            # (flipped so that row i lies at y = i·cell, as the rectangles)
-            occ = np.pad(self.grid.occupied[::-1], 1, constant_values=True)
-            occ = np.repeat(np.repeat(occ, _SPLIT, axis=0), _SPLIT, axis=1)
+            occ = np.repeat(np.repeat(self._padded(), _SPLIT, axis=0), _SPLIT, axis=1)
             grown = binary_dilation(occ, structure=np.ones((3, 3), bool))
             # Within 1.05·radius of a grown sub-cell's centre: a dilation by the disc of
             # that radius in sub-cells (the same as a distance transform's threshold, and
@@ -132,7 +138,7 @@ class FreeSpace:
         """The group (8-connected) of cells that may hold free points in which ``p`` lies
         (0: its cell is not among them, when ``p`` lies on the edge of a covered one)."""
         if self._possible is None:
-            occ = np.pad(self.grid.occupied[::-1], 1, constant_values=True)
+            occ = self._padded()
             # The robot's polygon reaches out at least its inradius along the axes (and the
             # shrunk edge 1.05·radius): a cell no wider than twice that between two wall
             # cells (or a wall and the edge) is covered.
