@@ -3,18 +3,50 @@
     python benchmarks/compare_configs.py --suite crowdnav-circle --episodes 60 \\
         --config "" --config "p=0.9" --config "sigma_d_min=0.05,sigma_v_min=0.05"
 
-Each ``--config`` is comma-separated ``key=value`` planner parameters (YAML values; ""
-means the defaults). Every configuration runs the same episodes.
+Each ``--config`` is comma-separated ``key=value`` planner parameters (YAML values, so
+lists in brackets: ``speeds=[1.0,0.6]``; "" means the defaults). Every configuration runs
+the same episodes, with perfect perception, in ``--workers`` processes. A suite with parts
+(the pedestrian scenes, the maps) gets a row per part as well.
 """
 
 from __future__ import annotations
 
 import argparse
+from collections import defaultdict
+from typing import Any
 
 import numpy as np
 
-from safezone.bench.runner import make_tasks, run_task
+from safezone.bench.runner import execute_tasks, make_tasks
+from safezone.bench.suites import episode_group
 from safezone.cli import parse_assignments
+
+
+def _assignments(cfg: str) -> list[str]:
+    """``cfg`` split at the commas outside brackets (``speeds=[1.0,0.6],p=0.9``)."""
+    out, depth, cur = [], 0, ""
+    for ch in cfg:
+        depth += (ch in "[{") - (ch in "]}")
+        if ch == "," and depth == 0:
+            out.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    return [c for c in [*out, cur] if c.strip()]
+
+
+def _row(label: str, rows: list[dict[str, Any]]) -> str:
+    times = [r["time_s"] for r in rows if r["success"]]
+    paths = [r["path_length_m"] / r["shortest_path_m"] for r in rows if r["success"]]
+    at_fault = sum(bool(r["at_fault"]) for r in rows)
+    collisions = sum(bool(r["collision"]) for r in rows)
+    return (
+        f"| {label} | {len(rows)} | {np.mean([r['success'] for r in rows]):.3f} | "
+        f"{at_fault} | {collisions - at_fault} | "
+        f"{np.mean([r['timeout'] for r in rows]):.3f} | "
+        f"{np.mean(times) if times else float('nan'):.2f} | "
+        f"{np.mean(paths) if paths else float('nan'):.3f} |"
+    )
 
 
 def main() -> None:
@@ -23,12 +55,16 @@ def main() -> None:
     ap.add_argument("--planner", default="safezone")
     ap.add_argument("--episodes", type=int, default=60)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=1, help="worker processes")
     ap.add_argument("--config", action="append", default=None)
     args = ap.parse_args()
-    print("| config | success | collision | at fault | timeout | time of successes (s) |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| config | episodes | success | collisions at fault | not at fault | timeout | "
+        "time of successes (s) | path / shortest (successes) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for cfg in args.config or [""]:
-        kwargs = parse_assignments([c for c in cfg.split(",") if c.strip()])
+        kwargs = parse_assignments(_assignments(cfg))
         tasks = make_tasks(
             args.suite,
             [args.planner],
@@ -37,15 +73,16 @@ def main() -> None:
             configs={args.planner: kwargs},
             perception="perfect",
         )
-        rows = [run_task(t) for t in tasks]
-        times = [r["time_s"] for r in rows if r["success"]]
-        print(
-            f"| {cfg or 'defaults'} | {np.mean([r['success'] for r in rows]):.3f} | "
-            f"{np.mean([r['collision'] for r in rows]):.3f} | "
-            f"{sum(bool(r['at_fault']) for r in rows)} | "
-            f"{np.mean([r['timeout'] for r in rows]):.3f} | "
-            f"{np.mean(times) if times else float('nan'):.2f} |"
-        )
+        rows = sorted(execute_tasks(tasks, args.workers), key=lambda r: r["episode"])
+        label = cfg or "defaults"
+        print(_row(label, rows))
+        parts: dict[str, list[dict[str, Any]]] = defaultdict(list)
+        for r in rows:
+            group = episode_group(args.suite, r["episode"])
+            if group is not None:
+                parts[group].append(r)
+        for group, part in sorted(parts.items()):
+            print(_row(f"{label}: {group}", part))
 
 
 if __name__ == "__main__":

@@ -212,3 +212,38 @@ def test_person_margin_is_checked(bad: object) -> None:
 
     with pytest.raises(SafezoneError, match="person_margin"):
         make_planner("safezone", person_margin=bad)
+
+
+def _walker_zone_area(history: np.ndarray, **config) -> float:
+    """Area (m²) of the horizon's zone of one person with this position history, as
+    ``safezone`` plans (no walls near)."""
+    static = StaticMap(obstacles=shapely.Polygon(), bounds=(-20.0, -20.0, 20.0, 20.0))
+    vel = (history[-1] - history[-2]) / DT
+    person = TrackedObject(
+        0, disc_vertices(0.3, 16), history[-1], vel, ObjectKind.NONDETERMINISTIC, history
+    )
+    planner = make_planner("safezone", shield=False, **config)
+    planner.reset(np.array([10.0, 0.0]), static, ROBOT, DT)
+    obs = Observation(0.0, RobotState(np.array([0.0, 0.0]), np.zeros(2)), (person,), static)
+    return float(planner.plan(obs).zones[-1].area)
+
+
+def test_safezone_sizes_each_persons_zone_from_their_own_residuals():
+    """A person who walks straight gets a narrower zone than one who zig-zags at the same
+    speed (their one-step heading residuals), a history of two points the floors' zone
+    between the two; with ``spread_history=1`` (no residuals) the zig-zagger gets the
+    floors' zone too."""
+    n = 8
+    straight = np.column_stack([np.arange(n) * 0.25, np.full(n, 3.0)])
+    turns = np.where(np.arange(n - 1) % 2, 0.4, -0.4)
+    zigzag = np.vstack(
+        [
+            [0.0, 3.0],
+            [0.0, 3.0] + np.cumsum(0.25 * np.column_stack([np.cos(turns), np.sin(turns)]), axis=0),
+        ]
+    )
+    zigzag[-1] = zigzag[-2] + (straight[-1] - straight[-2])  # the same last step
+    narrow, wide = _walker_zone_area(straight), _walker_zone_area(zigzag)
+    floors = _walker_zone_area(straight[-2:])
+    assert narrow < 0.9 * floors and wide > 1.2 * floors
+    assert _walker_zone_area(zigzag, spread_history=1) == pytest.approx(floors)

@@ -83,6 +83,24 @@ def test_unknown_predictor_lists_valid_names():
         make_predictor("oracle")
 
 
+def test_window_one_spreads_come_from_the_residuals():
+    """With a history longer than two points the last-observation forecast takes its
+    spreads from the one-step residuals (a hard floor below them), the heading's only
+    between moving steps: a mover that turns 0.5 rad every step has σ_d 0.5."""
+    p = WindowPredictor(window=1, sigma_v_min=0.02, sigma_d_min=0.1)
+    a = np.arange(5) * 0.5
+    zigzag = np.cumsum(np.column_stack([np.cos(a), np.sin(a)]) * 0.25, axis=0)
+    f = p.forecast(np.vstack([[0.0, 0.0], zigzag]), 0.25, 3)
+    assert f.sigma_d == pytest.approx(0.5)
+    assert f.sigma_v == pytest.approx(0.02)  # constant speed: the floor
+    straight = np.column_stack([np.arange(6) * 0.25, np.zeros(6)])
+    g = p.forecast(straight, 0.25, 3)
+    assert (g.sigma_v, g.sigma_d) == (0.02, 0.1)
+    # A stop inside the history: no heading residual across it (the floor).
+    paused = np.array([[0.0, 0.0], [0.25, 0.0], [0.25, 0.0], [0.25, 0.25]])
+    assert p.forecast(paused, 0.25, 3).sigma_d == 0.1
+
+
 def test_spread_hard_floor_and_prior():
     from safezone.prediction.predictors import spread
 
@@ -98,16 +116,24 @@ def test_spread_hard_floor_and_prior():
 
 @settings(max_examples=60, deadline=None)
 @given(
-    st.lists(st.lists(st.floats(-20, 20), min_size=4, max_size=4), min_size=0, max_size=12),
+    st.lists(
+        st.integers(2, 6).flatmap(
+            lambda n: st.lists(st.floats(-20, 20), min_size=2 * n, max_size=2 * n)
+        ),
+        min_size=0,
+        max_size=12,
+    ),
     st.sampled_from([0.0, 2.0]),
     st.sampled_from([1, 3]),
     st.floats(0.0, 0.02),
 )
 def test_forecast_many_is_forecast_of_each(coords, prior_weight, window, jitter):
     """The batched forecast gives exactly each history's own forecast (window 1 is
-    vectorised, other windows fall back to the loop); standing and slow objects included."""
-    hs = [np.array(c, dtype=float).reshape(2, 2) for c in coords]
+    vectorised per history length, other windows fall back to the loop); histories of
+    2 to 6 points, standing and slow objects and a stop within a history included."""
+    hs = [np.array(c, dtype=float).reshape(-1, 2) for c in coords]
     hs += [np.zeros((2, 2)), np.array([[1.0, 1.0], [1.0 + jitter, 1.0]])]
+    hs += [np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.0], [0.4, 0.1]])]
     p = WindowPredictor(
         window=window, prior_weight=prior_weight, sigma_v_min=0.07, sigma_d_min=0.11
     )

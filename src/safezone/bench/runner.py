@@ -245,16 +245,20 @@ def run_benchmark(
         done = store.keys()
         todo = [t for t in tasks if t.key not in done]
         skipped = len(tasks) - len(todo)
-        for row in _execute(todo, int(workers), engine, scheduler):
+        for row in execute_tasks(todo, int(workers), engine, scheduler):
             store.add(row)
             if progress is not None:
                 progress(row)
     return len(todo), skipped
 
 
-def _execute(
-    tasks: Sequence[Task], workers: int, engine: str, scheduler: str | None
+def execute_tasks(
+    tasks: Sequence[Task], workers: int = 1, engine: str = "local", scheduler: str | None = None
 ) -> Iterator[dict[str, Any]]:
+    """Run the tasks (no store), yielding each row as it is done (in any order).
+
+    ``workers``, ``engine`` and ``scheduler`` as in :func:`run_benchmark`.
+    """
     if not tasks:
         return
     if engine == "dask":

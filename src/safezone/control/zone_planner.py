@@ -49,6 +49,10 @@ class ZonePlannerBase:
         the robot brakes as hard as it can (mode ``brake``, ``info["budget_exceeded"]``);
         the budget is checked between rounds of the search, so an answer may come up to
         one round late.
+    spread_history
+        Observed steps from which each object's error spreads (σ_v, σ_d) are estimated,
+        from the predictor's one-step residuals over them (never below the floors). None:
+        the predictor's window alone (with ``window = 1`` no residual at all: the floors).
     sigma_prior_weight
         0: the floors are hard minima. ``n0 > 0``: they are a prior worth ``n0`` residuals
         (see :func:`safezone.prediction.predictors.spread`).
@@ -77,6 +81,7 @@ class ZonePlannerBase:
         max_range: float = 10.0,
         sigma_prior_weight: float = 0.0,
         time_budget_ms: float | None = None,
+        spread_history: int | None = None,
     ):
         if not 0 < p < 1:
             raise SafezoneError(f"{self.name}: p must be in (0, 1), got {p}")
@@ -110,6 +115,16 @@ class ZonePlannerBase:
                 f"{self.name}: sigma_prior_weight must be >= 0, got {sigma_prior_weight}"
             )
         self.sigma_prior_weight = float(sigma_prior_weight)
+        if spread_history is not None and (
+            isinstance(spread_history, bool)
+            or not isinstance(spread_history, int)
+            or spread_history < 1
+        ):
+            raise SafezoneError(
+                f"{self.name}: spread_history must be an integer >= 1 or None, "
+                f"got {spread_history!r}"
+            )
+        self.spread_history = spread_history
         if time_budget_ms is not None and not time_budget_ms > 0:
             raise SafezoneError(f"{self.name}: time_budget_ms must be > 0, got {time_budget_ms}")
         self.time_budget_ms = None if time_budget_ms is None else float(time_budget_ms)
@@ -122,6 +137,9 @@ class ZonePlannerBase:
             prior_weight=self.sigma_prior_weight,
         )
         self._geo: GeodesicMap | None = None
+        #: Observed steps handed to the predictor (0: the whole history, for the Kalman
+        #: filter).
+        self._history_steps = 0 if predictor == "kalman" else max(self.window, spread_history or 0)
 
     def config(self) -> dict[str, Any]:
         """See :class:`~safezone.control.base.Planner`."""
@@ -140,6 +158,8 @@ class ZonePlannerBase:
             # (time_budget_ms only when set, so that configurations without one keep
             # their identity in results stores)
             **({"time_budget_ms": self.time_budget_ms} if self.time_budget_ms else {}),
+            # (only when set, likewise)
+            **({"spread_history": self.spread_history} if self.spread_history is not None else {}),
         }
 
     def plan(self, obs: Observation) -> Decision:
@@ -256,11 +276,7 @@ class ZonePlannerBase:
         which, histories = [], []
         for i, o in enumerate(obs.objects):
             if o.kind == ObjectKind.NONDETERMINISTIC:
-                h = (
-                    o.history[-(self.window + 1) :]
-                    if self.predictor_name != "kalman"
-                    else o.history
-                )
+                h = o.history[-(self._history_steps + 1) :] if self._history_steps else o.history
                 if len(h) < 2:  # nothing observed yet but the current velocity
                     h = np.vstack([o.position - o.velocity * self.dt, o.position])
                 which.append(i)

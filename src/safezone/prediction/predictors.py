@@ -100,6 +100,19 @@ def spread(residuals: ArrayLike, floor: float, prior_weight: float = 0.0) -> flo
     return float(np.sqrt((float(np.sum(r**2)) + prior_weight * floor**2) / (len(r) + prior_weight)))
 
 
+def row_spreads(
+    residuals: FloatArray, valid: NDArray[np.bool_], floor: float, prior_weight: float = 0.0
+) -> FloatArray:
+    """:func:`spread` of each row of ``residuals`` ``(n, m)``, counting only the entries
+    where ``valid`` is True (one computation for one object or many)."""
+    r2 = np.where(valid, residuals, 0.0) ** 2
+    total, count = r2.sum(axis=1), valid.sum(axis=1)
+    if prior_weight <= 0:
+        rms = np.sqrt(total / np.maximum(count, 1))
+        return np.where(count > 0, np.maximum(floor, rms), floor)
+    return np.sqrt((total + prior_weight * floor**2) / (count + prior_weight))
+
+
 def _ma_weights(h: int, rng: np.random.Generator | None) -> tuple[FloatArray, FloatArray]:
     w = np.full(h, 1.0 / h)
     return w, w
@@ -215,44 +228,48 @@ class WindowPredictor:
         rng: np.random.Generator | None = None,
     ) -> list[Forecast]:
         """:meth:`forecast` of each history, the same forecasts; window 1 (the last
-        observation) is computed for all the two-point histories at once (a planner
+        observation) is computed at once for all the histories of each length (a planner
         forecasts every object at every step)."""
-        if self.window != 1 or self.noise != 0 or any(len(h) != 2 for h in histories):
+        if self.window != 1 or self.noise != 0 or any(len(h) < 2 for h in histories):
             return [self.forecast(h, dt, steps, rng) for h in histories]
-        if not histories:
-            return []
-        h = np.asarray(histories, dtype=float)  # (n, 2, 2)
-        d = h[:, 1] - h[:, 0]
-        speed = np.hypot(d[:, 0], d[:, 1]) / dt
-        heading = np.arctan2(d[:, 1], d[:, 0]) % (2 * np.pi)
-        none = np.zeros(0)  # one observed step: no residuals, the spreads' floors
-        sigma_v = spread(none, self.sigma_v_min, self.prior_weight)
-        sigma_d = spread(none, self.sigma_d_min, self.prior_weight)
+        out: list[Forecast | None] = [None] * len(histories)
+        by_length: dict[int, list[int]] = {}
+        for i, h in enumerate(histories):
+            by_length.setdefault(len(h), []).append(i)
+        for idx in by_length.values():
+            h = np.asarray([histories[i] for i in idx], dtype=float)  # (n, L, 2)
+            d = np.diff(h, axis=1)
+            speed = np.hypot(d[..., 0], d[..., 1]) / dt
+            heading = np.arctan2(d[..., 1], d[..., 0]) % (2 * np.pi)
+            for i, f in zip(idx, self._last_many(speed, heading, steps), strict=True):
+                out[i] = f
+        return [f for f in out if f is not None]
+
+    def _last_many(self, speed: FloatArray, heading: FloatArray, steps: int) -> list[Forecast]:
+        """Window-1 forecasts of objects with observed speeds and headings ``(n, m)``: the
+        last observation, and the spreads of the one-step residuals (heading residuals
+        only between two moving steps)."""
+        rv = np.diff(speed, axis=1)
+        moving = (speed[:, 1:] > STOPPED_SPEED) & (speed[:, :-1] > STOPPED_SPEED)
+        rd = wrap(np.diff(heading, axis=1))
+        sigma_v = row_spreads(
+            rv, np.ones(rv.shape, dtype=bool), self.sigma_v_min, self.prior_weight
+        )
+        sigma_d = row_spreads(rd, moving, self.sigma_d_min, self.prior_weight)
         return [
             Forecast(
-                np.full(steps, float(v)),
-                np.full(steps, float(a) % (2 * np.pi)),
-                sigma_v,
-                sigma_d,
-                stopped=bool(v <= STOPPED_SPEED),
+                np.full(steps, float(speed[j, -1])),
+                np.full(steps, float(heading[j, -1]) % (2 * np.pi)),
+                float(sigma_v[j]),
+                float(sigma_d[j]),
+                stopped=bool(speed[j, -1] <= STOPPED_SPEED),
             )
-            for v, a in zip(speed, heading, strict=True)
+            for j in range(len(speed))
         ]
 
     def _forecast_last(self, speed: FloatArray, heading: FloatArray, steps: int) -> Forecast:
         """Window 1 (the last observation), vectorised: the same result as the loop."""
-        rv = np.diff(speed)
-        moving = (speed[1:] > STOPPED_SPEED) & (speed[:-1] > STOPPED_SPEED)
-        rd = wrap(np.diff(heading))[moving]
-        sigma_v = spread(rv, self.sigma_v_min, self.prior_weight)
-        sigma_d = spread(rd, self.sigma_d_min, self.prior_weight)
-        return Forecast(
-            np.full(steps, float(speed[-1])),
-            np.full(steps, float(heading[-1]) % (2 * np.pi)),
-            sigma_v,
-            sigma_d,
-            stopped=bool(speed[-1] <= STOPPED_SPEED),
-        )
+        return self._last_many(speed[None], heading[None], steps)[0]
 
 
 class KalmanPredictor:
