@@ -130,15 +130,16 @@ class SafeZonePlanner(ZonePlannerBase):
         # 40/40 on the default scene where the 4-step moving average collided in 2/40).
         kwargs.setdefault("window", 1)
         # Each object's spreads from its own one-step residuals over the 7 steps the
-        # perception keeps, the floors (0.1 m/s, 0.2 rad) a prior worth 2 residuals: a
+        # perception keeps, the floors (0.1 m/s, 0.2 rad) a prior worth 8 residuals: a
         # person seen walking straight gets a narrower zone, the paper's random mover its
-        # own wide one, a track just begun the floors. Measured against the floors alone
-        # on the first 100 episodes of each suite (50 of crowd-20), perfect perception:
-        # crowdnav-circle 11.51 -> 10.97 s, crowd-20 25.23 -> 24.35 s, paper-world 0.77
-        # -> 0.81 success, default 81 -> 91 successes (lidar 63 -> 73), pedestrians 0.92
-        # -> 0.91 (UNIV 27 -> 25 of 33, HOTEL 32 -> 33); see the README.
+        # own wide one, a track just begun the floors. Measured against the floors alone,
+        # shielded, perfect perception, the same episodes: crowdnav-circle (500) 11.39 ->
+        # 11.13 s, crowd-20 24.92 -> 24.80 s, paper-world 0.77 -> 0.79, pedestrians 0.92
+        # -> 0.93, default 81 -> 89 successes (lidar 63 -> 70), no suite's success lower.
+        # A prior of 2 was faster (10.95 s, 24.13 s) but cost UNIV and the robots that
+        # brake at 1 m/s² (crowdnav-circle 0.94 -> 0.85); see the README.
         kwargs.setdefault("spread_history", 7)
-        kwargs.setdefault("sigma_prior_weight", 2.0)
+        kwargs.setdefault("sigma_prior_weight", 8.0)
         super().__init__(**kwargs)
         if horizon < 1:
             raise SafezoneError(f"safezone: horizon must be >= 1, got {horizon}")
