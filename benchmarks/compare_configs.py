@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from safezone.bench.report import aggregate
 from safezone.bench.runner import execute_tasks, make_tasks
 from safezone.bench.suites import episode_group
 from safezone.cli import parse_assignments
@@ -36,15 +37,13 @@ def _assignments(cfg: str) -> list[str]:
 
 
 def _row(label: str, rows: list[dict[str, Any]]) -> str:
-    times = [r["time_s"] for r in rows if r["success"]]
+    """One table row of a configuration's (or a part's) episodes."""
+    (agg,) = aggregate(rows)
     paths = [r["path_length_m"] / r["shortest_path_m"] for r in rows if r["success"]]
-    at_fault = sum(bool(r["at_fault"]) for r in rows)
-    collisions = sum(bool(r["collision"]) for r in rows)
+    time_s = agg["time_s"] if agg["time_s"] is not None else float("nan")
     return (
-        f"| {label} | {len(rows)} | {np.mean([r['success'] for r in rows]):.3f} | "
-        f"{at_fault} | {collisions - at_fault} | "
-        f"{np.mean([r['timeout'] for r in rows]):.3f} | "
-        f"{np.mean(times) if times else float('nan'):.2f} | "
+        f"| {label} | {agg['episodes']} | {agg['success']:.3f} | {agg['at_fault']} | "
+        f"{agg['not_at_fault']} | {agg['timeout']:.3f} | {time_s:.2f} | "
         f"{np.mean(paths) if paths else float('nan'):.3f} |"
     )
 

@@ -94,10 +94,8 @@ def spread(residuals: ArrayLike, floor: float, prior_weight: float = 0.0) -> flo
     long steady one (a person walking straight) earns a narrower spread, and a noisy one
     (the paper's random mover) keeps its own.
     """
-    r = np.asarray(residuals, dtype=float)
-    if prior_weight <= 0:
-        return max(floor, float(np.sqrt(np.mean(r**2))) if len(r) else 0.0)
-    return float(np.sqrt((float(np.sum(r**2)) + prior_weight * floor**2) / (len(r) + prior_weight)))
+    r = np.asarray(residuals, dtype=float).reshape(1, -1)
+    return float(row_spreads(r, np.ones(r.shape, dtype=bool), floor, prior_weight)[0])
 
 
 def row_spreads(
