@@ -120,3 +120,28 @@ def test_shield_and_declared_speeds_through_the_api():
         Navigator(shield="yes")  # type: ignore[arg-type]
     with pytest.raises(SafezoneError, match=r"obstacles\[0\].max_speed"):
         nav.step((0, 0), (0, 0), [Obstacle((3, 0), radius=0.3, max_speed=-1.0)])
+
+
+def test_navigator_remembers_a_door_seen_closed_then_open_from_its_scans() -> None:
+    """Through the API too, the map built from scans carries the structure seen to move
+    to the planner and its shield, at the declared speed of machines."""
+    import shapely
+
+    from safezone.sensing.lidar import Lidar, geometry_edges
+    from safezone.types import Observation
+
+    walls = [shapely.box(3.9, 0.0, 4.1, 2.0), shapely.box(3.9, 4.0, 4.1, 6.0)]
+    door = shapely.box(3.925, 2.0, 4.075, 4.0)
+    lidar = Lidar(beams=720, max_range=8.0)
+    nav = Navigator(robot_radius=0.25, v_max=1.0, dt=0.25, max_speeds={"deterministic": 0.5})
+    nav.reset(goal=[1.0, 3.0], bounds=(0.0, 0.0, 8.0, 6.0))  # it stays where it is
+    seen: list[Observation] = []
+    plan = nav._planner.plan
+    nav._planner.plan = lambda obs: (seen.append(obs), plan(obs))[1]  # type: ignore[method-assign]
+    p = np.array([1.0, 3.0])
+    for k in range(40):
+        things = walls + ([door] if k < 20 else [])
+        nav.step_scan(p, (0, 0), lidar.angles(), lidar.scan(p, geometry_edges(things)), 8.0)
+    assert seen[19].static_map.movable == ()
+    (m,) = seen[-1].static_map.movable
+    assert m.region.contains(shapely.Point(4.0, 3.0)) and m.speed_limit == 0.5

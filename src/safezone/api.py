@@ -50,7 +50,7 @@ from safezone.types import (
     StaticMap,
     TrackedObject,
 )
-from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
+from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS, ISO_13855_APPROACH_SPEED
 
 FloatArray = NDArray[np.float64]
 
@@ -715,8 +715,18 @@ class Navigator:
             from safezone.sensing.lidar_perception import default_cell
             from safezone.tracking.estimator import EstimatorParams, LidarEstimator
 
+            # What may come out of structure seen to move: the declared bound of
+            # deterministic movers (machines), else of the fastest moving class.
+            table = speed_table(self.max_speeds)
+            moving = [
+                v
+                for k in (str(ObjectKind.DETERMINISTIC), str(ObjectKind.NONDETERMINISTIC))
+                if (v := table.get(k)) is not None
+            ]
             self._estimator = LidarEstimator(
-                self._map.bounds, EstimatorParams(cell=default_cell(self._map.bounds))
+                self._map.bounds,
+                EstimatorParams(cell=default_cell(self._map.bounds)),
+                movable_speed=moving[0] if moving else ISO_13855_APPROACH_SPEED,
             )
         p, theta = self._pose(position, heading)
         now = self._clock(t)
@@ -729,6 +739,7 @@ class Navigator:
             bounds=self._map.bounds,
             version=sensed.version,
             grid=sensed.grid if self._given.obstacles.is_empty else None,
+            movable=sensed.movable,
         )
         v0 = _point(velocity, "velocity")
         obs = Observation(

@@ -115,6 +115,32 @@ class TrackedObject:
 
 
 @dataclass(frozen=True)
+class MovableStructure:
+    """Part of a built map that has been seen to move, so may move again: a sliding door
+    that vanished into its wall, a cart that left its place.
+
+    Perception built from scans cannot see a door panel inside its wall, but it can remember
+    that a place it once mapped as solid was later seen empty (the *vacated* region). The
+    map's cells next to that region are where the thing went, so something may come out of
+    them into it at any moment.
+
+    Attributes
+    ----------
+    source
+        The published obstacle cells next to the vacated region (world frame), m.
+    region
+        The vacated region: cells once confirmed occupied and now seen free (world frame),
+        m. Whatever comes out of ``source`` moves within it.
+    speed_limit
+        The declared speed bound (m/s) of whatever may come out.
+    """
+
+    source: shapely.Geometry
+    region: shapely.Geometry
+    speed_limit: float
+
+
+@dataclass(frozen=True)
 class StaticMap:
     """What is known of the walls: obstacles in the world frame and the map's bounds.
 
@@ -129,12 +155,16 @@ class StaticMap:
     grid
         The occupancy grid the map was built from, when it was built from sensing
         (``obstacles`` are then its occupied cells); planners use grid distance fields on it.
+    movable
+        Parts of the map seen to move (built from sensing only; see
+        :class:`MovableStructure`): the passive-safety shield gives each a reachable set.
     """
 
     obstacles: shapely.Geometry
     bounds: tuple[float, float, float, float]
     version: int = 0
     grid: GridSnapshot | None = None
+    movable: tuple[MovableStructure, ...] = ()
 
 
 @dataclass(frozen=True)

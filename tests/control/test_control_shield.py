@@ -30,6 +30,7 @@ from safezone.sim.collision import first_contact
 from safezone.types import (
     Decision,
     DecisionMode,
+    MovableStructure,
     ObjectKind,
     Observation,
     RobotSpec,
@@ -83,6 +84,15 @@ def scenes(draw):  # type: ignore[no-untyped-def]
                 speed_limit=limit,
             )
         )
+    movable = []
+    if walls and rng.random() < 0.5:
+        # Part of the first wall seen to move: something may come out of its edge into
+        # the strip next to it.
+        _, y0, x1, y1 = walls[0].bounds
+        source = shapely.box(x1 - 0.2, y0, x1, y1)
+        region = shapely.box(x1, y0, x1 + float(rng.uniform(0.3, 2.0)), y1)
+        movable.append(MovableStructure(source, region, float(rng.uniform(0.2, 2.0))))
+    smap = StaticMap(smap.obstacles, BOUNDS, movable=tuple(movable))
     v0 = limit_velocity(rng.uniform(-1.2, 1.2, 2), np.zeros(2), 1.0, np.inf, dt)
     obs = Observation(0.0, RobotState(np.zeros(2), v0), tuple(objs), smap)
     command = rng.uniform(-1.5, 1.5, 2)
@@ -142,6 +152,17 @@ def _independent_check(robot: RobotSpec, dt: float, obs: Observation, v1: np.nda
                 obj = shapely.Polygon(o.shape + o.position)
                 m = _least_margin(robot.shape, p, v, j * dt, dt, obj, o.speed_limit)
                 assert m >= -1e-7, ("reachable set met", o.id, j, m)
+        # Movable structure: wherever the robot's body overlaps the region, its distance to
+        # the source is at least u·τ (sampled finely: the set of such τ need not be convex).
+        for ms in obs.static_map.movable:
+            u = ms.speed_limit
+            for f in np.linspace(0.0, 1.0, 101):
+                body = shapely.Polygon(robot.shape + p + f * v * dt)
+                if not body.intersects(ms.region):
+                    continue
+                m = float(body.distance(ms.source)) - u * (j + f) * dt
+                slack = (np.hypot(*v) + u) * dt / 100
+                assert m >= -slack - 1e-7, ("movable structure met", j, f, m)
         p = p + v * dt
 
 
@@ -200,6 +221,42 @@ def test_the_shield_stops_a_robot_driving_into_a_person_and_finds_a_way_past():
     assert verdict.overridden and verdict.admissible
     assert verdict.velocity[0] < 1.0  # not into them at full speed
     _independent_check(robot, 0.25, obs, verdict.velocity)
+
+
+def _doorway(robot_at: tuple[float, float]) -> Observation:
+    """A wall at x = 2 with a 2 m doorway (y 0..2) seen closed before: something may come
+    out of either end of the wall into the doorway at 1.6 m/s."""
+    walls = shapely.union(shapely.box(1.9, -6, 2.1, 0), shapely.box(1.9, 2, 2.1, 6))
+    door = MovableStructure(
+        source=shapely.union(shapely.box(1.9, -0.1, 2.1, 0), shapely.box(1.9, 2, 2.1, 2.1)),
+        region=shapely.box(1.8, 0, 2.2, 2),
+        speed_limit=1.6,
+    )
+    return Observation(
+        0.0,
+        RobotState(np.array(robot_at, dtype=float), np.zeros(2)),
+        (),
+        StaticMap(walls, BOUNDS, movable=(door,)),
+    )
+
+
+def test_structure_seen_to_move_keeps_the_robot_slow_in_its_doorway_only():
+    robot = RobotSpec(shape=disc_vertices(0.3, 12), v_max=1.0, a_max=2.0)
+    shield = PassiveSafetyShield()
+    shield.reset(robot, 0.25)
+    # Into the doorway at full speed: a door closing at 1.6 m/s could catch the robot
+    # before it stops, so the shield slows it.
+    obs = _doorway((1.5, 1.0))
+    v = shield.filter(obs, np.array([1.0, 0.0])).velocity
+    assert 0 < v[0] < 0.6
+    _independent_check(robot, 0.25, obs, v)
+    # Without the memory of the door, full speed would pass.
+    bare = Observation(obs.time, obs.robot, (), StaticMap(obs.static_map.obstacles, BOUNDS))
+    assert not shield.filter(bare, np.array([1.0, 0.0])).overridden
+    # Beside the wall's end but out of the doorway, the robot may leave at full speed.
+    obs = _doorway((1.55, -0.35))
+    verdict = shield.filter(obs, np.array([-1.0, 0.0]))
+    assert not verdict.overridden and verdict.admissible
 
 
 def test_braking_figures():

@@ -26,6 +26,7 @@ from safezone.kinematics import Kinematics
 from safezone.types import (
     Decision,
     DecisionMode,
+    MovableStructure,
     ObjectKind,
     Observation,
     RobotSpec,
@@ -117,6 +118,15 @@ def _independent_check(robot: RobotSpec, dt: float, obs: Observation, first: np.
                 obj = shapely.Polygon(o.shape + o.position)
                 ok = _least_margin_ok(shape, rho, pose, v, w, j * dt, dt, obj, o.speed_limit)
                 assert ok, ("reachable set met", o.id, j)
+        # Movable structure: wherever the body overlaps the region, it keeps u·τ from the
+        # source (sampled finely: the set of such τ need not be an interval).
+        for ms in obs.static_map.movable:
+            slack = (abs(v) + rho * abs(w) + ms.speed_limit) * dt / 100
+            for f in np.linspace(0.0, 1.0, 101):
+                body = _body(shape, _pose_at(pose, v, w, f * dt))
+                if body.intersects(ms.region):
+                    m = float(body.distance(ms.source)) - ms.speed_limit * (j + f) * dt
+                    assert m >= -slack - 1e-7, ("movable structure met", j, f, m)
         pose = _pose_at(pose, v, w, dt)
 
 
@@ -152,6 +162,16 @@ def scenes(draw):  # type: ignore[no-untyped-def]
                 speed_limit=0.0 if still else float(rng.uniform(0.3, 1.6)),
             )
         )
+    if rng.random() < 0.5:
+        # Structure seen to move near the robot: a post 0.6–1.6 m away, and a region
+        # about the robot that what comes out of it keeps to.
+        a = float(rng.uniform(-math.pi, math.pi))
+        c = float(rng.uniform(0.6, 1.6)) * np.array([math.cos(a), math.sin(a)])
+        source = shapely.box(*(c - 0.1), *(c + 0.1))
+        if source.distance(here) > 0.05:
+            region = shapely.box(*rng.uniform(-1.5, 0.0, 2), *rng.uniform(0.0, 1.5, 2))
+            movable = (MovableStructure(source, region, float(rng.uniform(0.2, 2.0))),)
+            smap = StaticMap(shapely.union(smap.obstacles, source), BOUNDS, movable=movable)
     v0 = float(rng.uniform(kin.lowest_speed(1.0), 1.0))
     w0 = float(rng.uniform(-1, 1)) * (abs(v0) if kin.model == "car-like" else 1.0)
     state = RobotState(
@@ -190,6 +210,32 @@ def test_the_shield_refuses_a_turn_that_swings_the_body_into_a_wall_and_passes_i
         Observation(0.0, state, (), StaticMap(shapely.Polygon(), BOUNDS)), spin
     )
     assert not opened.overridden and np.allclose(opened.velocity, spin)
+
+
+def test_a_diff_drive_robot_is_slowed_into_a_doorway_seen_to_close_and_free_beside_it():
+    # A wall at x = 2 with a 2 m doorway (y 0..2) seen closed before: something may come out
+    # of either end of the wall into the doorway at 1.6 m/s.
+    walls = shapely.union(shapely.box(1.9, -6, 2.1, 0), shapely.box(1.9, 2, 2.1, 6))
+    door = MovableStructure(
+        source=shapely.union(shapely.box(1.9, -0.1, 2.1, 0), shapely.box(1.9, 2, 2.1, 2.1)),
+        region=shapely.box(1.8, 0, 2.2, 2),
+        speed_limit=1.6,
+    )
+    smap = StaticMap(walls, BOUNDS, movable=(door,))
+    kin = Kinematics("diff-drive", omega_max=2.0, alpha_max=3.0)
+    robot = RobotSpec(shape=disc_vertices(0.3, 12), v_max=1.0, a_max=2.0, kinematics=kin)
+    shield = PassiveSafetyShield()
+    shield.reset(robot, 0.25)
+    full = np.array([1.0, 0.0])
+    # Facing the doorway at full speed: slowed.
+    into = RobotState(np.array([1.3, 1.0]), np.array([1.0, 0.0]), 0.0, full)
+    verdict = shield.filter_twist(Observation(0.0, into, (), smap), full)
+    assert verdict.overridden and verdict.velocity[0] < 0.8
+    _independent_check(robot, 0.25, Observation(0.0, into, (), smap), verdict.velocity)
+    # Beside the wall's end, out of the doorway, driving away: left alone.
+    away = RobotState(np.array([1.55, -0.35]), np.array([-1.0, 0.0]), math.pi, full)
+    verdict = shield.filter_twist(Observation(0.0, away, (), smap), full)
+    assert not verdict.overridden and verdict.admissible
 
 
 def test_a_corner_that_sweeps_an_arc_is_caught_between_the_end_placements():

@@ -8,7 +8,12 @@ import shapely
 
 from safezone.errors import ParameterError
 from safezone.sensing.lidar import Lidar, geometry_edges
-from safezone.tracking.estimator import EstimatorParams, LidarEstimator, surface_links
+from safezone.tracking.estimator import (
+    EstimatorParams,
+    LidarEstimator,
+    movable_structures,
+    surface_links,
+)
 from safezone.tracking.tracker import TrackerParams
 from safezone.types import ObjectKind
 
@@ -110,6 +115,52 @@ def test_a_closed_door_is_not_eaten_into_the_map_from_the_walls_end() -> None:
     ys = est.grid.origin[1] + (np.arange(occ.shape[0]) + 0.5) * est.grid.cell
     in_door = (np.abs(xs - 8.0) < 0.15)[None, :] & ((ys > 4.15) & (ys < 5.85))[:, None]
     assert not (occ & in_door).any()
+
+
+def test_a_door_seen_closed_then_open_is_remembered_as_structure_that_moves() -> None:
+    """A door panel seen in its doorway and then gone into its wall: the doorway is the
+    vacated region, the wall's ends beside it are where the door may come out again, at
+    the declared speed. A doorway always seen open is no such thing."""
+    wall_s, wall_n = shapely.box(7.9, 0.0, 8.1, 4.0), shapely.box(7.9, 6.0, 8.1, 10.0)
+    door = shapely.box(7.925, 4.0, 8.075, 6.0)
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    o = np.array([4.0, 5.0])
+
+    def run(closed_first: bool) -> LidarEstimator:
+        est = LidarEstimator((0.0, 0.0, 16.0, 10.0), EstimatorParams(cell=0.1), 0.8)
+        for k in range(40):
+            things = [room, wall_s, wall_n] + ([door] if closed_first and k < 20 else [])
+            est.update(0.25 * k, o, LIDAR.angles(), LIDAR.scan(o, geometry_edges(things)), 10.0)
+        return est
+
+    (door_memory,) = run(True).static_map.movable
+    assert door_memory.speed_limit == 0.8
+    # The doorway (grown by a cell) is the region; the wall's ends next to it the source.
+    assert door_memory.region.contains(shapely.box(7.95, 4.1, 8.05, 5.9))
+    assert door_memory.source.intersects(shapely.Point(8.0, 3.95))
+    assert door_memory.source.intersects(shapely.Point(8.0, 6.05))
+    assert door_memory.source.within(shapely.union(wall_s, wall_n).buffer(0.11))
+    assert run(False).static_map.movable == ()
+
+
+def test_vacated_regions_that_are_structure() -> None:
+    occ = np.zeros((20, 20), dtype=bool)
+    occ[:, 10] = True  # a wall along x = 1.0..1.1
+    occ[8:12, 10] = False  # with a gap
+    gap = np.zeros_like(occ)
+    gap[8:12, 10] = True  # 4 cells: seen solid, now free
+    open_floor = np.zeros_like(occ)
+    open_floor[2:5, 2:5] = True  # 9 cells in the open: nothing beside them
+    assert movable_structures(gap, occ, (0.0, 0.0), 0.1, 1.6) == ()  # below the noise floor
+    gap[6:14, 10] = True
+    occ[6:14, 10] = False  # 8 cells
+    (m,) = movable_structures(gap | open_floor, occ, (0.0, 0.0), 0.1, 1.6)
+    assert shapely.get_num_geometries(m.source) == 2  # one wall end each side
+    ends = shapely.union(shapely.box(1.0, 0.5, 1.1, 0.6), shapely.box(1.0, 1.4, 1.1, 1.5))
+    assert m.source.symmetric_difference(ends).area < 1e-9
+    # The gap grown by a cell (a panel thinner than a cell may lie across two).
+    assert m.region.symmetric_difference(shapely.box(0.9, 0.5, 1.2, 1.5)).area < 1e-9
+    assert m.speed_limit == 1.6
 
 
 @pytest.mark.parametrize(

@@ -7,7 +7,10 @@ planner proposes the command:
 * Each object ``i`` may be anywhere in its **reachable set** ``R_i(τ) = S_i ⊕ D(u_i·τ)``
   ``τ`` seconds from now: its exact shape grown by its declared maximum speed ``u_i``
   (:mod:`safezone.world.speed_limits`: people 1.6 m/s after ISO 13855, deterministic
-  movers their known motion, static things 0) times the elapsed time.
+  movers their known motion, static things 0) times the elapsed time. A map built from
+  scans adds its structure seen to move (:class:`~safezone.types.MovableStructure`): each
+  part of its source grown so, which counts only where the robot's body overlaps the
+  region the thing that left moves in.
 * A command passes only if, after executing it for one step (as the simulator will: within
   ``v_max`` and ``a_max``), the robot can still brake to a stop under ``a_max`` without its
   shape, while it moves, meeting any object's reachable set or any wall. With unlimited
@@ -25,9 +28,10 @@ Why it holds (recursive feasibility): if every object keeps to its bound, the br
 continuation of the last admissible command is admissible again one step later (each
 object is then within ``u_i·dt`` of where it was, and ``D(u·dt) ⊕ D(u·τ) = D(u·(dt + τ))``),
 so the robot can always fall back on braking, and braking never moves it into a reachable
-set. What can still happen: an object faster than declared, or one that appears (enters the
-scene or the sensor's view) within its reach of the robot's braking path; the simulator
-counts both as not the robot's fault (:mod:`safezone.sim.fault`).
+set. What can still happen: an object faster than declared, or one that enters the scene
+within its reach of the robot's braking path, which the simulator counts as not the robot's
+fault (:mod:`safezone.sim.fault`); or one that was hidden from the sensor, which it counts
+as the robot's fault.
 
 Hand-written because no library does this: reachability-based safety shields exist for
 automated driving (e.g. CommonRoad's set-based tools) but not for polygonal robots among
@@ -117,7 +121,11 @@ class _Scene:
     """One observation as the shield's test sees it: each object's speed bound (m/s),
     which cannot move, the walls with them, the distance (m) from the robot to those (None:
     it overlaps them) and from its reference point to each moving object's
-    configuration-space obstacle."""
+    configuration-space obstacle.
+
+    The objects are the observed ones, then one per part of the map's movable structure
+    (:class:`~safezone.types.MovableStructure`), which moves only within its region.
+    """
 
     bounds: FloatArray
     still: BoolArray
@@ -127,6 +135,28 @@ class _Scene:
     movers: NDArray[np.int64]
     positions: FloatArray  # (len(movers), 2): their origins, m
     cspaces: NDArray[np.object_]  # (len(movers),): their configuration-space obstacles
+    shapes: NDArray[np.object_]  # (len(movers),): their shapes (world frame), m
+    regions: NDArray[np.object_]  # (len(movers),): where each moves (None: anywhere)
+
+
+def _movable_parts(
+    static_map: StaticMap,
+) -> list[tuple[FloatArray, FloatArray, float, shapely.Geometry]]:
+    """``(shape, position, speed bound, region)`` of each part of the map's movable
+    structure: the convex hull of each connected part of its source (a superset of it, so
+    the test stays sound), around the hull's centroid (m)."""
+    out = []
+    for m in static_map.movable:
+        if m.speed_limit <= 0:
+            continue
+        for part in shapely.get_parts(m.source):
+            hull = shapely.convex_hull(part)
+            if hull.is_empty or hull.area <= 0:
+                continue
+            xy = np.asarray(hull.exterior.coords, dtype=float)[:-1]
+            c = np.asarray(hull.centroid.coords, dtype=float)[0]
+            out.append((xy - c, c, float(m.speed_limit), m.region))
+    return out
 
 
 class PassiveSafetyShield:
@@ -280,6 +310,16 @@ class PassiveSafetyShield:
                 < um[:, None, None, None] * t_end[None, None] - 1e-12
             )
             kk, mm, jj, ss = np.nonzero(need)
+            confined = np.array([r is not None for r in scene.regions], dtype=bool)
+            if len(kk) and confined[kk].any():
+                # Movable structure moves only within its region: a piece whose swept
+                # body stays out of it cannot meet it.
+                c = np.flatnonzero(confined[kk])
+                hulls = self._swept(pts[mm[c], jj[c], ss[c]], pts[mm[c], jj[c], ss[c] + 1])
+                inside = shapely.intersects(scene.regions[kk[c]][:, None], hulls).any(axis=1)
+                keep = np.ones(len(kk), dtype=bool)
+                keep[c[~inside]] = False
+                kk, mm, jj, ss = kk[keep], mm[keep], jj[keep], ss[keep]
             if len(kk):
                 origin = scene.positions[kk]
                 a = pts[mm, jj, ss] - origin
@@ -367,13 +407,19 @@ class PassiveSafetyShield:
             extra = 0.0
             geoms = swept_hulls(self._pieces, a, b)  # (K, P)
         tau = t_end[idx[1], idx[2]]
-        for i in movers:
-            o = obs.objects[i]
+        for k, i in enumerate(movers):
             sel = obj_need[idx] & ok[idx[0]]
             sel &= scene.gaps[i] - covered[idx] < u[i] * tau + delta + extra + 1e-12
+            region = scene.regions[k]
+            if region is not None and sel.any():
+                # Movable structure moves only within its region (see admissible).
+                s_idx = np.flatnonzero(sel)
+                body = swept_hulls(self._pieces, a[s_idx], b[s_idx])
+                near = shapely.dwithin(region, body, margin[idx[0], idx[1]][s_idx][:, None])
+                sel[s_idx[~near.any(axis=1)]] = False
             if not sel.any():
                 continue
-            shape = shapely.Polygon(o.shape + o.position)
+            shape = scene.shapes[k]
             d = shapely.distance(shape, geoms[sel]).min(axis=1)
             bad = d < u[i] * tau[sel] + delta[sel] + extra
             ok[np.unique(idx[0][sel][bad])] = False
@@ -391,29 +437,38 @@ class PassiveSafetyShield:
             here = shapely.polygons(body_at(self.robot.shape, np.array([*p, obs.robot.heading])))
         else:
             here = shapely.polygons(self.robot.shape + p)
-        u = self.speed_bounds(obs)
+        parts = _movable_parts(obs.static_map)
+        local = [o.shape for o in obs.objects] + [q[0] for q in parts]
+        origins = [o.position for o in obs.objects] + [q[1] for q in parts]
+        u = np.concatenate([self.speed_bounds(obs), [q[2] for q in parts]])
         still = u <= 0
+        still[len(obs.objects) :] = False
         # Walls, and objects that cannot move: no overlap of interiors while moving.
         solid = [self.walls(obs.static_map)] + [
             shapely.Polygon(o.shape + o.position)
-            for o, s in zip(obs.objects, still, strict=True)
+            for o, s in zip(obs.objects, still, strict=False)
             if s
         ]
         hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
         # A map grown onto the robot (lidar) cannot be trusted where it stands: the walls
         # it already overlaps are left to the planner, which steps out of them.
         overlap = bool(shapely.relate_pattern(hard, here, _INTERIORS))
-        gaps = np.full(len(obs.objects), np.inf)
+        gaps = np.full(len(u), np.inf)
         movers = np.flatnonzero(~still)
+        shapes = np.empty(len(movers), dtype=object)
+        shapes[:] = [shapely.Polygon(local[i] + origins[i]) for i in movers]
+        regions = np.empty(len(movers), dtype=object)
+        n_obs = len(obs.objects)
+        regions[:] = [None if i < n_obs else parts[i - n_obs][3] for i in movers]
+        for r in regions:
+            if r is not None:
+                shapely.prepare(r)
         if self.turns and len(movers):  # from the turned body to each moving shape
-            shapes = [
-                shapely.Polygon(obs.objects[i].shape + obs.objects[i].position) for i in movers
-            ]
-            gaps[movers] = shapely.distance(here, np.array(shapes, dtype=object))
-        positions = np.array([obs.objects[i].position for i in movers], float).reshape(-1, 2)
+            gaps[movers] = shapely.distance(here, shapes)
+        positions = np.array([origins[i] for i in movers], float).reshape(-1, 2)
         # (each moving object's configuration-space obstacle: the holonomic test's)
         cspaces = np.array(
-            [] if self.turns else [self._cspace(obs.objects[i].shape) for i in movers],
+            [] if self.turns else [self._cspace(local[i]) for i in movers],
             dtype=object,
         )
         if len(movers) and not self.turns:
@@ -427,6 +482,8 @@ class PassiveSafetyShield:
             movers,
             positions,
             cspaces,
+            shapes,
+            regions,
         )
         self._scene_of = (obs, scene)
         return scene

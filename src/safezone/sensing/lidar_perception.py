@@ -90,6 +90,9 @@ class LidarPerception:
         :mod:`safezone.world.speed_limits`). Tracks are labelled with the bound of the
         fastest moving class (a track's estimated class may be wrong), and those classed
         static and never seen moving with none (the shield then takes them as static).
+        Structure seen to move (:class:`~safezone.types.MovableStructure`) gets the
+        largest declared speed of the world's deterministic movers (the site's machines:
+        doors, carts, robots), or the moving bound when there are none.
     """
 
     name = "lidar"
@@ -111,10 +114,15 @@ class LidarPerception:
             and v is not None
         ]
         self.moving_bound = max(moving) if moving else ISO_13855_APPROACH_SPEED
+        # What may come out of structure seen to move (a door into its wall): a machine of
+        # the site, so the fastest declared deterministic mover (the scenario's declaration
+        # of its machines' speeds, as the fault accounting takes it), else any mover.
+        machines = [o.max_speed for o in world.objects if o.kind == ObjectKind.DETERMINISTIC]
+        self.structure_bound = max(machines) if machines else self.moving_bound
         self.lidar = lidar or Lidar(beams=DEFAULT_BEAMS)
         if params is None:
             params = EstimatorParams(cell=default_cell(world.bounds))
-        self.estimator = LidarEstimator(world.bounds, params)
+        self.estimator = LidarEstimator(world.bounds, params, self.structure_bound)
         self.rng = rng
         self.keep = keep
         self.steps: list[StepPerception] = []

@@ -32,7 +32,8 @@ from safezone.errors import check_fields, integer_at_least, non_negative, positi
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.mapping.recent_scans import RecentScans
 from safezone.tracking.tracker import Tracker, TrackerParams
-from safezone.types import ObjectKind, StaticMap, TrackedObject
+from safezone.types import MovableStructure, ObjectKind, StaticMap, TrackedObject
+from safezone.world.speed_limits import ISO_13855_APPROACH_SPEED
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -197,12 +198,19 @@ class LidarEstimator:
         ``(xmin, ymin, xmax, ymax)`` of the area, m.
     params
         Estimator parameters.
+    movable_speed
+        Declared speed bound (m/s) of what may come out of structure seen to move (see
+        :class:`~safezone.types.MovableStructure`).
     """
 
     def __init__(
-        self, bounds: tuple[float, float, float, float], params: EstimatorParams | None = None
+        self,
+        bounds: tuple[float, float, float, float],
+        params: EstimatorParams | None = None,
+        movable_speed: float = ISO_13855_APPROACH_SPEED,
     ):
         self.params = params or EstimatorParams()
+        self.movable_speed = float(movable_speed)
         self.bounds = tuple(float(b) for b in bounds)
         self.grid = OccupancyGrid(self.bounds, self.params.cell)  # type: ignore[arg-type]
         period = self.params.publish_period
@@ -211,6 +219,11 @@ class LidarEstimator:
         self.publish_period = float(period)
         self.tracker = Tracker(self.params.tracker)
         self._recent = RecentScans(self.params.recent_scans, self.params.beyond_margin)
+        # Cells once confirmed occupied, and those of them later seen free (vacated).
+        self._held = np.zeros((self.grid.ny, self.grid.nx), dtype=bool)
+        self._vacated = np.zeros_like(self._held)
+        self._movable: tuple[MovableStructure, ...] = ()
+        self._vacated_new = False
         self._published: GridSnapshot = self.grid.snapshot()
         self._published_at = -np.inf
         self._version = 0
@@ -223,6 +236,7 @@ class LidarEstimator:
             bounds=self.bounds,  # type: ignore[arg-type]
             version=self._version,
             grid=snap,
+            movable=self._movable,
         )
 
     def update(
@@ -326,6 +340,11 @@ class LidarEstimator:
         burn = np.ones(len(ang), dtype=bool)
         burn[hit[moving]] = False
         self.grid.update(o, ang, rng, max_range, burn)
+        self._held |= self.grid.logodds > confirmed
+        newly = self._held & (self.grid.logodds < self.grid.free_below) & ~self._vacated
+        if newly.any():  # the map's movable structure changes: published as a change
+            self._vacated |= newly
+            self._vacated_new = True
         self._maybe_publish(t, o)
         return ScanResult(points=pts, beam=hit, track=track, moving=moving)
 
@@ -344,13 +363,78 @@ class LidarEstimator:
             if not near.any():
                 return
         same = np.array_equal(occ, self._published.occupied)
-        if same and np.array_equal(self.grid.observed, self._published.observed):
+        if (
+            same
+            and not self._vacated_new
+            and np.array_equal(self.grid.observed, self._published.observed)
+        ):
             return
+        self._vacated_new = False
         self._published = self.grid.snapshot()
         self._published_at = t
         self._version += 1
+        self._movable = movable_structures(
+            self._vacated & self.grid.free(),
+            self._published.occupied,
+            self._published.origin,
+            self._published.cell,
+            self.movable_speed,
+        )
         self.static_map = self._make_map()
 
     def objects(self, t: float) -> list[TrackedObject]:
         """The tracked objects a planner sees at time ``t`` (s)."""
         return self.tracker.objects(t, self.params.history)
+
+
+#: A vacated region of fewer cells than this is noise (a wall cell that grazing beams wore
+#: down), not something that moved away.
+_MIN_VACATED_CELLS = 8
+
+
+def movable_structures(
+    vacated: NDArray[np.bool_],
+    occupied: NDArray[np.bool_],
+    origin: tuple[float, float],
+    cell: float,
+    speed_limit: float,
+) -> tuple[MovableStructure, ...]:
+    """The structure seen to move (:class:`~safezone.types.MovableStructure`): each
+    8-connected region of ``vacated`` cells (once confirmed occupied, now free) of at least
+    :data:`_MIN_VACATED_CELLS`, with the ``occupied`` cells next to it as its source. The
+    region published is grown by one cell: the thing that left was seen only where its
+    returns fell, and a door panel thinner than a cell may lie across two of them.
+
+    A region with no occupied cell next to it (a person who stood in the open and walked
+    off) has nowhere a hidden thing could come from, and is left out.
+    """
+    from scipy import ndimage
+
+    from safezone.mapping.occupancy import cells_to_geometry
+
+    if not vacated.any():
+        return ()
+    labels, _ = ndimage.label(vacated, structure=np.ones((3, 3), dtype=bool))
+    out = []
+    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
+        if sl is None:
+            continue
+        # The region's bounding box grown by one cell, where its neighbours lie.
+        rows = slice(max(sl[0].start - 1, 0), sl[0].stop + 1)
+        cols = slice(max(sl[1].start - 1, 0), sl[1].stop + 1)
+        mine = labels[rows, cols] == k
+        if mine.sum() < _MIN_VACATED_CELLS:
+            continue
+        near = ndimage.binary_dilation(mine, structure=np.ones((3, 3), dtype=bool))
+        src = near & occupied[rows, cols]
+        if not src.any():
+            continue
+        at = (origin[0] + cols.start * cell, origin[1] + rows.start * cell)
+        out.append(
+            MovableStructure(
+                source=cells_to_geometry(src, at, cell),
+                region=cells_to_geometry(near, at, cell),
+                speed_limit=float(speed_limit),
+            )
+        )
+    return tuple(out)
