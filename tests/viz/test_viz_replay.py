@@ -8,6 +8,7 @@ import shutil
 
 import numpy as np
 import pytest
+import shapely
 
 from safezone.control import make_planner
 from safezone.scenario import load_scenario
@@ -149,6 +150,24 @@ def test_a_lidar_replay_holds_the_robots_own_scan_and_tracks(lidar_episode):
     sc = load_scenario("runaway-skip")
     perfect = Simulator(sc, make_planner("safezone"), seed=0, perception="perfect").run()
     assert replay_data(perfect)["scan_recorded"] is False
+
+
+def test_a_lidar_replay_holds_the_structure_the_robot_saw_move():
+    import dataclasses
+
+    # The door of default opens at 6 s (into its wall): by 12 s the doorway is vacated.
+    sc = dataclasses.replace(load_scenario("default"), time_limit=12.0)
+    ep = Simulator(sc, make_planner("safezone"), seed=0, keep_decisions=True).run()
+    data = replay_data(ep)
+    seen = 0
+    for f, log in zip(data["frames"], ep.perception_log, strict=False):
+        held = data["movable"][f["map_v"]]
+        assert len(held) == len(log.static_map.movable)
+        for m, want in zip(held, log.static_map.movable, strict=True):
+            region = shapely.union_all([shapely.Polygon(r) for r in m["region"]])
+            assert region.symmetric_difference(want.region).area < 1e-3
+        seen += bool(held)
+    assert seen  # the doorway, once the door slid away
 
 
 def test_a_lidar_replay_shows_the_robots_scan_and_tracks_in_chromium(lidar_episode, tmp_path):

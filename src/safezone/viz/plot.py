@@ -70,7 +70,8 @@ def _draw_decision(ax: Axes, dec: object, step_target: np.ndarray | None) -> lis
 
 def _draw_perception(ax: Axes, step: object) -> list[object]:
     """What the robot perceived at one step (lidar perception): the known map (hatched),
-    the scan's returns and each track's shape, outlined in its class's colour."""
+    its structure seen to move (orange), the scan's returns and each track's shape,
+    outlined in its class's colour."""
     from matplotlib.collections import PolyCollection
 
     artists: list[object] = []
@@ -82,6 +83,17 @@ def _draw_perception(ax: Axes, step: object) -> list[object]:
         )
         ax.add_collection(pc)
         artists.append(pc)
+    if smap is not None:
+        # Structure seen to move: where it went (the source, orange) and the place it left,
+        # which the shield keeps the robot slow in (hatched).
+        for m in smap.movable:
+            for geom, kw in (
+                (m.region, {"facecolors": "none", "hatch": "////", "lw": 0.6}),
+                (m.source, {"facecolors": "#ff7f0e", "lw": 0.4, "alpha": 0.8}),
+            ):
+                pc = PolyCollection(_zone_paths(geom), edgecolors="#ff7f0e", zorder=2, **kw)
+                ax.add_collection(pc)
+                artists.append(pc)
     res = getattr(step, "result", None)
     if res is not None and len(res.points):
         moving = res.moving
@@ -178,6 +190,8 @@ def plot_episode(
         ax.fill([], [], fc="#c7c7e8", ec="#5b5ba8", label="known map (last step)")
         ax.plot([], [], ".", color="#1f9bcf", label="lidar returns (red: moving)")
         ax.plot([], [], "--", color="black", label="tracks (colour: class)")
+        if ep.perception_log[-1].static_map.movable:
+            ax.fill([], [], fc="none", ec="#ff7f0e", hatch="////", label="structure seen to move")
     if ep.decisions:
         k = len(ep.decisions) - 1
         _draw_decision(ax, ep.decisions[k], ep.targets[k])

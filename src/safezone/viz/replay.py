@@ -55,6 +55,7 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
     angles = np.asarray(ep.lidar_angles)[::stride] if sensed else lidar.angles()
     wall_edges = geometry_edges([w.walls])
     maps: dict[str, Any] = {}
+    movable: dict[str, Any] = {}
     frames = []
     for k in range(len(ep.times)):
         objs = ep.object_positions[k]
@@ -83,6 +84,11 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
             v = str(step.static_map.version)
             if v not in maps:
                 maps[v] = _rings(step.static_map.obstacles)
+                # Its structure seen to move: the place something left, and where it went.
+                movable[v] = [
+                    {"region": _rings(m.region), "source": _rings(m.source)}
+                    for m in step.static_map.movable
+                ]
             f["map_v"] = v
             f["tracks"] = [
                 {
@@ -135,6 +141,7 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
         # log kept) or one recomputed from the true scene.
         "scan_recorded": sensed,
         "maps": maps,
+        "movable": movable,
         "frames": frames,
     }
 
