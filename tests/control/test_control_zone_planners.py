@@ -247,3 +247,58 @@ def test_safezone_sizes_each_persons_zone_from_their_own_residuals():
     floors = _walker_zone_area(straight[-2:])
     assert narrow < 0.9 * floors and wide > 1.2 * floors
     assert _walker_zone_area(zigzag, spread_history=1) == pytest.approx(floors)
+
+
+def _stand_before_a_blocked_doorway(movable: bool) -> np.ndarray:
+    """Where ``safezone`` comes to stand when three people stand just beyond a doorway
+    (a wall at x 3.0-3.2, the doorway y 2-4) on its way; ``movable``: the doorway was seen
+    closed before, so a door may come back into it."""
+    from safezone.types import MovableStructure
+
+    wall = shapely.union(shapely.box(3.0, 0.0, 3.2, 2.0), shapely.box(3.0, 4.0, 3.2, 6.0))
+    door = MovableStructure(
+        source=shapely.union(shapely.box(3.0, 1.9, 3.2, 2.0), shapely.box(3.0, 4.0, 3.2, 4.1)),
+        region=shapely.box(2.9, 2.0, 3.3, 4.0),
+        speed_limit=0.8,
+    )
+    static = StaticMap(wall, (0.0, 0.0, 8.0, 6.0), movable=(door,) if movable else ())
+    people = tuple(
+        TrackedObject(
+            i,
+            disc_vertices(0.25, 12),
+            np.array([3.8, y]),
+            np.zeros(2),
+            ObjectKind.NONDETERMINISTIC,
+            np.tile([3.8, y], (6, 1)),
+        )
+        for i, y in enumerate((2.3, 3.0, 3.7))
+    )
+    planner = make_planner("safezone")
+    planner.reset([6.5, 3.0], static, ROBOT, DT)
+    p = np.array([1.0, 3.0])
+    for k in range(40):
+        dec = planner.plan(Observation(k * DT, RobotState(p, np.zeros(2)), people, static))
+        p = p + np.asarray(dec.velocity) * DT
+    return p
+
+
+def test_safezone_does_not_wait_in_a_doorway_whose_door_may_come_back():
+    # Nothing seen to move: it waits as near the people as it may, in the doorway.
+    assert _stand_before_a_blocked_doorway(False)[0] > 2.6
+    # The doorway seen closed before: it waits before it, out of the door's way.
+    assert _stand_before_a_blocked_doorway(True)[0] <= 2.6
+
+
+def test_safezone_still_arrives_at_a_goal_in_such_a_doorway():
+    from safezone.types import MovableStructure
+
+    wall = shapely.union(shapely.box(3.0, 0.0, 3.2, 2.0), shapely.box(3.0, 4.0, 3.2, 6.0))
+    door = MovableStructure(shapely.box(3.0, 1.9, 3.2, 2.0), shapely.box(2.9, 2.0, 3.3, 4.0), 0.8)
+    static = StaticMap(wall, (0.0, 0.0, 8.0, 6.0), movable=(door,))
+    planner = make_planner("safezone")
+    planner.reset([3.1, 3.0], static, ROBOT, DT)
+    p = np.array([1.0, 3.0])
+    for k in range(20):
+        dec = planner.plan(Observation(k * DT, RobotState(p, np.zeros(2)), (), static))
+        p = p + np.asarray(dec.velocity) * DT
+    assert np.hypot(*(p - [3.1, 3.0])) < 0.05

@@ -664,6 +664,15 @@ class SafeZonePlanner(ZonePlannerBase):
         """Clear of the zones over the horizon (and of the walls), and passed by the
         shield (tested only for the zone-clear ones)."""
         ok = self._first_violation(traj, zs, segments=True, clear_only=True) > self.horizon
+        if seen.static_map.movable and ok.any():
+            # Never plan to stand where something seen to move may come back (a doorway
+            # whose door slid into the wall): the shield lets a robot stop there, and the
+            # door then closes on it.
+            # (Unless the goal is there: the robot must be able to arrive.)
+            regions = shapely.union_all([m.region for m in seen.static_map.movable])
+            reach = float(np.hypot(*np.asarray(self.robot.shape, dtype=float).T).max())
+            if not shapely.dwithin(regions, shapely.Point(self.goal), reach):
+                ok &= ~shapely.dwithin(regions, shapely.points(traj[:, -1]), reach)
         idx = np.flatnonzero(ok)
         if len(idx) and self._shield is not None:
             ok[idx] = self._passes_shield(seen, first[idx])
