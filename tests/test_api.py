@@ -145,3 +145,23 @@ def test_navigator_remembers_a_door_seen_closed_then_open_from_its_scans() -> No
     assert seen[19].static_map.movable == ()
     (m,) = seen[-1].static_map.movable
     assert m.region.contains(shapely.Point(4.0, 3.0)) and m.speed_limit == 0.5
+
+
+@pytest.mark.parametrize("scans", [False, True])
+def test_a_door_declared_in_the_map_reaches_the_planner_whatever_the_input(scans: bool) -> None:
+    import shapely
+
+    from safezone.types import MovableStructure, Observation, StaticMap
+
+    wall = shapely.union(shapely.box(3.9, 0.0, 4.1, 2.0), shapely.box(3.9, 4.0, 4.1, 6.0))
+    door = MovableStructure(shapely.box(3.9, 1.9, 4.1, 2.0), shapely.box(3.8, 2.0, 4.2, 4.0), 0.8)
+    nav = Navigator(robot_radius=0.25, v_max=1.0, dt=0.25)
+    nav.reset(goal=[7.0, 3.0], walls=StaticMap(wall, (0.0, 0.0, 8.0, 6.0), movable=(door,)))
+    seen: list[Observation] = []
+    plan = nav._planner.plan
+    nav._planner.plan = lambda obs: (seen.append(obs), plan(obs))[1]  # type: ignore[method-assign]
+    if scans:
+        nav.step_scan([1.0, 3.0], (0, 0), [0.0, np.pi], [2.9, 1.0], 8.0)
+    else:
+        nav.step([1.0, 3.0], (0, 0), [])
+    assert seen[-1].static_map.movable == (door,)

@@ -739,7 +739,7 @@ class Navigator:
             bounds=self._map.bounds,
             version=sensed.version,
             grid=sensed.grid if self._given.obstacles.is_empty else None,
-            movable=sensed.movable,
+            movable=self._given.movable + sensed.movable,
         )
         v0 = _point(velocity, "velocity")
         obs = Observation(
