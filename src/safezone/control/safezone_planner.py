@@ -37,7 +37,7 @@ from safezone.prediction.conformal import ConformalCalibrator, motion_class
 from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
-from safezone.types import Decision, DecisionMode, ObjectKind, Observation
+from safezone.types import Decision, DecisionMode, ObjectKind, Observation, StaticMap
 from safezone.world.speed_limits import ISO_13855_APPROACH_SPEED
 from safezone.world.world import bound_walls
 
@@ -180,6 +180,7 @@ class SafeZonePlanner(ZonePlannerBase):
         self._grown_shapes: dict[bytes, FloatArray] = {}
         self._base_horizon = self.horizon
         self._shield: PassiveSafetyShield | None = None
+        self._keep_out_of: tuple[StaticMap, shapely.Geometry | None] | None = None
         self._calib: ConformalCalibrator | None = None
 
     def reset(self, goal, static_map, robot, dt, rng=None):  # type: ignore[no-untyped-def]
@@ -189,6 +190,9 @@ class SafeZonePlanner(ZonePlannerBase):
         self.horizon = self.turn_horizon if turns else self._base_horizon
         super().reset(goal, static_map, robot, dt, rng)
         self._step = 0
+        # The robot's reach about its reference point, m; the keep-out regions of a goal.
+        self._reach = float(np.hypot(*np.asarray(robot.shape, dtype=float).T).max())
+        self._keep_out_of = None
         self._score_step = min(self.turn_score_step, self.horizon)
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
@@ -298,8 +302,7 @@ class SafeZonePlanner(ZonePlannerBase):
         sig = np.array([f.sigma_v if f is not None else 0.0 for f in forecasts])
         fv = np.array([float(f.speed[0]) if f is not None else 0.0 for f in forecasts])
         v_hi = np.where(sig > 0, speed_bound(np.maximum(vmax, fv), sig, self.p), vmax)
-        r_robot = float(np.sqrt((self.robot.shape**2).sum(axis=1)).max())
-        reach = radius + r_robot + self.horizon * self.dt * (self.robot.v_max + v_hi) + 0.05
+        reach = radius + self._reach + self.horizon * self.dt * (self.robot.v_max + v_hi) + 0.05
         keep = np.linalg.norm(pos - obs.robot.position, axis=1) <= reach
         if keep.all():
             return obs, forecasts
@@ -664,19 +667,29 @@ class SafeZonePlanner(ZonePlannerBase):
         """Clear of the zones over the horizon (and of the walls), and passed by the
         shield (tested only for the zone-clear ones)."""
         ok = self._first_violation(traj, zs, segments=True, clear_only=True) > self.horizon
-        if seen.static_map.movable and ok.any():
-            # Never plan to stand where something seen to move may come back (a doorway
-            # whose door slid into the wall): the shield lets a robot stop there, and the
-            # door then closes on it.
-            # (Unless the goal is there: the robot must be able to arrive.)
-            regions = shapely.union_all([m.region for m in seen.static_map.movable])
-            reach = float(np.hypot(*np.asarray(self.robot.shape, dtype=float).T).max())
-            if not shapely.dwithin(regions, shapely.Point(self.goal), reach):
-                ok &= ~shapely.dwithin(regions, shapely.points(traj[:, -1]), reach)
+        keep_out = self._keep_out(seen.static_map)
+        if keep_out is not None and ok.any():
+            ok &= ~shapely.dwithin(keep_out, shapely.points(traj[:, -1]), self._reach)
         idx = np.flatnonzero(ok)
         if len(idx) and self._shield is not None:
             ok[idx] = self._passes_shield(seen, first[idx])
         return ok
+
+    def _keep_out(self, static_map: StaticMap) -> shapely.Geometry | None:
+        """Where the robot must not plan to stand (cached per map): the regions of the map's
+        structure seen to move (a doorway whose door slid into the wall), since the shield
+        lets a robot stop there and the door then closes on it; None if there are none, or
+        if the goal is in one (the robot must be able to arrive)."""
+        if self._keep_out_of is None or self._keep_out_of[0] is not static_map:
+            regions = None
+            if static_map.movable:
+                regions = shapely.union_all([m.region for m in static_map.movable])
+                if shapely.dwithin(regions, shapely.Point(self.goal), self._reach):
+                    regions = None
+                else:
+                    shapely.prepare(regions)
+            self._keep_out_of = (static_map, regions)
+        return self._keep_out_of[1]
 
     def _first_contact_nominal(
         self, traj: FloatArray, obs: Observation, walls: BoolArray

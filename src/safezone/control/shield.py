@@ -144,11 +144,12 @@ def _movable_parts(
 ) -> list[tuple[FloatArray, FloatArray, float, shapely.Geometry]]:
     """``(shape, position, speed bound, region)`` of each part of the map's movable
     structure: the convex hull of each connected part of its source (a superset of it, so
-    the test stays sound), around the hull's centroid (m)."""
+    the test stays sound), around the hull's centroid (m); the regions prepared."""
     out = []
     for m in static_map.movable:
         if m.speed_limit <= 0:
             continue
+        shapely.prepare(m.region)
         for part in shapely.get_parts(m.source):
             hull = shapely.convex_hull(part)
             if hull.is_empty or hull.area <= 0:
@@ -230,6 +231,7 @@ class PassiveSafetyShield:
         self._verts = np.vstack(self._pieces)
         self._stacked = stacked_pieces(self._pieces)
         self._walls_of: tuple[StaticMap, shapely.Geometry] | None = None
+        self._parts_of: tuple[StaticMap, list[Any]] | None = None
         self._cspace_of: dict[bytes, shapely.Geometry] = {}
         self._scene_of: tuple[Observation, _Scene] | None = None
 
@@ -253,6 +255,14 @@ class PassiveSafetyShield:
             shapely.prepare(w)
             self._walls_of = (static_map, w)
         return self._walls_of[1]
+
+    def movable_parts(
+        self, static_map: StaticMap
+    ) -> list[tuple[FloatArray, FloatArray, float, shapely.Geometry]]:
+        """:func:`_movable_parts` of ``static_map`` (cached per map)."""
+        if self._parts_of is None or self._parts_of[0] is not static_map:
+            self._parts_of = (static_map, _movable_parts(static_map))
+        return self._parts_of[1]
 
     def _swept(self, a: FloatArray, b: FloatArray) -> NDArray[np.object_]:
         """``(K, P)`` convex hulls of each robot piece swept from ``a[k]`` to ``b[k]`` (m)."""
@@ -437,16 +447,16 @@ class PassiveSafetyShield:
             here = shapely.polygons(body_at(self.robot.shape, np.array([*p, obs.robot.heading])))
         else:
             here = shapely.polygons(self.robot.shape + p)
-        parts = _movable_parts(obs.static_map)
+        parts = self.movable_parts(obs.static_map)  # all with a speed bound > 0
+        n_obs = len(obs.objects)
         local = [o.shape for o in obs.objects] + [q[0] for q in parts]
         origins = [o.position for o in obs.objects] + [q[1] for q in parts]
         u = np.concatenate([self.speed_bounds(obs), [q[2] for q in parts]])
         still = u <= 0
-        still[len(obs.objects) :] = False
         # Walls, and objects that cannot move: no overlap of interiors while moving.
         solid = [self.walls(obs.static_map)] + [
             shapely.Polygon(o.shape + o.position)
-            for o, s in zip(obs.objects, still, strict=False)
+            for o, s in zip(obs.objects, still[:n_obs], strict=True)
             if s
         ]
         hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
@@ -458,11 +468,7 @@ class PassiveSafetyShield:
         shapes = np.empty(len(movers), dtype=object)
         shapes[:] = [shapely.Polygon(local[i] + origins[i]) for i in movers]
         regions = np.empty(len(movers), dtype=object)
-        n_obs = len(obs.objects)
         regions[:] = [None if i < n_obs else parts[i - n_obs][3] for i in movers]
-        for r in regions:
-            if r is not None:
-                shapely.prepare(r)
         if self.turns and len(movers):  # from the turned body to each moving shape
             gaps[movers] = shapely.distance(here, shapes)
         positions = np.array([origins[i] for i in movers], float).reshape(-1, 2)

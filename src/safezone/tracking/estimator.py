@@ -27,9 +27,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from safezone.errors import check_fields, integer_at_least, non_negative, positive
-from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
+from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid, cells_to_geometry
 from safezone.mapping.recent_scans import RecentScans
 from safezone.tracking.tracker import Tracker, TrackerParams
 from safezone.types import MovableStructure, ObjectKind, StaticMap, TrackedObject
@@ -408,10 +409,6 @@ def movable_structures(
     A region with no occupied cell next to it (a person who stood in the open and walked
     off) has nowhere a hidden thing could come from, and is left out.
     """
-    from scipy import ndimage
-
-    from safezone.mapping.occupancy import cells_to_geometry
-
     if not vacated.any():
         return ()
     labels, _ = ndimage.label(vacated, structure=np.ones((3, 3), dtype=bool))
