@@ -6,7 +6,7 @@
   the ratio of the path driven to the shortest path on the known (true) map (to within the
   goal tolerance, where the episode ends).
 * ``explore``: frontier exploration from the default problem of each ``--explore`` map
-  (``--order``: the nearest frontier first, or the tour); prints coverage of the reachable
+  (``--order``: the nearest frontier first, the tour, or the gain); prints coverage of the reachable
   free area, Explore-Bench's times to 90 % and to all of it, path and time.
 
 The cell is 0.5 m, the robot a disc of radius 0.3 m, the lidar 720 beams all round, 10 m.
@@ -14,7 +14,7 @@ Episodes run in ``--workers`` processes; results are appended to ``--out`` (JSON
 they finish, and a rerun skips the ones already there.
 
 Run:  python benchmarks/unknown_maps.py [--maps arena,lak303d,Berlin_0_256] [--lines 20]
-      [--explore arena,lak303d] [--order nearest|tour] [--workers 2] [--out unknown-maps.jsonl]
+      [--explore arena,lak303d] [--order nearest|tour|gain] [--workers 2] [--out unknown-maps.jsonl]
 """
 
 from __future__ import annotations
@@ -103,7 +103,9 @@ def main() -> None:
     ap.add_argument("--max-length", type=float, default=60.0, help="m")
     ap.add_argument("--explore", default="arena,lak303d")
     ap.add_argument("--planner", default="safezone")
-    ap.add_argument("--order", default="nearest", choices=("nearest", "tour"), help="explore order")
+    ap.add_argument(
+        "--order", default="nearest", choices=("nearest", "tour", "gain"), help="explore order"
+    )
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("unknown-maps.jsonl"))
     args = ap.parse_args()

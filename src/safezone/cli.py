@@ -100,11 +100,12 @@ def _parser() -> argparse.ArgumentParser:
         help="explore an unknown place with the lidar, then go to the goal; write "
         "summary.json and map.png",
         description="Frontier-based exploration under lidar perception (always to the "
-        "reachable frontier with the shortest path, or with --order tour to the first stop of "
-        "the shortest tour over the frontier regions, until none is left), then the best route "
-        "to the goal on the built map. Writes summary.json (coverage, t90_s and t_full_s, the "
-        "times to 90 %% and all of the reachable area seen, path_length_m, time_s, collision, "
-        "...) and map.png (the built map next to the true one).",
+        "reachable frontier with the shortest path; with --order tour to the first stop of "
+        "the shortest tour over the frontier regions; with --order gain to the frontier whose "
+        "unseen area, discounted by its distance, is largest; until none is left), then the "
+        "best route to the goal on the built map. Writes summary.json (coverage, t90_s and "
+        "t_full_s, the times to 90 %% and all of the reachable area seen, path_length_m, "
+        "time_s, collision, ...) and map.png (the built map next to the true one).",
     )
     e.add_argument(
         "scenario",
@@ -123,7 +124,7 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--scen-line", type=int, default=None, metavar="N", help="movingai problem")
     e.add_argument(
         "--order",
-        choices=("nearest", "tour"),
+        choices=("nearest", "tour", "gain"),
         default="nearest",
         help="how the next frontier is chosen (default nearest)",
     )

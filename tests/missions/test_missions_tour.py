@@ -96,3 +96,78 @@ def test_explore_goes_where_the_tour_starts(order: str, side: int) -> None:
 def test_explore_refuses_an_unknown_order() -> None:
     with pytest.raises(SafezoneError, match="order"):
         ExplorePlanner(make_planner("shortest-path"), order="random")
+
+
+def _pocket_and_open_side() -> tuple[StaticMap, np.ndarray]:
+    """A 40 m x 20 m place seen for x < 24 m but a 1 m pocket 2 m behind the robot (at
+    x = 17 m); beyond x = 24 m all unknown, 7 m ahead."""
+    cell = 0.5
+    ny, nx = 40, 80
+    observed = np.zeros((ny, nx), dtype=bool)
+    observed[:, : int(24 / cell)] = True
+    observed[19:21, int(15 / cell) - 1 : int(15 / cell) + 1] = False
+    snap = GridSnapshot((0.0, 0.0), cell, np.zeros((ny, nx), dtype=bool), observed)
+    smap = StaticMap(shapely.GeometryCollection(), (0.0, 0.0, 40.0, 20.0), version=1, grid=snap)
+    return smap, np.array([17.0, 10.0])
+
+
+@pytest.mark.parametrize(
+    ("order", "decay", "side"), [("gain", 0.1, 1), ("gain", 5.0, -1), ("nearest", 0.1, -1)]
+)
+def test_explore_by_gain_goes_where_the_most_is_left_unseen(
+    order: str, decay: float, side: int
+) -> None:
+    # The pocket is nearer, but the open side promises a hundred times its area: the gain
+    # order goes there unless the distance is discounted steeply; the nearest goes to the
+    # pocket.
+    smap, at = _pocket_and_open_side()
+    robot = RobotSpec(shape=disc_vertices(0.25), v_max=1.0)
+    mission = ExplorePlanner(make_planner("shortest-path"), order=order, gain_decay=decay)
+    mission.reset([1.0, 1.0], smap, robot, 0.25)
+    target = mission._choose(smap, at)
+    assert target is not None
+    assert np.sign(target[0] - at[0]) == side
+    assert mission.config()["order"] == order
+    assert ("gain_decay" in mission.config()) == (order == "gain")
+
+
+def _two_pockets() -> tuple[StaticMap, np.ndarray]:
+    """A 30 m x 10 m place all seen but a 1 m x 1 m pocket 3 m left of the robot and a
+    2.5 m x 2.5 m one 12 m right of it (more than the lidar's 10 m from each other)."""
+    cell = 0.5
+    observed = np.ones((20, 60), dtype=bool)
+    observed[9:11, 13:15] = False  # x 6.5-7.5 m
+    observed[8:13, 44:49] = False  # x 22-24.5 m
+    snap = GridSnapshot((0.0, 0.0), cell, np.zeros((20, 60), dtype=bool), observed)
+    smap = StaticMap(shapely.GeometryCollection(), (0.0, 0.0, 30.0, 10.0), version=1, grid=snap)
+    return smap, np.array([10.0, 5.0])
+
+
+@pytest.mark.parametrize(("floor", "side"), [(50.0, -1), (0.0, 1)])
+def test_the_gain_floor_fetches_the_pieces_left_by_their_distance(floor: float, side: int) -> None:
+    # Two small pieces left: with a floor well above what they promise, the nearer one;
+    # with none, the one that promises six times as much, five times as far.
+    smap, at = _two_pockets()
+    robot = RobotSpec(shape=disc_vertices(0.25), v_max=1.0)
+    mission = ExplorePlanner(make_planner("shortest-path"), order="gain", gain_floor=floor)
+    mission.reset([1.0, 1.0], smap, robot, 0.25)
+    target = mission._choose(smap, at)
+    assert target is not None
+    assert np.sign(target[0] - at[0]) == side
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("gain_decay", -0.1), ("gain_floor", -1.0), ("sensor_range", 0.0)]
+)
+def test_explore_refuses_a_bad_gain_parameter(field: str, value: float) -> None:
+    with pytest.raises(SafezoneError, match=field):
+        ExplorePlanner(make_planner("shortest-path"), order="gain", **{field: value})
+
+
+def test_the_command_line_offers_every_order() -> None:
+    from safezone.cli import _parser
+    from safezone.missions.explore import ORDERS
+
+    for order in ORDERS:
+        args = _parser().parse_args(["explore", "movingai/arena", "--order", order])
+        assert args.order == order

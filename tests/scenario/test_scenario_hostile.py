@@ -36,6 +36,8 @@ def _cases(tmp_path):  # type: ignore[no-untyped-def]
     return {
         "anchor bomb": (_bomb(), "values"),
         "deep nesting": (ROBOT + "objects: " + "[" * 50_000 + "]" * 50_000 + "\n", "nest"),
+        # (deep, but within what the YAML parser takes: our own limit, naming the field)
+        "70 levels": (ROBOT + "objects: " + "[" * 70 + "]" * 70 + "\n", "'objects': the document"),
         "5000-digit number": (ROBOT + "dt: " + "9" * 5000 + "\n", "dt"),
         "200k vertices": (
             ROBOT + "objects:\n  - shape: {type: polygon, vertices: [" + big_poly + "]}\n",
@@ -74,6 +76,7 @@ def hostile(tmp_path):  # type: ignore[no-untyped-def]
     [
         "anchor bomb",
         "deep nesting",
+        "70 levels",
         "5000-digit number",
         "200k vertices",
         "1e6 objects",

@@ -14,13 +14,21 @@ The target (``order``):
   nearest stops (:func:`~safezone.missions.tour.open_tour`, on the grid's shortest-path
   lengths between them) gives the next one (the TSP view of exploration). The tour is
   planned again when its stop is seen (no longer by a frontier), reached or given up, and
-  every ``tour_period`` seconds as the map grows. Measured, it explored *slower* than the
-  nearest frontier (``lak303d``: 1,289 s against 1,226 s; never replanned while its stop
-  is a frontier: 1,338 s; ``arena``: 86 s against 70 s; the README's table): seeing a
-  region from afar clears its neighbours on the way, which a tour over the regions as they
-  are does not know. It is kept as the measured alternative.
+  every ``tour_period`` seconds as the map grows. Measured, it sees all *later* than the
+  nearest frontier (``lak303d``: 1,503 s against 1,281 s; ``arena``: 89.5 s against
+  67.8 s; the README's table): seeing a region from afar clears its neighbours on the way,
+  which a tour over the regions as they are does not know. It is kept as the measured
+  alternative.
+* ``"gain"``: each frontier region's stop (as for ``"tour"``) is weighed by the unknown area
+  the lidar would see from it (:func:`~safezone.mapping.gain.visible_unknown_area`), the
+  stop of the largest ``gain·exp(-gain_decay·distance)`` first (González-Baños & Latombe,
+  IJRR 2002), among the ``tour_size`` nearest. It sees most of a place far sooner than
+  the nearest frontier, and leaves small pieces behind that it fetches at the end (the
+  README's table: on ``lak303d`` 90 % seen in 626 s instead of 1,042 s, all in 1,244 s
+  instead of 1,281 s; on ``arena`` 90 % in 28 s instead of 48 s, all in 104 s instead of
+  68 s).
 
-Either is given up after ``patience`` seconds without getting closer.
+A target is given up after ``patience`` seconds without getting closer.
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ from scipy.ndimage import binary_dilation, distance_transform_edt, label
 from safezone.control.base import Planner
 from safezone.errors import SafezoneError
 from safezone.mapping.frontiers import frontier_cells
+from safezone.mapping.gain import visible_unknown_area
 from safezone.mapping.occupancy import GridSnapshot
 from safezone.missions.tour import open_tour
 from safezone.planning.geodesic import geodesic_map
@@ -43,7 +52,7 @@ from safezone.types import Decision, Observation, RobotSpec, StaticMap
 FloatArray = NDArray[np.float64]
 
 #: The ways of choosing the next frontier target (see the module docstring).
-ORDERS = ("nearest", "tour")
+ORDERS = ("nearest", "tour", "gain")
 _EIGHT = np.ones((3, 3), dtype=bool)
 
 
@@ -69,7 +78,19 @@ class ExplorePlanner:
     tour_size
         With ``order="tour"``: the frontier regions (the nearest) the tour visits; more than
         :data:`~safezone.missions.tour.MAX_EXACT` are ordered by the nearest neighbour and
-        2-opt.
+        2-opt. With ``order="gain"``: the regions (the nearest) weighed.
+    gain_decay
+        With ``order="gain"``: ``λ`` of ``gain·exp(-λ·distance)``, 1/m (0.1: a stop 10 m
+        farther must promise e ≈ 2.7 times the area).
+    gain_floor
+        With ``order="gain"``: added to every stop's gain, m² (the weight is
+        ``(gain + gain_floor)·exp(-λ·distance)``): small pieces left to fetch, which
+        promise about as little as one another, are then taken by their distance rather
+        than by a square metre more or less. 0 by default: measured with 5 m², ``arena``
+        was explored in 95.8 s instead of 151.5 s (no more going back and forth between
+        such pieces), but ``lak303d`` was 90 % seen at 997 s instead of 626 s.
+    sensor_range
+        With ``order="gain"``: the lidar's range, m (the gain's rays reach this far).
     """
 
     def __init__(
@@ -82,6 +103,9 @@ class ExplorePlanner:
         order: str = "nearest",
         tour_period: float = 5.0,
         tour_size: int = 40,
+        gain_decay: float = 0.1,
+        gain_floor: float = 0.0,
+        sensor_range: float = 10.0,
     ):
         if order not in ORDERS:
             raise SafezoneError(f"explore: order must be one of {ORDERS}, got {order!r}")
@@ -89,6 +113,15 @@ class ExplorePlanner:
             raise SafezoneError(f"explore: tour_period must be > 0 s, got {tour_period!r}")
         if isinstance(tour_size, bool) or not isinstance(tour_size, int) or tour_size < 1:
             raise SafezoneError(f"explore: tour_size must be an integer >= 1, got {tour_size!r}")
+        if not (np.isfinite(gain_decay) and gain_decay >= 0):
+            raise SafezoneError(f"explore: gain_decay must be >= 0 per m, got {gain_decay!r}")
+        if not (np.isfinite(sensor_range) and sensor_range > 0):
+            raise SafezoneError(f"explore: sensor_range must be > 0 m, got {sensor_range!r}")
+        if not (np.isfinite(gain_floor) and gain_floor >= 0):
+            raise SafezoneError(f"explore: gain_floor must be >= 0 m², got {gain_floor!r}")
+        self.gain_decay = float(gain_decay)
+        self.gain_floor = float(gain_floor)
+        self.sensor_range = float(sensor_range)
         self.inner = inner
         self.name = f"explore+{inner.name}"
         self.reach = float(reach)
@@ -112,6 +145,16 @@ class ExplorePlanner:
             **(
                 {"tour_period": self.tour_period, "tour_size": self.tour_size}
                 if self.order == "tour"
+                else {}
+            ),
+            **(
+                {
+                    "tour_size": self.tour_size,
+                    "gain_decay": self.gain_decay,
+                    "gain_floor": self.gain_floor,
+                    "sensor_range": self.sensor_range,
+                }
+                if self.order == "gain"
                 else {}
             ),
             "inner": self.inner.name,
@@ -164,7 +207,8 @@ class ExplorePlanner:
             self.inner.reset(target, smap, self.robot, self.dt, self.rng)
 
     def _choose(self, smap: StaticMap, at: FloatArray) -> FloatArray | None:
-        """The reachable frontier cell with the shortest path from ``at``, or None."""
+        """The next frontier target from ``at`` by :attr:`order` (the module docstring), or
+        None if no reachable frontier is left."""
         snap = smap.grid
         if snap is None:
             return None
@@ -205,6 +249,11 @@ class ExplorePlanner:
         first[1:] = region[ok][by][1:] != region[ok][by][:-1]
         stops = ok[by[first]]
         stops = stops[np.argsort(d[stops], kind="stable")][: self.tour_size]
+        if self.order == "gain":
+            gain = visible_unknown_area(snap, pts[stops], self.sensor_range)
+            # (log form: the same argmax; a stop that promises nothing counts 1e-9 m²)
+            score = np.log(np.maximum(gain + self.gain_floor, 1e-9)) - self.gain_decay * d[stops]
+            return pts[stops[int(np.argmax(score))]]
         flat = rows[stops] * snap.occupied.shape[1] + cols[stops]
         pair = geo.cell_distances(flat)[:, flat]
         return pts[stops[open_tour(d[stops], pair)[0]]]

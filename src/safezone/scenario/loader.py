@@ -87,10 +87,11 @@ def _short(value: Any, limit: int = 60) -> str:
 def check_size(data: Any, source: str) -> None:
     """Refuse a document of more than :data:`MAX_VALUES` values or nested deeper than
     :data:`MAX_DEPTH` (counted as aliases expand: bounded work, whatever the input)."""
-    stack: list[tuple[Any, int]] = [(data, 0)]
+    # Each value with its depth and the top-level field it lies under (for the message).
+    stack: list[tuple[Any, int, str]] = [(data, 0, "the top level")]
     n = 0
     while stack:
-        v, depth = stack.pop()
+        v, depth, where = stack.pop()
         n += 1
         if n > MAX_VALUES:
             raise ScenarioError(
@@ -101,11 +102,14 @@ def check_size(data: Any, source: str) -> None:
         if isinstance(v, dict | list):
             if depth >= MAX_DEPTH:
                 raise ScenarioError(
-                    f"the document is nested deeper than {MAX_DEPTH} levels (the limit)",
+                    f"{where}: the document is nested deeper than {MAX_DEPTH} levels (the limit)",
                     source=source,
                 )
-            items = v.values() if isinstance(v, dict) else v
-            stack.extend((x, depth + 1) for x in items)
+            if depth == 0 and isinstance(v, dict):
+                stack.extend((x, 1, f"top level field {str(k)[:40]!r}") for k, x in v.items())
+            else:
+                items = v.values() if isinstance(v, dict) else v
+                stack.extend((x, depth + 1, where) for x in items)
             if isinstance(v, dict):
                 n += len(v)  # the keys
 
