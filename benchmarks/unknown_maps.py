@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from safezone.missions.explore import ORDERS
 from safezone.scenario.builtin import MOVINGAI_CELL, _movingai_free, load_builtin_scenario
 
 
@@ -103,9 +104,7 @@ def main() -> None:
     ap.add_argument("--max-length", type=float, default=60.0, help="m")
     ap.add_argument("--explore", default="arena,lak303d")
     ap.add_argument("--planner", default="safezone")
-    ap.add_argument(
-        "--order", default="nearest", choices=("nearest", "tour", "gain"), help="explore order"
-    )
+    ap.add_argument("--order", default="nearest", choices=ORDERS, help="explore order")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("unknown-maps.jsonl"))
     args = ap.parse_args()

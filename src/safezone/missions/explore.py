@@ -47,6 +47,7 @@ from safezone.mapping.occupancy import GridSnapshot
 from safezone.missions.tour import open_tour
 from safezone.planning.geodesic import geodesic_map
 from safezone.planning.grid_geodesic import GridGeodesicMap
+from safezone.sensing.lidar import DEFAULT_RANGE
 from safezone.types import Decision, Observation, RobotSpec, StaticMap
 
 FloatArray = NDArray[np.float64]
@@ -90,7 +91,8 @@ class ExplorePlanner:
         was explored in 95.8 s instead of 151.5 s (no more going back and forth between
         such pieces), but ``lak303d`` was 90 % seen at 997 s instead of 626 s.
     sensor_range
-        With ``order="gain"``: the lidar's range, m (the gain's rays reach this far).
+        With ``order="gain"``: the lidar's range, m (the gain's rays reach this far;
+        by default the lidar's own default).
     """
 
     def __init__(
@@ -105,7 +107,7 @@ class ExplorePlanner:
         tour_size: int = 40,
         gain_decay: float = 0.1,
         gain_floor: float = 0.0,
-        sensor_range: float = 10.0,
+        sensor_range: float = DEFAULT_RANGE,
     ):
         if order not in ORDERS:
             raise SafezoneError(f"explore: order must be one of {ORDERS}, got {order!r}")

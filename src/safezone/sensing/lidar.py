@@ -140,6 +140,10 @@ def cast_rays_indexed(
     return out, which
 
 
+#: The lidar's default range, m.
+DEFAULT_RANGE = 10.0
+
+
 @dataclass(frozen=True)
 class Lidar:
     """A planar lidar.
@@ -158,7 +162,7 @@ class Lidar:
 
     beams: int = 360
     fov: float = 2 * np.pi
-    max_range: float = 10.0
+    max_range: float = DEFAULT_RANGE
     noise: float = 0.0
 
     def __post_init__(self) -> None:

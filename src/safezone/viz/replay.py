@@ -50,7 +50,7 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
     w = sc.world
     log = ep.perception_log
     sensed = bool(log) and ep.lidar_angles is not None
-    lidar = lidar or Lidar(beams=180, max_range=10.0)
+    lidar = lidar or Lidar(beams=180)  # (the default range)
     stride = max(1, len(ep.lidar_angles) // 180) if sensed else 1  # type: ignore[arg-type]
     angles = np.asarray(ep.lidar_angles)[::stride] if sensed else lidar.angles()
     wall_edges = geometry_edges([w.walls])
