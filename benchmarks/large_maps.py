@@ -17,10 +17,12 @@ checking that they are joined, the world), then one episode of ``--planner`` und
 against the summary's reference shortest path (the exact geodesic where it can be built,
 else the planners' grid field pulled tight, an upper bound: ``exact`` says which), and the
 planning CPU time per step (median and p99). Results are appended to ``--out`` (JSON lines)
-as episodes finish; a rerun skips those already there.
+as episodes finish; a rerun skips those already there. ``--build-only`` times the scenario
+builds alone (no episode; written to ``large-maps-build.jsonl`` unless ``--out`` is given).
 
     python benchmarks/large_maps.py [--maps random,maze512-4-0,8room_000] [--problems 20]
         [--maps-dir DIR] [--perception perfect|lidar] [--workers 2] [--out large-maps.jsonl]
+    python benchmarks/large_maps.py --build-only --maps-dir DIR
 """
 
 from __future__ import annotations
@@ -93,14 +95,14 @@ def _problems(map_path: Path, n: int, max_length: float, cell: float) -> list[in
     return [ok[j] for j in picks]
 
 
-def _episode(job: tuple[str, str, int, float, str, str]) -> dict[str, object]:
+def _episode(job: tuple[str, str, int, float, str, str, bool]) -> dict[str, object]:
     from safezone.control import make_planner
     from safezone.errors import SafezoneError
     from safezone.metrics import summarize
     from safezone.scenario.loader import load_scenario_text
     from safezone.sim import Simulator
 
-    label, map_file, line, cell, planner, perception = job
+    label, map_file, line, cell, planner, perception, build_only = job
     doc = json.dumps(  # a YAML flow mapping
         {
             "name": f"{label}#{line}",
@@ -120,6 +122,8 @@ def _episode(job: tuple[str, str, int, float, str, str]) -> dict[str, object]:
     except SafezoneError as exc:
         return {"map": label, "line": line, "skipped": str(exc)}
     build_s = time.process_time() - c0
+    if build_only:
+        return {"map": label, "line": line, "cell": cell, "build_cpu_s": build_s}
     ep = Simulator(sc, make_planner(planner), seed=0, perception=perception).run()
     s = summarize(ep)
     ref = s["shortest_path_m"]
@@ -151,8 +155,11 @@ def main() -> None:
     ap.add_argument("--planner", default="safezone")
     ap.add_argument("--perception", default="perfect", choices=("perfect", "lidar"))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=Path("large-maps.jsonl"))
+    ap.add_argument("--out", type=Path, default=None, help="default: large-maps.jsonl")
+    ap.add_argument("--build-only", action="store_true", help="time the scenario builds alone")
     args = ap.parse_args()
+    if args.out is None:
+        args.out = Path("large-maps-build.jsonl" if args.build_only else "large-maps.jsonl")
     from importlib import resources
 
     rows = []
@@ -176,7 +183,17 @@ def main() -> None:
             path = Path(str(resources.files("safezone") / "data" / "maps" / f"{name}.map"))
         for line in _problems(path, args.problems, args.max_length, cell):
             if (name, line) not in done:
-                jobs.append((name, str(path.resolve()), line, cell, args.planner, args.perception))
+                jobs.append(
+                    (
+                        name,
+                        str(path.resolve()),
+                        line,
+                        cell,
+                        args.planner,
+                        args.perception,
+                        args.build_only,
+                    )
+                )
     with ProcessPoolExecutor(args.workers) as ex, args.out.open("a") as fh:
         for f in as_completed([ex.submit(_episode, j) for j in jobs]):
             r = f.result()
@@ -184,6 +201,18 @@ def main() -> None:
             fh.flush()
             rows.append(r)
             print(json.dumps(r), flush=True)
+    if args.build_only:
+        print("\n| map | problems | built | refused | build CPU s: median / max |")
+        print("|---|---|---|---|---|")
+        for name in [m for m in args.maps.split(",") if m]:
+            rs = [r for r in rows if r["map"] == name]
+            built = [float(r["build_cpu_s"]) for r in rs if "build_cpu_s" in r]
+            if rs:
+                print(
+                    f"| {name} | {len(rs)} | {len(built)} | {len(rs) - len(built)} | "
+                    + (f"{np.median(built):.2f} / {max(built):.2f} |" if built else "– |")
+                )
+        return
     print(
         "\n| map | problems | reached | build CPU s, max | path / reference: median (max) "
         "| reference | plan CPU ms median / p99 (worst episode) |"

@@ -20,7 +20,12 @@ from hypothesis import strategies as st
 
 from safezone.control import make_planner
 from safezone.control.base import limit_velocity
-from safezone.control.shield import PassiveSafetyShield, ShieldedPlanner, stopping
+from safezone.control.shield import (
+    PassiveSafetyShield,
+    ShieldedPlanner,
+    _placed_polygons,
+    stopping,
+)
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import disc_vertices
 from safezone.scenario.loader import spec_from_mapping
@@ -334,3 +339,12 @@ def test_shield_option_of_make_planner():
         make_planner("dwa", shield={"substeps": 0})
     with pytest.raises(SafezoneError, match="unknown class"):
         make_planner("dwa", shield={"max_speeds": {"cat": 1.0}})
+
+
+def test_placed_polygons_are_the_shapes_placed() -> None:
+    shapes = [disc_vertices(0.3, 16), np.array([[0, 0], [1, 0], [0, 1.0]]), disc_vertices(0.2, 16)]
+    origins = [np.array([1.0, 2.0]), np.array([3.0, 4.0]), np.array([-1.0, 0.0])]
+    got = _placed_polygons(shapes, origins)
+    for g, s, o in zip(got, shapes, origins, strict=True):
+        assert shapely.equals_exact(g, shapely.Polygon(s + o), 0.0)
+    assert len(_placed_polygons([], [])) == 0

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -40,3 +41,17 @@ def test_configuration_space_of_disc_robot_grows_by_radius():
     # A point 0.29 m above the wall is forbidden, 0.31 m is free.
     assert cs.contains(shapely.Point(2, 1.29))
     assert not cs.contains(shapely.Point(2, 1.31))
+
+
+def test_convex_obstacles_taken_as_they_are_give_the_same_configuration_space() -> None:
+    rng = np.random.default_rng(3)
+    lo = rng.uniform(0, 10, (30, 2))
+    hi = lo + rng.uniform(0.2, 2.0, (30, 2))
+    boxes = [
+        np.array([[a, b], [c, b], [c, d], [a, d]]) for (a, b), (c, d) in zip(lo, hi, strict=True)
+    ]
+    robot = disc_vertices(0.3, 16)
+    fast = configuration_space(boxes, robot, convex=True)
+    slow = configuration_space(boxes, robot)
+    assert shapely.equals(fast, slow)
+    assert fast.area == pytest.approx(slow.area, rel=1e-12)

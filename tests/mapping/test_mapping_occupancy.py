@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from safezone.mapping.occupancy import OccupancyGrid, cells_to_geometry
+from safezone.mapping.occupancy import OccupancyGrid, cell_runs, cells_to_geometry, stacked_runs
 from safezone.sensing.lidar import Lidar, cast_rays, geometry_edges
 from safezone.tracking.estimator import EstimatorParams, LidarEstimator
 
@@ -92,3 +94,57 @@ def test_returns_next_to_a_corner_land_in_the_walls_cell() -> None:
     r, c, _ = grid.index(np.array([[5.1, 3.1], [5.1, 2.9]]))
     assert grid.occupied()[r[0], c[0]]
     assert not grid.occupied()[r[1], c[1]]
+
+
+_masks = st.integers(1, 14).flatmap(
+    lambda ny: st.integers(1, 14).flatmap(
+        lambda nx: st.lists(st.booleans(), min_size=ny * nx, max_size=ny * nx).map(
+            lambda v: np.array(v, dtype=bool).reshape(ny, nx)
+        )
+    )
+)
+
+
+def _boxes_union(mask: np.ndarray, origin: tuple[float, float], cell: float) -> shapely.Geometry:
+    """The reference: every cell's box, overlaid by GEOS's ordinary union."""
+    iy, ix = np.nonzero(mask)
+    x0, y0 = origin
+    return shapely.union_all(
+        shapely.box(x0 + ix * cell, y0 + iy * cell, x0 + (ix + 1) * cell, y0 + (iy + 1) * cell)
+    )
+
+
+@settings(max_examples=150, deadline=None)
+@given(mask=_masks, cell=st.sampled_from([0.25, 0.5, 0.3, 1.0]))
+def test_cells_to_geometry_is_the_union_of_the_cells(mask: np.ndarray, cell: float) -> None:
+    origin = (-3.7, 1.1)
+    got = cells_to_geometry(mask, origin, cell)
+    want = _boxes_union(mask, origin, cell)
+    assert got.is_valid
+    assert got.is_empty == want.is_empty
+    assert got.is_empty or (shapely.equals(got, want) and got.area == pytest.approx(want.area))
+    # no vertex lies on the straight line of its two neighbours (collinear ones removed)
+    for ring in shapely.get_rings(shapely.get_parts(got)) if not got.is_empty else []:
+        c = shapely.get_coordinates(ring)[:-1]
+        a, b = np.roll(c, 1, axis=0) - c, np.roll(c, -1, axis=0) - c
+        assert np.all(np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) > 1e-12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(mask=_masks)
+def test_stacked_runs_cover_the_same_cells_in_fewer_boxes(mask: np.ndarray) -> None:
+    runs = cell_runs(mask, (0.0, 0.0), 1.0)
+    boxes = stacked_runs(runs)
+    assert len(boxes) <= len(runs)
+    back = np.zeros_like(mask)
+    for x0, y0, x1, y1 in boxes.astype(int):
+        assert not back[y0:y1, x0:x1].any()  # the boxes do not overlap
+        back[y0:y1, x0:x1] = True
+    assert np.array_equal(back, mask)
+
+
+def test_a_wall_across_the_rows_is_one_box() -> None:
+    mask = np.zeros((6, 5), dtype=bool)
+    mask[:, 2] = True
+    assert len(cell_runs(mask, (0.0, 0.0), 0.5)) == 6
+    assert stacked_runs(cell_runs(mask, (0.0, 0.0), 0.5)).tolist() == [[1.0, 0.0, 1.5, 3.0]]

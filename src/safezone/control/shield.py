@@ -465,8 +465,7 @@ class PassiveSafetyShield:
         overlap = bool(shapely.relate_pattern(hard, here, _INTERIORS))
         gaps = np.full(len(u), np.inf)
         movers = np.flatnonzero(~still)
-        shapes = np.empty(len(movers), dtype=object)
-        shapes[:] = [shapely.Polygon(local[i] + origins[i]) for i in movers]
+        shapes = _placed_polygons([local[i] for i in movers], [origins[i] for i in movers])
         regions = np.empty(len(movers), dtype=object)
         regions[:] = [None if i < n_obs else parts[i - n_obs][3] for i in movers]
         if self.turns and len(movers):  # from the turned body to each moving shape
@@ -691,3 +690,18 @@ class ShieldedPlanner:
         defaults = PassiveSafetyShield().config()
         mine = self.shield.config()
         return {**self.planner.config(), "shield": True if mine == defaults else mine}
+
+
+def _placed_polygons(shapes: list[FloatArray], origins: list[FloatArray]) -> NDArray[np.object_]:
+    """The polygons of body-frame ``shapes`` placed at ``origins`` (m), as an object array:
+    one vectorised shapely call per vertex count (the same polygons as one
+    ``shapely.Polygon`` each, at a fraction of the cost with dozens of people)."""
+    out = np.empty(len(shapes), dtype=object)
+    if not shapes:
+        return out
+    counts = np.array([len(a) for a in shapes])
+    for n in np.unique(counts):
+        idx = np.flatnonzero(counts == n)
+        rings = np.stack([shapes[i] for i in idx]) + np.stack([origins[i] for i in idx])[:, None]
+        out[idx] = shapely.polygons(rings)
+    return out

@@ -129,6 +129,7 @@ def _as_pieces(x: shapely.Geometry | FloatArray | Sequence[FloatArray]) -> list[
 def configuration_space(
     obstacles: Iterable[shapely.Geometry | FloatArray] | Sequence[FloatArray],
     robot_vertices: FloatArray,
+    convex: bool = False,
 ) -> shapely.Geometry:
     """Configuration-space obstacle ``∪ obstacle ⊕ (−R)`` for a translating robot.
 
@@ -141,6 +142,9 @@ def configuration_space(
         Obstacles in the world frame: shapely polygons, vertex arrays, or convex pieces, m.
     robot_vertices
         The robot's shape in its body frame, m.
+    convex
+        Whether every obstacle is already a convex counter-clockwise vertex array (not
+        tested again: tens of thousands of wall boxes take a second to test).
 
     Returns
     -------
@@ -149,7 +153,10 @@ def configuration_space(
     """
     pieces: list[FloatArray] = []
     for ob in obstacles:
-        pieces.extend(_as_pieces(ob))
+        if convex:
+            pieces.append(np.asarray(ob, dtype=float))
+        else:
+            pieces.extend(_as_pieces(ob))
     if not pieces:
         return shapely.Polygon()
     reflected = [-p for p in convex_pieces(np.asarray(robot_vertices, dtype=float))]

@@ -28,6 +28,7 @@ from scipy.ndimage import binary_dilation, label
 
 from safezone.geometry.minkowski import configuration_space
 from safezone.geometry.shapes import disc_vertices
+from safezone.mapping.occupancy import stacked_runs
 from safezone.scenario.movingai import GridMap
 
 FloatArray = NDArray[np.float64]
@@ -49,7 +50,10 @@ class FreeSpace:
 
     def __init__(self, grid: GridMap, cell: float, radius: float):
         self.grid, self.cell, self.radius = grid, float(cell), float(radius)
-        self.rects = np.asarray(grid.rectangles(cell), dtype=float).reshape(-1, 4)
+        # (runs stacked down the rows: the same walls in fewer boxes, so fewer pieces to
+        # sum and unite: 8room_000's 28,657 runs at 1 m cells are 9,612 boxes,
+        # maze512-4-0's 23,616 at 0.5 m are 6,449)
+        self.rects = stacked_runs(grid.rectangles(cell))
         self.bounds = tuple(float(b) for b in grid.bounds(cell))
         self._disc = disc_vertices(radius, _DISC_VERTICES)
         self._inner = shapely.box(*self.bounds).buffer(-radius * _EDGE_FACTOR, join_style="mitre")
@@ -85,8 +89,9 @@ class FreeSpace:
 
     def _cspace(self, rects: FloatArray) -> shapely.Geometry:
         """The configuration-space obstacles of wall rectangles ``(k, 4)`` (m)."""
-        pieces = [np.array([[a, b], [c, b], [c, d], [a, d]]) for a, b, c, d in rects]
-        return configuration_space(pieces, self._disc)
+        a, b, c, d = rects.T
+        boxes = np.stack([np.column_stack(q) for q in ((a, b), (c, b), (c, d), (a, d))], axis=1)
+        return configuration_space(list(boxes), self._disc, convex=True)
 
     def _padded(self) -> NDArray[np.bool_]:
         """The wall cells, flipped so that row i lies at y = i·cell (as the rectangles),

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from safezone.errors import ScenarioError
 from safezone.io import MAX_MAP_BYTES, read_text_limited
-from safezone.mapping.occupancy import cell_runs
+from safezone.mapping.occupancy import cell_runs, cells_to_geometry
 
 #: Characters of passable cells (the format's ``.``, ``G`` and swamp ``S``).
 PASSABLE = frozenset(".GS")
@@ -62,12 +62,7 @@ class GridMap:
 
     def polygons(self, cell: float) -> shapely.Geometry:
         """The occupied cells as one (multi)polygon, merged, m."""
-        r = self.rectangles(cell)
-        if len(r) == 0:
-            return shapely.Polygon()
-        return shapely.simplify(
-            shapely.union_all(shapely.box(r[:, 0], r[:, 1], r[:, 2], r[:, 3])), 0
-        )
+        return cells_to_geometry(self.occupied[::-1], (0.0, 0.0), cell)
 
     def cell_centre(self, x: int, y: int, cell: float) -> tuple[float, float]:
         """World position (m) of the centre of file cell ``(x, y)``."""

@@ -222,7 +222,10 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
         init = model.initial(pos)
         positions.append(init.position)
         present.append(init.present)
-    static = shapely.union_all(static_parts) if static_parts else shapely.Polygon()
+    if grid is not None and len(static_parts) == 1:
+        static = static_parts[0]  # the map's cells, already one union (2 s on a 512² map)
+    else:
+        static = shapely.union_all(static_parts) if static_parts else shapely.Polygon()
     world = World(bounds=tuple(float(b) for b in bounds), static=static, objects=objects)  # type: ignore[arg-type]
 
     r = spec.robot
