@@ -348,3 +348,54 @@ def test_placed_polygons_are_the_shapes_placed() -> None:
     for g, s, o in zip(got, shapes, origins, strict=True):
         assert shapely.equals_exact(g, shapely.Polygon(s + o), 0.0)
     assert len(_placed_polygons([], [])) == 0
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scene=scenes(), picks=st.lists(st.integers(0, 5), min_size=1, max_size=20))
+def test_the_planner_asks_its_shield_once_per_command_with_the_same_verdicts(scene, picks) -> None:  # type: ignore[no-untyped-def]
+    robot, dt, obs, _ = scene
+    planner = make_planner("safezone")
+    planner.reset(np.array([5.0, 0.0]), obs.static_map, robot, dt)
+    inner = planner.planner
+    rng = np.random.default_rng(len(picks))
+    distinct = rng.uniform(-0.7, 0.7, (6, 2))
+    cmds = distinct[picks]
+    want = inner._shield_verdicts(obs, cmds)  # each row asked of the shield itself
+    asked: list[int] = []
+    raw = inner._shield_verdicts
+
+    def counting(o, first):  # type: ignore[no-untyped-def]
+        asked.append(len(first))
+        return raw(o, first)
+
+    inner._shield_verdicts = counting
+    assert np.array_equal(inner._passes_shield(obs, cmds), want)
+    assert asked == [len(set(picks))]
+    assert np.array_equal(inner._passes_shield(obs, cmds[::-1]), want[::-1])
+    assert asked == [len(set(picks))]  # the same step: nothing asked again
+    later = Observation(obs.time + dt, obs.robot, obs.objects, obs.static_map)
+    inner._passes_shield(later, cmds)
+    assert asked == [len(set(picks))] * 2  # a new step asks afresh
+
+
+def test_the_planners_kept_verdicts_belong_to_their_commands() -> None:
+    robot = RobotSpec(shape=disc_vertices(0.3, 12), v_max=1.0)
+    person = TrackedObject(
+        id=0,
+        shape=disc_vertices(0.25, 12),
+        position=np.array([0.9, 0.0]),
+        velocity=np.zeros(2),
+        kind=ObjectKind.NONDETERMINISTIC,
+        history=np.array([[0.9, 0.0], [0.9, 0.0]]),
+        speed_limit=1.6,
+    )
+    smap = StaticMap(shapely.Polygon(), BOUNDS)
+    obs = Observation(0.0, RobotState(np.zeros(2), np.zeros(2)), (person,), smap)
+    planner = make_planner("safezone")
+    planner.reset(np.array([5.0, 0.0]), smap, robot, 0.25)
+    toward, away, stand = [1.0, 0.0], [-1.0, 0.0], [0.0, 0.0]
+    cmds = np.array([toward, away, toward, stand, away, toward])
+    got = planner.planner._passes_shield(obs, cmds)
+    assert got.tolist() == [False, True, False, True, True, False]
+    again = planner.planner._passes_shield(obs, cmds[[3, 0, 1]])
+    assert again.tolist() == [True, False, True]

@@ -180,6 +180,8 @@ class SafeZonePlanner(ZonePlannerBase):
         self._grown_shapes: dict[bytes, FloatArray] = {}
         self._base_horizon = self.horizon
         self._shield: PassiveSafetyShield | None = None
+        #: The observation of the step and the shield's verdicts by command (its bytes).
+        self._shield_memo: tuple[Observation, dict[bytes, bool]] | None = None
         self._keep_out_of: tuple[StaticMap, shapely.Geometry | None] | None = None
         self._calib: ConformalCalibrator | None = None
 
@@ -193,6 +195,7 @@ class SafeZonePlanner(ZonePlannerBase):
         # The robot's reach about its reference point, m; the keep-out regions of a goal.
         self._reach = float(np.hypot(*np.asarray(robot.shape, dtype=float).T).max())
         self._keep_out_of = None
+        self._shield_memo = None
         self._score_step = min(self.turn_score_step, self.horizon)
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
@@ -208,9 +211,32 @@ class SafeZonePlanner(ZonePlannerBase):
 
     def _passes_shield(self, obs: Observation, first: FloatArray) -> BoolArray:
         """Whether the shield passes the first commands ``first`` (velocities, or twists
-        for a robot with a heading; all True without a shield)."""
+        for a robot with a heading; all True without a shield).
+
+        The verdicts are kept for the step's observation and each command asked once: the
+        shield's verdict on a command depends on it and the observation alone, and many
+        candidates share their first command (targets along one ray at one speed; the
+        evasion's motions are the search's): 38 % of the commands asked with 20 people are
+        distinct (``planner_latency.py``'s episodes)."""
         if self._shield is None or len(first) == 0:
             return np.ones(len(first), dtype=bool)
+        if self._shield_memo is None or self._shield_memo[0] is not obs:
+            self._shield_memo = (obs, {})
+        verdicts = self._shield_memo[1]
+        rows = np.ascontiguousarray(first, dtype=float)
+        keys = [row.tobytes() for row in rows]
+        ask: dict[bytes, int] = {}
+        for i, k in enumerate(keys):
+            if k not in verdicts and k not in ask:
+                ask[k] = i
+        if ask:
+            ok = self._shield_verdicts(obs, rows[list(ask.values())])
+            verdicts.update(zip(ask, ok.tolist(), strict=True))
+        return np.array([verdicts[k] for k in keys], dtype=bool)
+
+    def _shield_verdicts(self, obs: Observation, first: FloatArray) -> BoolArray:
+        """The shield's verdict on each first command (see :meth:`_passes_shield`)."""
+        assert self._shield is not None
         r = self.robot
         if self._turns:
             plans = braking_twists(r.kinematics, first, r.v_max, r.a_max, self.dt)
