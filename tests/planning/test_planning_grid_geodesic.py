@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
+from safezone.planning import grid_geodesic
 from safezone.planning.geodesic import geodesic_map
 from safezone.planning.grid_geodesic import _OFFSETS, GridGeodesicMap, _MoveLayout
 from safezone.scenario import load_scenario
@@ -178,3 +181,21 @@ def test_repairs_with_walls_added_and_removed_at_once(monkeypatch) -> None:  # t
         occupied[r : r + 4, c : c + 4] = False
         prev = built
     assert repaired >= 3
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), share=st.sampled_from([0.05, 0.1, 0.3]))
+def test_walls_in_many_parts_grow_into_the_same_polygon(seed: int, share: float) -> None:
+    rng = np.random.default_rng(seed)
+    occupied = rng.random((24, 30)) < share
+    snap = GridSnapshot((0.0, 0.0), 0.5, occupied, np.ones_like(occupied))
+    bounds = (0.0, 0.0, 15.0, 12.0)
+    together = grid_geodesic.grown_walls(snap, bounds, 0.3)
+    old = grid_geodesic._BUFFER_PARTS_TOGETHER
+    try:
+        grid_geodesic._BUFFER_PARTS_TOGETHER = 0  # every part grown alone, then united
+        apart = grid_geodesic.grown_walls(snap, bounds, 0.3)
+    finally:
+        grid_geodesic._BUFFER_PARTS_TOGETHER = old
+    assert shapely.equals_exact(shapely.normalize(together), shapely.normalize(apart), 0.0)
+

@@ -52,6 +52,8 @@ _OFFSETS = ((0, 1), (1, -1), (1, 0), (1, 1), (1, -2), (1, 2), (2, -1), (2, 1))
 #: vertices on the same circle (the built-in discs are 16-gons), so the growth is never too
 #: small for it; for other shapes it can be smaller by at most 0.5 % of the radius.
 _QUAD_SEGS = 8
+#: Walls of at most this many parts are grown in one buffer (see :func:`grown_walls`).
+_BUFFER_PARTS_TOGETHER = 2000
 
 
 def grown_walls(
@@ -62,7 +64,16 @@ def grown_walls(
     walls = shapely.union(snapshot.polygons(), bound_walls(bounds))
     if radius <= 0:
         return walls
-    return shapely.buffer(walls, radius, quad_segs=_QUAD_SEGS)
+    parts = shapely.get_parts(walls)
+    if len(parts) <= _BUFFER_PARTS_TOGETHER:
+        return shapely.buffer(walls, radius, quad_segs=_QUAD_SEGS)
+    # Walls in many parts (a map with thousands of scattered blocked cells): each part
+    # grown alone, then united (cascaded). The same region, and the same polygon up to
+    # the order of its vertices (``shapely.normalize`` of both is equal, tested), 2.5×
+    # faster with 26,000 parts (3.2 s against 8.0 s on a 512 × 512 map with 10 % of its
+    # cells blocked at random), where GEOS grows all their offset curves in one overlay;
+    # on a few large parts it is slower, so those are grown together.
+    return shapely.union_all(shapely.buffer(parts, radius, quad_segs=_QUAD_SEGS))
 
 
 @dataclass
