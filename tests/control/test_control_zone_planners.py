@@ -302,3 +302,21 @@ def test_safezone_still_arrives_at_a_goal_in_such_a_doorway():
         dec = planner.plan(Observation(k * DT, RobotState(p, np.zeros(2)), (), static))
         p = p + np.asarray(dec.velocity) * DT
     assert np.hypot(*(p - [3.1, 3.0])) < 0.05
+
+
+def test_a_reused_planner_takes_the_walls_of_its_new_map() -> None:
+    """The walls were kept by the map's version alone, so a planner reset onto another map
+    of the same version (every map a scenario builds is version 0) kept the old walls for
+    its wall-aware forecasts."""
+    robot = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0)
+    bounds = (-10.0, -10.0, 10.0, 10.0)
+    first = StaticMap(shapely.box(2.0, -1.0, 3.0, 1.0), bounds)
+    second = StaticMap(shapely.box(-1.0, 4.0, 1.0, 5.0), bounds)
+    planner = make_planner("safezone").planner
+    for smap, wall in ((first, (2.5, 0.0)), (second, (0.0, 4.5))):
+        planner.reset(np.array([5.0, 5.0]), smap, robot, 0.25)
+        obs = Observation(0.0, RobotState(np.zeros(2), np.zeros(2)), (), smap)
+        walls = planner._walls(obs)
+        assert walls.contains(shapely.Point(wall))
+        other = (0.0, 4.5) if smap is first else (2.5, 0.0)
+        assert not walls.contains(shapely.Point(other))

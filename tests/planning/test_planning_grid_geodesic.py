@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import shapely
 from hypothesis import given, settings
@@ -199,3 +201,22 @@ def test_walls_in_many_parts_grow_into_the_same_polygon(seed: int, share: float)
         grid_geodesic._BUFFER_PARTS_TOGETHER = old
     assert shapely.equals_exact(shapely.normalize(together), shapely.normalize(apart), 0.0)
 
+
+def test_the_distance_falls_along_the_way_through_clutter() -> None:
+    """A window of a 512 × 512 map with 10 % of its cells blocked at random, where the way
+    on passes a gap that holds no free cell centre: the distance must fall along the
+    shortest path (it rose by 0.4 m toward the gap when only the free corners of a point's
+    cell were asked, and the robot stood there for good)."""
+    blocked = np.random.default_rng(0).random((512, 512)) < 0.10
+    r0, c0 = 250, 424
+    win = blocked[::-1][r0 : r0 + 40, c0 : c0 + 24].copy()
+    origin = (c0 * 0.5, r0 * 0.5)
+    snap = GridSnapshot(origin, 0.5, win, np.ones_like(win))
+    bounds = (origin[0], origin[1], origin[0] + 12.0, origin[1] + 20.0)
+    geo = GridGeodesicMap.build(snap, bounds, 0.31)
+    field = geo.to_goal(np.array([origin[0] + 6.25, origin[1] + 19.25]))
+    path = field.path(np.array([218.2333, 131.2654]))
+    assert path is not None
+    t = np.linspace(0.0, 1.0, 9)[:-1, None]
+    along = np.concatenate([a + t * (b - a) for a, b in itertools.pairwise(path)])
+    assert np.all(np.diff(field.distance(along)) <= 1e-9)

@@ -196,6 +196,8 @@ class SafeZonePlanner(ZonePlannerBase):
         self._reach = float(np.hypot(*np.asarray(robot.shape, dtype=float).T).max())
         self._keep_out_of = None
         self._shield_memo = None
+        self._walls_of: tuple[shapely.Geometry, object, shapely.Geometry] | None = None
+        self._walls_of_map(static_map)
         self._score_step = min(self.turn_score_step, self.horizon)
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
@@ -359,13 +361,20 @@ class SafeZonePlanner(ZonePlannerBase):
         return Observation(obs.time, obs.robot, tuple(out), obs.static_map)
 
     def _walls(self, obs: Observation) -> shapely.Geometry:
-        if getattr(self, "_walls_version", None) != obs.static_map.version:
-            self._walls_geom = shapely.union(
-                obs.static_map.obstacles, bound_walls(obs.static_map.bounds)
-            )
-            shapely.prepare(self._walls_geom)
-            self._walls_version = obs.static_map.version
-        return self._walls_geom
+        """The walls of the observation's map (see :meth:`_walls_of_map`)."""
+        return self._walls_of_map(obs.static_map)
+
+    def _walls_of_map(self, m: StaticMap) -> shapely.Geometry:
+        """The map's walls and edge as one prepared geometry (m), built once per map: at
+        the reset for the first (a union of a cluttered 512 × 512 map's walls takes 0.2 s,
+        which was the first step's), then whenever the map changes."""
+        held = self._walls_of
+        if held is None or not (held[0] is m.obstacles and held[1] == (m.bounds, m.version)):
+            geom = shapely.union(m.obstacles, bound_walls(m.bounds))
+            shapely.prepare(geom)
+            # (holding the obstacles themselves: an id() could be reused by another map)
+            self._walls_of = held = (m.obstacles, (m.bounds, m.version), geom)
+        return held[2]
 
     def trajectories(
         self, act: FloatArray, v0: FloatArray, targets: FloatArray, speeds: FloatArray

@@ -11,7 +11,9 @@ come from a grid instead (MODEL.md §7 allows distance fields):
   from the goal over the 16-neighbour grid (the 8 neighbours and the knight's moves, each
   allowed only when every cell it crosses is free) gives the distance of every cell; a
   16-neighbour metric overestimates Euclidean lengths by at most 2.7 %.
-* Arbitrary points interpolate the field bilinearly between the four surrounding cells.
+* Arbitrary points interpolate the field bilinearly between the four surrounding cells;
+  beside the grown walls (not all four free), the best of ``D(c) + |x − c|`` over the free
+  cells within two cells that the point sees.
 * A new map of the same grid (the robot saw a few more cells) starts from the previous
   one: only near the changed cells can a cell's free state or a move change, so only
   there are they recomputed (the same map as one built afresh, and the Dijkstra is run
@@ -411,7 +413,8 @@ class GridGoalDistances:
         """Length of the shortest path from each point to the goal, m (inf if none or not free).
 
         Bilinear between the four surrounding cell centres when all four are reachable;
-        otherwise the best of ``D(c) + |x − c|`` over those that are.
+        otherwise the best of ``D(c) + |x − c|`` over those that are and over the free cells
+        within two cells that ``x`` sees (:meth:`_through_neighbours`).
         """
         p = np.atleast_2d(np.asarray(points, dtype=float))
         geo = self.geo
@@ -446,6 +449,9 @@ class GridGoalDistances:
         cy = geo.origin[1] + (np.stack([r0, r0, r0 + 1, r0 + 1], axis=1) + 0.5) * geo.cell
         via = np.where(finite, corners + np.hypot(cx - q[:, :1], cy - q[:, 1:]), np.inf)
         res = np.where(finite.all(axis=1), bil, via.min(axis=1))
+        partial = np.flatnonzero(~finite.all(axis=1))
+        if len(partial):
+            res[partial] = self._through_neighbours(q[partial], res[partial])
         # Right next to the goal, the straight line is the answer.
         close = np.linalg.norm(q - self.goal, axis=1) <= 1.5 * geo.cell
         if close.any():
@@ -453,6 +459,40 @@ class GridGoalDistances:
             vis = geo.graph.visible(q[idx], self.goal)
             res[idx[vis]] = np.linalg.norm(q[idx[vis]] - self.goal, axis=1)
         out[inside] = res
+        return out
+
+    def _through_neighbours(self, q: FloatArray, best: FloatArray) -> FloatArray:
+        """``best`` (m) lowered to ``D(c) + |q − c|`` for the free cells ``c`` within two
+        cells of each point of ``q`` that it sees, where that is shorter.
+
+        For a point whose four surrounding cell centres are not all free (beside grown
+        walls): on a cluttered map the way on may pass through a gap that holds no free
+        cell centre, so the free corners alone can all lie behind the point; the robot
+        then finds every step forward worse than standing and stays (measured: a 512 ×
+        512 map with 10 % of its cells blocked, problem 1, stuck 44 m from its goal). The
+        cells it sees one ring farther include those beyond the gap, as :meth:`path` takes
+        them."""
+        geo = self.geo
+        ny, nx = geo.free_cells.shape
+        # The 5 × 5 block of cells about each point's cell (as ``_around(x, 2)``), at once.
+        col = np.floor((q[:, 0] - geo.origin[0]) / geo.cell).astype(np.int64)
+        row = np.floor((q[:, 1] - geo.origin[1]) / geo.cell).astype(np.int64)
+        dr, dc = np.mgrid[-2:3, -2:3]
+        rr = row[:, None] + dr.reshape(1, -1)
+        cc = col[:, None] + dc.reshape(1, -1)
+        ok = (rr >= 0) & (rr < ny) & (cc >= 0) & (cc < nx)
+        rr, cc = np.where(ok, rr, 0), np.where(ok, cc, 0)
+        ok &= geo.free_cells[rr, cc]
+        cx = geo.origin[0] + (cc + 0.5) * geo.cell
+        cy = geo.origin[1] + (rr + 0.5) * geo.cell
+        ex, ey = cx - q[:, :1], cy - q[:, 1:]
+        total = self.cell_dist[rr, cc] + np.sqrt(ex * ex + ey * ey)  # (as np.linalg.norm)
+        i, j = np.nonzero(ok & np.isfinite(total) & (total < best[:, None] - 1e-12))
+        out = best.copy()
+        if len(i) == 0:
+            return out
+        seen = geo.graph.visible(q[i], np.column_stack([cx[i, j], cy[i, j]]))
+        np.minimum.at(out, i[seen], total[i, j][seen])
         return out
 
     def path(self, start: ArrayLike) -> FloatArray | None:
