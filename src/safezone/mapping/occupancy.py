@@ -58,7 +58,7 @@ class GridSnapshot:
         )
 
     def polygons(self) -> shapely.Geometry:
-        """The occupied cells as one geometry (cells merged along rows, then unioned), m."""
+        """The occupied cells as one geometry (:func:`cells_to_geometry`), m."""
         return cells_to_geometry(self.occupied, self.origin, self.cell)
 
     def digest(self) -> bytes:
