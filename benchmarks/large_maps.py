@@ -6,9 +6,9 @@ Maps:
   of free start and goal cells 10–60 m apart that an 8-connected path joins (written to
   ``--data``, a ``.map`` and ``.map.scen`` pair, made again only when missing);
 * ``maze512-4-0`` (shipped), corridors 4 cells wide;
-* ``8room_000`` (from ``--maps-dir``, not shipped): rooms joined by one-cell doors, which a
+* ``8room_000`` (shipped; or from ``--maps-dir``): rooms joined by one-cell doors, which a
   disc of radius 0.3 m cannot pass at 0.5 m cells, so it runs with ``--room-cell`` m cells
-  (1.0 by default: doors of 1 m).
+  (1.0 by default, as the built-in ``movingai/8room_000``: doors of 1 m).
 
 For each map, ``--problems`` problems spread over those of at most ``--max-length`` m;
 per problem: the CPU time to build the scenario (reading the map, snapping start and goal,
@@ -22,7 +22,7 @@ builds alone (no episode; written to ``large-maps-build.jsonl`` unless ``--out``
 
     python benchmarks/large_maps.py [--maps random,maze512-4-0,8room_000] [--problems 20]
         [--maps-dir DIR] [--perception perfect|lidar] [--workers 2] [--out large-maps.jsonl]
-    python benchmarks/large_maps.py --build-only --maps-dir DIR
+    python benchmarks/large_maps.py --build-only
 """
 
 from __future__ import annotations
@@ -149,7 +149,9 @@ def main() -> None:
     ap.add_argument("--maps", default="random,maze512-4-0,8room_000")
     ap.add_argument("--problems", type=int, default=20)
     ap.add_argument("--max-length", type=float, default=60.0, help="m")
-    ap.add_argument("--maps-dir", type=Path, default=None, help="where 8room_000.map is")
+    ap.add_argument(
+        "--maps-dir", type=Path, default=None, help="where 8room_000.map is (default: shipped)"
+    )
     ap.add_argument("--room-cell", type=float, default=1.0, help="8room_000's cell, m")
     ap.add_argument("--data", type=Path, default=Path("large-maps-data"))
     ap.add_argument("--planner", default="safezone")
@@ -175,10 +177,12 @@ def main() -> None:
             if not path.exists() or not Path(str(path) + ".scen").exists():
                 random_map(path)
         elif name == "8room_000":
-            if args.maps_dir is None:
-                print("8room_000: give --maps-dir (it is not shipped); skipped")
-                continue
-            path, cell = args.maps_dir / "8room_000.map", args.room_cell
+            folder = (
+                args.maps_dir
+                if args.maps_dir is not None
+                else Path(str(resources.files("safezone") / "data" / "maps"))
+            )
+            path, cell = folder / "8room_000.map", args.room_cell
         else:
             path = Path(str(resources.files("safezone") / "data" / "maps" / f"{name}.map"))
         for line in _problems(path, args.problems, args.max_length, cell):

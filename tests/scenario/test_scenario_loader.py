@@ -95,3 +95,24 @@ def test_builtins_load_with_stable_names():
     assert sc.name == "movingai/arena#100"
     with pytest.raises(ScenarioError, match="out of range"):
         load_scenario("movingai/arena", scen_line=10_000)
+
+
+def test_8room_is_read_with_its_own_metre_cells() -> None:
+    """8room_000's doors are one cell wide: at 0.5 m no 0.3 m disc passes one, so the map
+    is shipped to be read with 1 m cells (its scenarios, and a map entry without a
+    cell size); a cell size given in the scenario still wins."""
+    assert "movingai/8room_000" in builtin_names()
+    sc = load_scenario("movingai/8room_000", scen_line=50)
+    assert sc.cell_size == 1.0 and sc.name == "movingai/8room_000#50"
+    assert sc.world.bounds == (0.0, 0.0, 512.0, 512.0)
+    doc = "{name: t, map: {movingai: %s}, robot: {start: [%g, %g], goal: [%g, %g]}}"
+    # (problem 50's cells: free at either size)
+    own = load_scenario_text(doc % ("8room_000", *sc.start, *sc.goal), source="t")
+    assert own.cell_size == 1.0 and own.world.bounds[2] == 512.0
+    half = (*(sc.start / 2), *(sc.goal / 2))
+    small = doc.replace("robot: {", "robot: {shape: {type: disc, radius: 0.1}, ")
+    given = load_scenario_text(small % ("8room_000, cell_size: 0.5", *half), source="t")
+    assert given.cell_size == 0.5 and given.world.bounds[2] == 256.0
+    arena = load_scenario("movingai/arena", scen_line=100)
+    other = load_scenario_text(doc % ("arena", *arena.start, *arena.goal), source="t")
+    assert other.cell_size == 0.5

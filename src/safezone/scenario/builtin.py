@@ -15,11 +15,18 @@ from shapely.ops import nearest_points
 from safezone.errors import ScenarioError, UnknownNameError
 from safezone.scenario.free_space import FreeSpace
 from safezone.scenario.loader import spec_from_mapping
-from safezone.scenario.movingai import GridMap, ScenLine, builtin_map_names, load_builtin
+from safezone.scenario.movingai import (
+    DEFAULT_CELL,
+    GridMap,
+    ScenLine,
+    builtin_map_names,
+    load_builtin,
+    map_cell,
+)
 from safezone.scenario.scenario import Scenario, build_scenario
 
 #: Defaults of ``movingai/<map>`` scenarios (issue: cell 0.5 m, disc robot of radius 0.3 m).
-MOVINGAI_CELL = 0.5
+MOVINGAI_CELL = DEFAULT_CELL  # (8room_000's is 1 m: movingai.MAP_CELLS)
 MOVINGAI_ROBOT_RADIUS = 0.3
 #: Start and goal are moved at most this far (m) to clear the walls for the robot's shape.
 MOVINGAI_MAX_SNAP = 0.5 * MOVINGAI_CELL
@@ -53,16 +60,14 @@ def builtin_descriptions() -> dict[str, str]:
             else ""
         )
     for m in builtin_map_names():
-        out[f"movingai/{m}"] = (
-            f"Moving AI map {m} (cell {MOVINGAI_CELL} m), problems from its .scen"
-        )
+        out[f"movingai/{m}"] = f"Moving AI map {m} (cell {map_cell(m)} m), problems from its .scen"
     return out
 
 
 @cache
 def _movingai_free(name: str) -> tuple[GridMap, list[ScenLine], FreeSpace]:
     grid, lines = load_builtin(name)
-    return grid, lines, FreeSpace(grid, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS)
+    return grid, lines, FreeSpace(grid, map_cell(name), MOVINGAI_ROBOT_RADIUS)
 
 
 def _snap(free: FreeSpace, p: np.ndarray, max_snap: float = MOVINGAI_MAX_SNAP) -> np.ndarray | None:
@@ -82,7 +87,7 @@ def _snap(free: FreeSpace, p: np.ndarray, max_snap: float = MOVINGAI_MAX_SNAP) -
 def _movingai_problem(name: str, index: int | None) -> tuple[int, np.ndarray, np.ndarray]:
     grid, lines, free = _movingai_free(name)
     return map_problem(
-        grid, lines, free, index, MOVINGAI_CELL, MOVINGAI_ROBOT_RADIUS, f"movingai/{name}"
+        grid, lines, free, index, map_cell(name), MOVINGAI_ROBOT_RADIUS, f"movingai/{name}"
     )
 
 
@@ -195,6 +200,7 @@ def movingai_scenario_data(map_name: str, scen_line: int | None = None) -> dict:
         {"movingai": map_name},
         start,
         goal,
+        map_cell(map_name),
     )
 
 
@@ -204,14 +210,16 @@ def _problem_document(
     map_entry: dict[str, Any],
     start: np.ndarray,
     goal: np.ndarray,
+    cell: float = MOVINGAI_CELL,
 ) -> dict[str, Any]:
-    """The scenario document of one map problem with the ``movingai/<map>`` defaults."""
+    """The scenario document of one map problem with the ``movingai/<map>`` defaults
+    (``cell``: the map's cell size, m)."""
     return {
         "name": name,
         "description": description,
         "dt": 0.25,
         "time_limit": 600.0,
-        "map": {**map_entry, "cell_size": MOVINGAI_CELL},
+        "map": {**map_entry, "cell_size": cell},
         "robot": {
             "shape": {"type": "disc", "radius": MOVINGAI_ROBOT_RADIUS},
             "start": start.tolist(),

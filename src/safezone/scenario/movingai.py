@@ -132,6 +132,19 @@ def read_scen(path: str | Path, text: str | None = None) -> list[ScenLine]:
     return out
 
 
+#: The cell size (m) of a shipped map where it is not the default 0.5 m: 8room_000's rooms
+#: are joined by doors one cell wide, which a disc of radius 0.3 m cannot pass at 0.5 m
+#: cells (every problem but its one of length 0 is refused), so its cells are 1 m.
+MAP_CELLS: dict[str, float] = {"8room_000": 1.0}
+#: The cell size (m) of every other map.
+DEFAULT_CELL = 0.5
+
+
+def map_cell(name: str | None) -> float:
+    """The cell size (m) a shipped map is read with (:data:`MAP_CELLS`, else 0.5 m)."""
+    return MAP_CELLS.get(name or "", DEFAULT_CELL)
+
+
 def builtin_map_names() -> list[str]:
     """Names of the Moving AI maps shipped as package data."""
     root = resources.files("safezone") / "data" / "maps"

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from safezone.errors import SafezoneError, ScenarioError
 from safezone.geometry.shapes import centroid
 from safezone.kinematics import body_at, kinematics_from
-from safezone.scenario.movingai import GridMap, load_builtin, read_map
+from safezone.scenario.movingai import GridMap, load_builtin, map_cell, read_map
 from safezone.scenario.schema import (
     ConstantVelocityMotion,
     DiscShape,
@@ -170,7 +170,7 @@ def build_scenario(spec: ScenarioSpec, source: str, base_dir: Path | None = None
     static_parts: list[shapely.Geometry] = []
     cell = 0.5
     if spec.map is not None:
-        cell = spec.map.cell_size
+        cell = spec.map.cell_size if spec.map.cell_size is not None else map_cell(spec.map.movingai)
         if spec.map.movingai is not None:
             try:
                 grid, _ = load_builtin(spec.map.movingai)

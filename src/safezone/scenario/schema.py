@@ -225,7 +225,8 @@ class MapSpec(_Model):
 
     movingai: str | None = None
     file: str | None = None
-    cell_size: Positive = 0.5
+    #: m; None: the shipped map's own (1 m for 8room_000) or 0.5 m.
+    cell_size: Positive | None = None
     #: A ``.scen`` file of problems for the map (relative to the scenario file): the
     #: robot's start and goal are then those of problem ``line`` (0-based; default the
     #: first solvable one from three quarters into the file), moved as the built-in
