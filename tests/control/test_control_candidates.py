@@ -6,7 +6,12 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from safezone.control.candidates import lazy_argmin
+from safezone.control.candidates import (
+    _MANY_EDGES,
+    _ray_segment_lengths,
+    lazy_argmin,
+    ray_segment_lengths,
+)
 
 
 def _brute_force(cost: np.ndarray, ok: np.ndarray) -> tuple[int, float]:
@@ -64,3 +69,25 @@ def test_points_that_cannot_beat_the_best_are_never_evaluated():
     i, v = lazy_argmin(np.arange(n), bound, exact, lambda idx: idx >= 30)
     assert (i, v) == (30, 30.0)
     assert max(evaluated) < 100  # two rounds (24 + 48), not the 1000 points
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), length=st.sampled_from([1.5, 5.0, 12.0]))
+def test_rays_among_many_edges_meet_the_same_first_edge(seed: int, length: float) -> None:
+    """Cast first against the edges near the origin, then the rest: the same lengths,
+    exactly, as against every edge (clutter near and far, and rays that meet nothing)."""
+    rng = np.random.default_rng(seed)
+    n = _MANY_EDGES + 500
+    a = rng.uniform(-12, 12, (n, 2))
+    a[: n // 2] *= rng.uniform(0.0, 1.0)  # some of it near the origin, some far
+    edges = np.stack([a, a + rng.normal(0, 0.3, (n, 2))], axis=1)
+    edges[:7, 1] = edges[:7, 0] + [0.5, 0.0]  # and some parallel to a ray
+    origin = rng.uniform(-0.5, 0.5, 2)
+    ang = np.arange(48) * (2 * np.pi / 48)
+    dirs = np.column_stack([np.cos(ang), np.sin(ang)])
+    got = ray_segment_lengths(origin, dirs, edges, length)
+    assert np.array_equal(got, _ray_segment_lengths(origin, dirs, edges, length))
+    assert np.array_equal(
+        ray_segment_lengths(origin, dirs, edges[: n // 8], length),
+        _ray_segment_lengths(origin, dirs, edges[: n // 8], length),
+    )

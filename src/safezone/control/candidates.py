@@ -24,11 +24,40 @@ EPSILON = 1e-6
 MIN_DISTANCE = 1e-3
 
 
+#: With more edges than this, rays are first cast against those near the origin only.
+_MANY_EDGES = 2000
+#: How near (m): the half-size of the box about the origin of that first pass.
+_NEAR_BOX = 2.0
+
+
 def ray_segment_lengths(
     origin: FloatArray, directions: FloatArray, edges: FloatArray, length: float
 ) -> FloatArray:
     """Distance (m) along each unit direction from ``origin`` to the first of ``edges``
-    ``(E, 2, 2)`` it meets (at most ``length``): vectorised line intersection."""
+    ``(E, 2, 2)`` it meets (at most ``length``): vectorised line intersection.
+
+    Among many edges (a cluttered map: 16,000 within a ray's reach), the rays are cast
+    first against the edges whose bounding box meets the box of half-size
+    :data:`_NEAR_BOX` about ``origin``: a hit within that distance lies in the box, so
+    its edge is among them, and the same pairs give the same numbers, exactly; only the
+    rays that hit nothing so near are cast again against all the edges.
+    """
+    if len(edges) <= _MANY_EDGES or length <= _NEAR_BOX:
+        return _ray_segment_lengths(origin, directions, edges, length)
+    lo = np.minimum(edges[:, 0], edges[:, 1])
+    hi = np.maximum(edges[:, 0], edges[:, 1])
+    near = np.all((hi >= origin - _NEAR_BOX) & (lo <= origin + _NEAR_BOX), axis=1)
+    out = _ray_segment_lengths(origin, directions, edges[near], length)
+    far = out > _NEAR_BOX
+    if far.any():
+        out[far] = _ray_segment_lengths(origin, directions[far], edges, length)
+    return out
+
+
+def _ray_segment_lengths(
+    origin: FloatArray, directions: FloatArray, edges: FloatArray, length: float
+) -> FloatArray:
+    """:func:`ray_segment_lengths` against every edge."""
     best = np.full(len(directions), float(length))
     if len(edges) == 0:
         return best
