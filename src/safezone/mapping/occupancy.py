@@ -105,18 +105,17 @@ def stacked_runs(runs: FloatArray) -> FloatArray:
 def cells_to_geometry(
     mask: BoolArray, origin: tuple[float, float], cell: float
 ) -> shapely.Geometry:
-    """Union of the boxes of the ``True`` cells of ``mask`` (row ``i`` at ``y0 + i·cell``), m,
-    without collinear vertices.
+    """Union of the boxes of the ``True`` cells of ``mask`` (row ``i`` at ``y0 + i·cell``), m.
 
     The cells of a grid form a *coverage* (polygons that meet only along whole shared edges
     or at corners), which GEOS unions by dropping the shared edges
     (:func:`shapely.coverage_union_all`) instead of overlaying polygons: the same region
     (tested against :func:`shapely.union_all`), 10× faster on a 512 × 512 map with 10 % of
     its cells blocked at random (0.3 s against 3.2 s with its simplification). Row runs
-    would not do: a run's edge meets those of the rows beside it only in part. The vertices
-    where cell edges meet along a straight side are then removed (Douglas–Peucker at
-    tolerance 0: only vertices exactly on the line of their neighbours go, which cannot
-    change the region; the same coordinates lie exactly on one line, computed alike).
+    would not do: a run's edge meets those of the rows beside it only in part. Most of the
+    vertices where cell edges meet along a straight side are then dropped (Douglas–Peucker
+    at tolerance 0: only vertices exactly on a chord go, which cannot change the region;
+    one that was the farthest from a chord stays).
     """
     iy, ix = np.nonzero(np.asarray(mask, dtype=bool))
     if len(iy) == 0:
