@@ -316,7 +316,7 @@ def test_a_reused_planner_takes_the_walls_of_its_new_map() -> None:
     for smap, wall in ((first, (2.5, 0.0)), (second, (0.0, 4.5))):
         planner.reset(np.array([5.0, 5.0]), smap, robot, 0.25)
         obs = Observation(0.0, RobotState(np.zeros(2), np.zeros(2)), (), smap)
-        walls = planner._walls(obs)
+        walls = planner._walls(obs.static_map)
         assert walls.contains(shapely.Point(wall))
         other = (0.0, 4.5) if smap is first else (2.5, 0.0)
         assert not walls.contains(shapely.Point(other))

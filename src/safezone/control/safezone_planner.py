@@ -182,6 +182,8 @@ class SafeZonePlanner(ZonePlannerBase):
         self._shield: PassiveSafetyShield | None = None
         #: The observation of the step and the shield's verdicts by command (its bytes).
         self._shield_memo: tuple[Observation, dict[bytes, bool]] | None = None
+        #: The map's obstacles, (bounds, version) and its walls (see :meth:`_walls`).
+        self._walls_of: tuple[shapely.Geometry, object, shapely.Geometry] | None = None
         self._keep_out_of: tuple[StaticMap, shapely.Geometry | None] | None = None
         self._calib: ConformalCalibrator | None = None
 
@@ -196,8 +198,8 @@ class SafeZonePlanner(ZonePlannerBase):
         self._reach = float(np.hypot(*np.asarray(robot.shape, dtype=float).T).max())
         self._keep_out_of = None
         self._shield_memo = None
-        self._walls_of: tuple[shapely.Geometry, object, shapely.Geometry] | None = None
-        self._walls_of_map(static_map)
+        self._walls_of = None
+        self._walls(static_map)
         self._score_step = min(self.turn_score_step, self.horizon)
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
@@ -288,7 +290,7 @@ class SafeZonePlanner(ZonePlannerBase):
     def _wall_aware(self, obs: Observation, out: list[Forecast | None]) -> list[Forecast | None]:
         """Mark forecasts whose straight motion meets a wall within the horizon as stopped."""
         out = list(out)
-        walls = self._walls(obs)
+        walls = self._walls(obs.static_map)
         moving = [i for i, f in enumerate(out) if f is not None and not f.stopped]
         if not moving:
             return out
@@ -360,11 +362,7 @@ class SafeZonePlanner(ZonePlannerBase):
             out.append(replace(o, shape=grown))
         return Observation(obs.time, obs.robot, tuple(out), obs.static_map)
 
-    def _walls(self, obs: Observation) -> shapely.Geometry:
-        """The walls of the observation's map (see :meth:`_walls_of_map`)."""
-        return self._walls_of_map(obs.static_map)
-
-    def _walls_of_map(self, m: StaticMap) -> shapely.Geometry:
+    def _walls(self, m: StaticMap) -> shapely.Geometry:
         """The map's walls and edge as one prepared geometry (m), built once per map: at
         the reset for the first (a union of a cluttered 512 × 512 map's walls takes 0.2 s,
         which was the first step's), then whenever the map changes."""

@@ -369,15 +369,24 @@ class GridGeodesicMap:
 
     def _around(self, p: FloatArray, k: int) -> NDArray[np.int64]:
         """Flat indices of the free cells within ``k`` cells of the cell of ``p``."""
+        rr, cc, ok = self._blocks(np.asarray(p, dtype=float).reshape(1, 2), k)
+        return (rr[0, ok[0]] * self.free_cells.shape[1] + cc[0, ok[0]]).astype(np.int64)
+
+    def _blocks(
+        self, pts: FloatArray, k: int
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], BoolArray]:
+        """The ``(2k + 1)²`` cells about the cell of each point ``(n, 2)`` (m), row by row:
+        their rows and columns ``(n, (2k + 1)²)`` (clipped into the grid) and whether each
+        is in the grid and free."""
         ny, nx = self.free_cells.shape
-        c = int(np.floor((p[0] - self.origin[0]) / self.cell))
-        r = int(np.floor((p[1] - self.origin[1]) / self.cell))
-        rr, cc = np.mgrid[r - k : r + k + 1, c - k : c + k + 1]
-        rr, cc = rr.ravel(), cc.ravel()
+        col = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
+        row = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
+        dr, dc = np.mgrid[-k : k + 1, -k : k + 1]
+        rr = row[:, None] + dr.reshape(1, -1)
+        cc = col[:, None] + dc.reshape(1, -1)
         ok = (rr >= 0) & (rr < ny) & (cc >= 0) & (cc < nx)
-        rr, cc = rr[ok], cc[ok]
-        ok = self.free_cells[rr, cc]
-        return (rr[ok] * nx + cc[ok]).astype(np.int64)
+        rr, cc = np.where(ok, rr, 0), np.where(ok, cc, 0)
+        return rr, cc, ok & self.free_cells[rr, cc]
 
 
 @dataclass
@@ -473,16 +482,7 @@ class GridGoalDistances:
         cells it sees one ring farther include those beyond the gap, as :meth:`path` takes
         them."""
         geo = self.geo
-        ny, nx = geo.free_cells.shape
-        # The 5 × 5 block of cells about each point's cell (as ``_around(x, 2)``), at once.
-        col = np.floor((q[:, 0] - geo.origin[0]) / geo.cell).astype(np.int64)
-        row = np.floor((q[:, 1] - geo.origin[1]) / geo.cell).astype(np.int64)
-        dr, dc = np.mgrid[-2:3, -2:3]
-        rr = row[:, None] + dr.reshape(1, -1)
-        cc = col[:, None] + dc.reshape(1, -1)
-        ok = (rr >= 0) & (rr < ny) & (cc >= 0) & (cc < nx)
-        rr, cc = np.where(ok, rr, 0), np.where(ok, cc, 0)
-        ok &= geo.free_cells[rr, cc]
+        rr, cc, ok = geo._blocks(q, 2)  # (the cells of ``_around(x, 2)``, for every point)
         cx = geo.origin[0] + (cc + 0.5) * geo.cell
         cy = geo.origin[1] + (rr + 0.5) * geo.cell
         ex, ey = cx - q[:, :1], cy - q[:, 1:]
