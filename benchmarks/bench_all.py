@@ -17,6 +17,8 @@ import argparse
 import time
 from pathlib import Path
 
+from compare_configs import add_robot_option
+
 from safezone.bench.report import write_report
 from safezone.bench.runner import make_tasks, run_with_progress
 from safezone.bench.store import ResultStore
@@ -49,13 +51,7 @@ def main() -> None:
         choices=["default", "on", "off", "both"],
         help="the passive-safety shield: every planner with and without it (default both)",
     )
-    ap.add_argument(
-        "--robot",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a robot field of every episode (model, omega_max, alpha_max, a_max, ...)",
-    )
+    add_robot_option(ap)
     args = ap.parse_args()
     robot = parse_assignments(args.robot, flag="--robot")
     planners = args.planners.split(",")

@@ -6,7 +6,9 @@
 Each ``--config`` is comma-separated ``key=value`` planner parameters (YAML values, so
 lists in brackets: ``speeds=[1.0,0.6]``; "" means the defaults). Every configuration runs
 the same episodes, with perfect perception, in ``--workers`` processes. A suite with parts
-(the pedestrian scenes, the maps) gets a row per part as well.
+(the pedestrian scenes, the maps) gets a row per part as well. ``--robot KEY=VALUE``
+(repeatable) overrides the robot of every episode, as in ``bench_all.py``: e.g.
+``--robot model=diff-drive --robot omega_max=2 --robot alpha_max=3 --robot a_max=1``.
 """
 
 from __future__ import annotations
@@ -36,6 +38,18 @@ def _assignments(cfg: str) -> list[str]:
     return [c for c in [*out, cur] if c.strip()]
 
 
+def add_robot_option(ap: argparse.ArgumentParser) -> None:
+    """``--robot KEY=VALUE`` (repeatable): a robot field of every episode (the benchmark
+    scripts' shared option; read it with ``parse_assignments(args.robot, flag="--robot")``)."""
+    ap.add_argument(
+        "--robot",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a robot field of every episode (model, omega_max, alpha_max, a_max, ...)",
+    )
+
+
 def _row(label: str, rows: list[dict[str, Any]]) -> str:
     """One table row of a configuration's (or a part's) episodes."""
     (agg,) = aggregate(rows)
@@ -56,7 +70,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=1, help="worker processes")
     ap.add_argument("--config", action="append", default=None)
+    add_robot_option(ap)
     args = ap.parse_args()
+    robot = parse_assignments(args.robot, flag="--robot")
     print(
         "| config | episodes | success | collisions at fault | not at fault | timeout | "
         "time of successes (s) | path / shortest (successes) |"
@@ -71,6 +87,7 @@ def main() -> None:
             args.seed,
             configs={args.planner: kwargs},
             perception="perfect",
+            robot=robot or None,
         )
         rows = sorted(execute_tasks(tasks, args.workers), key=lambda r: r["episode"])
         label = cfg or "defaults"

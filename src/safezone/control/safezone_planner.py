@@ -48,6 +48,8 @@ BoolArray = NDArray[np.bool_]
 TURN_SCORE_STEP = 4
 #: The default ``turn_horizon`` (see :class:`SafeZonePlanner`).
 TURN_HORIZON = 16
+#: The default ``speeds`` (see :class:`SafeZonePlanner`).
+SPEEDS = (1.0, 0.6, 0.3)
 #: Within this of the goal (m) a robot with a heading owes no turn (the scenarios' goal
 #: tolerance).
 ARRIVED = 0.1
@@ -99,6 +101,16 @@ class SafeZonePlanner(ZonePlannerBase):
         seeds 0-29: 29 and 21 instead of 24 and 18). Where people avoid the robot it only
         costs (``crowdnav-circle``, 60 episodes: 11.43 -> 13.08 s; ``pedestrians``: 0.917 ->
         0.850 successes); see the README.
+    turn_speeds
+        The speed levels for a robot with a heading, in place of ``speeds``; None (the
+        default): ``speeds``. ``(1.0, 0.6, 0.3, 0.1)`` lets a robot that brakes slowly
+        creep on beside a person who stands, where the shield passes no faster first
+        step (from rest at ``a_max`` = 1 m/s² the 0.3 level's is already 0.25 m/s). It
+        trades: with diff-drive (``a_max`` 1 m/s², perfect perception) ``crowdnav-circle``
+        (500 episodes) 0.878 -> 0.928 successes (timeouts 34 -> 13) in 14.05 -> 14.31 s,
+        but past a person standing 0.45-0.65 m from the robot's side it creeps at 0.1
+        m/s where the three levels drive on at about 0.24 m/s (9.4 -> 15.7 s for 4 m);
+        see the README.
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -114,7 +126,7 @@ class SafeZonePlanner(ZonePlannerBase):
     def __init__(
         self,
         horizon: int = 8,
-        speeds: tuple[float, ...] = (1.0, 0.6, 0.3),
+        speeds: tuple[float, ...] = SPEEDS,
         standing_growth: int | None = 2,
         wary_steps: int | None = 7,
         calibrate: bool = False,
@@ -122,6 +134,7 @@ class SafeZonePlanner(ZonePlannerBase):
         turn_score_step: int = TURN_SCORE_STEP,
         turn_horizon: int = TURN_HORIZON,
         person_margin: float = 0.0,
+        turn_speeds: tuple[float, ...] | None = None,
         **kwargs: Any,
     ):
         kwargs.setdefault("n_directions", 48)
@@ -143,10 +156,16 @@ class SafeZonePlanner(ZonePlannerBase):
         super().__init__(**kwargs)
         if horizon < 1:
             raise SafezoneError(f"safezone: horizon must be >= 1, got {horizon}")
-        if not speeds or any(not 0 < s <= 1 for s in speeds):
-            raise SafezoneError(f"safezone: speeds must be fractions in (0, 1], got {speeds}")
+        given = [("speeds", speeds)] + (
+            [("turn_speeds", turn_speeds)] if turn_speeds is not None else []
+        )
+        for name, levels in given:
+            if not levels or any(not 0 < s <= 1 for s in levels):
+                raise SafezoneError(f"safezone: {name} must be fractions in (0, 1], got {levels}")
         self.horizon = int(horizon)
         self.speeds = tuple(float(s) for s in speeds)
+        self._base_speeds = self.speeds
+        self.turn_speeds = None if turn_speeds is None else tuple(float(s) for s in turn_speeds)
         self.standing_growth = standing_growth
         if wary_steps is not None and int(wary_steps) < 1:
             raise SafezoneError(f"safezone: wary_steps must be >= 1 or None, got {wary_steps}")
@@ -192,6 +211,9 @@ class SafeZonePlanner(ZonePlannerBase):
         # (before the base's reset, which sets ``_turns`` and builds from the horizon)
         turns = not robot.kinematics.holonomic
         self.horizon = self.turn_horizon if turns else self._base_horizon
+        self.speeds = (
+            self.turn_speeds if turns and self.turn_speeds is not None else self._base_speeds
+        )
         super().reset(goal, static_map, robot, dt, rng)
         self._step = 0
         # The robot's reach about its reference point, m; the keep-out regions of a goal.
@@ -252,7 +274,7 @@ class SafeZonePlanner(ZonePlannerBase):
         return {
             **super().config(),
             "horizon": self._base_horizon,
-            "speeds": list(self.speeds),
+            "speeds": list(self._base_speeds),
             "standing_growth": self.standing_growth,
             "wary_steps": self.wary_steps,
             # (only when not the default, so that earlier configurations keep their
@@ -263,6 +285,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 else {}
             ),
             **({"turn_horizon": self.turn_horizon} if self.turn_horizon != TURN_HORIZON else {}),
+            **({"turn_speeds": list(self.turn_speeds)} if self.turn_speeds is not None else {}),
             **({"person_margin": self.person_margin} if self.person_margin else {}),
             # (only when on, so that configurations without it keep their identity)
             **(

@@ -1,0 +1,70 @@
+"""``turn_speeds``: the speed levels of a robot with a heading, in place of ``speeds``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from safezone import make_planner
+from safezone.control.safezone_planner import SafeZonePlanner
+from safezone.errors import SafezoneError
+from safezone.geometry.shapes import disc_vertices
+from safezone.scenario import load_scenario_text
+from safezone.sim.simulator import Simulator
+from safezone.types import RobotSpec, StaticMap
+
+# A differential-drive robot at rest with a person standing beside it, 0.49 m from its
+# side: the shield passes no first step of the 0.3 level (0.25 m/s from rest), only
+# slower ones.
+SCENE = """
+name: beside-a-standing-person
+dt: 0.25
+time_limit: 3
+bounds: [-2, -3, 6, 3]
+robot:
+  shape: {type: disc, radius: 0.3}
+  start: [0.0, 0.0]
+  goal: [4.0, 0.0]
+  v_max: 1.0
+  a_max: 1.0
+  heading: 0.0
+  kinematics: {model: diff-drive, omega_max: 2.0, alpha_max: 3.0}
+  goal_tolerance: 0.1
+objects:
+  - name: person
+    shape: {type: disc, radius: 0.3}
+    position: [0.3, 1.05]
+    motion: {type: random, speed: 0.0, heading: 0.0, sigma_v: 0.0, sigma_d: 0.0}
+"""
+
+
+def _forward_speeds(**config: object) -> np.ndarray:
+    e = Simulator(
+        load_scenario_text(SCENE), make_planner("safezone", **config), seed=0, perception="perfect"
+    ).run()
+    assert e.robot_twists is not None
+    return e.robot_twists[1:6, 0]
+
+
+def test_a_robot_with_a_heading_drives_at_its_turn_speeds_and_by_default_at_the_speeds():
+    creeping = _forward_speeds(turn_speeds=(1.0, 0.6, 0.3, 0.1))
+    assert np.allclose(creeping[1:], 0.1)  # the creep level, after the first step
+    default = _forward_speeds()
+    assert (default[1:] > 0.2).all()  # the 0.3 level, tracked
+    assert np.array_equal(default, _forward_speeds(speeds=(1.0, 0.6, 0.3)))
+
+
+def test_turn_speeds_leave_a_holonomic_robot_at_its_speeds_and_enter_the_config_when_given():
+    p = SafeZonePlanner(turn_speeds=(1.0, 0.1))
+    free = StaticMap(shapely.Polygon(), (-5.0, -5.0, 5.0, 5.0))
+    p.reset((4.0, 0.0), free, RobotSpec(disc_vertices(0.3, 12), 1.0), 0.25)
+    assert p.speeds == (1.0, 0.6, 0.3)
+    assert p.config()["turn_speeds"] == [1.0, 0.1]
+    assert "turn_speeds" not in make_planner("safezone").config()
+
+
+@pytest.mark.parametrize("levels", [(), (0.0, 0.5), (1.5,)])
+def test_turn_speeds_out_of_range_are_refused_by_name(levels):  # type: ignore[no-untyped-def]
+    with pytest.raises(SafezoneError, match="turn_speeds"):
+        make_planner("safezone", turn_speeds=levels)
