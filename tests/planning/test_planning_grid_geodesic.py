@@ -220,3 +220,33 @@ def test_the_distance_falls_along_the_way_through_clutter() -> None:
     t = np.linspace(0.0, 1.0, 9)[:-1, None]
     along = np.concatenate([a + t * (b - a) for a, b in itertools.pairwise(path)])
     assert np.all(np.diff(field.distance(along)) <= 1e-9)
+
+
+def test_the_start_of_a_path_is_the_whole_paths_beginning() -> None:
+    """``start_only`` stops pulling the path tight at its first vertex more than 1 mm from
+    the start (what a planner steering for the next vertex needs): the same vertices up
+    to there, then the goal; the next vertex the zone planners take from it is the same."""
+    blocked = np.random.default_rng(3).random((60, 60)) < 0.10
+    snap = GridSnapshot((0.0, 0.0), 0.5, blocked, np.ones_like(blocked))
+    bounds = (0.0, 0.0, 30.0, 30.0)
+    geo = GridGeodesicMap.build(snap, bounds, 0.31)
+    goal = np.array([27.25, 28.75])
+    field = geo.to_goal(goal)
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(1.0, 29.0, (120, 2))
+    shortened = 0
+    for p in pts[geo.graph.contains(pts)]:
+        whole, start = field.path(p), field.path(p, start_only=True)
+        if whole is None:
+            assert start is None
+            continue
+        assert start is not None
+        k = len(start) - 1  # the vertices before the goal
+        assert np.array_equal(start[:k], whole[:k]) and np.array_equal(start[-1], goal)
+        far = np.linalg.norm(whole[1:-1] - p, axis=1) > 1e-3
+        far_start = np.linalg.norm(start[1:-1] - p, axis=1) > 1e-3
+        assert far.any() == far_start.any()
+        if far.any():
+            assert np.array_equal(whole[1:-1][far][0], start[1:-1][far_start][0])
+        shortened += len(start) < len(whole)
+    assert shortened > 10  # most paths here have more than one bend

@@ -294,7 +294,8 @@ class ZonePlannerBase:
     def unreachable(self, act: FloatArray, v0: FloatArray) -> Decision | None:
         """A braking NO_PATH decision when the goal cannot be reached on the static map."""
         assert self._geo is not None
-        self._path = self._geo.path(act, self.goal)  # reused by fixed_candidates
+        # (reused by fixed_candidates, which needs only the path's next vertex)
+        self._path = self._geo.path(act, self.goal, start_only=True)
         if self._path is not None:
             return None
         if np.isfinite(self._geo_exact.to_goal(self.goal).distance(act)[0]):
@@ -309,7 +310,7 @@ class ZonePlannerBase:
         pts = [self.goal]
         path = getattr(self, "_path", None)
         if path is None or not np.array_equal(path[0], act):
-            path = self._geo.path(act, self.goal)
+            path = self._geo.path(act, self.goal, start_only=True)
         if path is not None:
             ahead = path[1:-1][np.linalg.norm(path[1:-1] - act, axis=1) > 1e-3]
             if len(ahead):

@@ -61,8 +61,13 @@ class GeodesicMap:
         """Shortest-path length from ``start`` to ``goal``, m (inf when there is none)."""
         return float(self.to_goal(goal).distance(start)[0])
 
-    def path(self, start: ArrayLike, goal: ArrayLike) -> FloatArray | None:
-        """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None."""
+    def path(
+        self, start: ArrayLike, goal: ArrayLike, start_only: bool = False
+    ) -> FloatArray | None:
+        """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None.
+        ``start_only`` is accepted for the grid maps' sake (:meth:`GridGeodesicMap.path
+        <safezone.planning.grid_geodesic.GridGeodesicMap.path>`): the whole path here,
+        which the graph gives at once."""
         return self.to_goal(goal).path(start)
 
 

@@ -355,9 +355,12 @@ class GridGeodesicMap:
         """Shortest-path length from ``start`` to ``goal``, m (inf when there is none)."""
         return float(self.to_goal(goal).distance(start)[0])
 
-    def path(self, start: ArrayLike, goal: ArrayLike) -> FloatArray | None:
-        """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None."""
-        return self.to_goal(goal).path(start)
+    def path(
+        self, start: ArrayLike, goal: ArrayLike, start_only: bool = False
+    ) -> FloatArray | None:
+        """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None; with
+        ``start_only``, only its beginning (see :meth:`GridGoalDistances.path`)."""
+        return self.to_goal(goal).path(start, start_only)
 
     # ---------------------------------------------------------------------------- helpers
     def _centre(self, flat: NDArray[np.int64]) -> FloatArray:
@@ -495,8 +498,14 @@ class GridGoalDistances:
         np.minimum.at(out, i[seen], total[i, j][seen])
         return out
 
-    def path(self, start: ArrayLike) -> FloatArray | None:
-        """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None."""
+    def path(self, start: ArrayLike, start_only: bool = False) -> FloatArray | None:
+        """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None.
+
+        ``start_only``: only its vertices up to the first one more than 1 mm from
+        ``start``, then the goal (the same vertices as the whole path's, which is pulled
+        tight greedily from its start; a planner that steers for the next vertex needs no
+        more, and on a cluttered map pulling the rest tight cost 0.1-0.2 s a step).
+        """
         x = np.asarray(start, dtype=float).reshape(2)
         geo = self.geo
         inside = bool(geo.graph.contains(x)[0])
@@ -524,7 +533,7 @@ class GridGoalDistances:
                 break
             chain.append(cur)
         pts = np.vstack([x[None], geo._centre(np.array(chain, np.int64)), self.goal[None]])
-        return _pull_tight(geo.graph, pts)
+        return _pull_tight(geo.graph, pts, first_far=1e-3 if start_only else None)
 
 
 #: Slots of the goal's row: the cells within two cells of the goal's (5 × 5).
@@ -780,8 +789,14 @@ def _square_dilation(mask: BoolArray, k: int) -> BoolArray:
     return out
 
 
-def _pull_tight(graph: VisibilityGraph, pts: FloatArray, window: int = 64) -> FloatArray:
-    """Shortcut a polyline: from each kept point, jump to the farthest point it sees."""
+def _pull_tight(
+    graph: VisibilityGraph, pts: FloatArray, window: int = 64, first_far: float | None = None
+) -> FloatArray:
+    """Shortcut a polyline: from each kept point, jump to the farthest point it sees.
+
+    ``first_far``: stop at the first kept point farther than this from ``pts[0]`` (m) and
+    end with ``pts[-1]``: the whole result's vertices up to there, since each jump depends
+    only on the point it starts from."""
     out = [pts[0]]
     i, m = 0, len(pts) - 1
     while i < m:
@@ -791,4 +806,7 @@ def _pull_tight(graph: VisibilityGraph, pts: FloatArray, window: int = 64) -> Fl
         j = int(cand[np.flatnonzero(vis)[-1]]) if vis.any() else i + 1
         out.append(pts[j])
         i = j
+        if first_far is not None and i < m and np.hypot(*(pts[j] - pts[0])) > first_far:
+            out.append(pts[m])
+            break
     return np.array(out)
