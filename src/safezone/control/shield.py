@@ -116,6 +116,43 @@ class ShieldVerdict:
     admissible: bool
 
 
+class _Solid:
+    """What the robot must not overlap while it moves: the map's walls (one part each,
+    in an STRtree: cached per map) and the objects that cannot move. Every question is
+    answered from the parts near its geometries, exactly as from their union: the parts'
+    interiors are disjoint (the walls are one union; a still object may overlap a wall,
+    which changes no answer below, each being about any part or the nearest one). On a
+    cluttered map (26,000 wall parts) asking the union cost 15 ms a step."""
+
+    def __init__(self, tree: shapely.STRtree, extra: list[shapely.Geometry]):
+        self.tree = tree
+        self.parts = tree.geometries
+        self.extra = np.array(extra, dtype=object)
+
+    def overlaps(self, geoms: NDArray[np.object_]) -> BoolArray:
+        """Whether the interior of anything solid meets each of ``geoms``' interiors."""
+        g = np.asarray(geoms, dtype=object).reshape(-1)
+        out = np.zeros(len(g), dtype=bool)
+        gi, pi = self.tree.query(g, predicate="intersects")
+        if len(gi):
+            hit = shapely.relate_pattern(self.parts[pi], g[gi], _INTERIORS)
+            out[gi[hit]] = True
+        if len(self.extra):
+            out |= shapely.relate_pattern(self.extra[None, :], g[:, None], _INTERIORS).any(axis=1)
+        return out
+
+    def distance(self, geoms: NDArray[np.object_]) -> FloatArray:
+        """Distance (m) from anything solid to each of ``geoms`` (inf if nothing is)."""
+        g = np.asarray(geoms, dtype=object).reshape(-1)
+        out = np.full(len(g), np.inf)
+        if len(self.parts):
+            (gi, _), d = self.tree.query_nearest(g, return_distance=True)
+            np.minimum.at(out, gi, d)
+        if len(self.extra):
+            out = np.minimum(out, shapely.distance(self.extra[None, :], g[:, None]).min(axis=1))
+        return out
+
+
 @dataclass(frozen=True)
 class _Scene:
     """One observation as the shield's test sees it: each object's speed bound (m/s),
@@ -129,7 +166,7 @@ class _Scene:
 
     bounds: FloatArray
     still: BoolArray
-    hard: shapely.Geometry
+    hard: _Solid
     wall_gap: float | None
     gaps: FloatArray
     movers: NDArray[np.int64]
@@ -230,7 +267,7 @@ class PassiveSafetyShield:
         self._pieces = convex_pieces(np.asarray(robot.shape, dtype=float))
         self._verts = np.vstack(self._pieces)
         self._stacked = stacked_pieces(self._pieces)
-        self._walls_of: tuple[StaticMap, shapely.Geometry] | None = None
+        self._walls_of: tuple[StaticMap, shapely.Geometry, shapely.STRtree] | None = None
         self._parts_of: tuple[StaticMap, list[Any]] | None = None
         self._cspace_of: dict[bytes, shapely.Geometry] = {}
         self._scene_of: tuple[Observation, _Scene] | None = None
@@ -250,11 +287,15 @@ class PassiveSafetyShield:
 
     def walls(self, static_map: StaticMap) -> shapely.Geometry:
         """The static obstacles and the map's edge (prepared; cached per map)."""
+        return self._wall_parts(static_map)[0]
+
+    def _wall_parts(self, static_map: StaticMap) -> tuple[shapely.Geometry, shapely.STRtree]:
+        """:meth:`walls` and an STRtree of its parts (cached per map)."""
         if self._walls_of is None or self._walls_of[0] is not static_map:
             w = shapely.union(static_map.obstacles, bound_walls(static_map.bounds))
             shapely.prepare(w)
-            self._walls_of = (static_map, w)
-        return self._walls_of[1]
+            self._walls_of = (static_map, w, shapely.STRtree(shapely.get_parts(w)))
+        return self._walls_of[1], self._walls_of[2]
 
     def movable_parts(
         self, static_map: StaticMap
@@ -304,7 +345,8 @@ class PassiveSafetyShield:
             if len(idx[0]):
                 a = pts[idx[0], idx[1], 0]
                 b = pts[idx[0], idx[1], sub]
-                hit = shapely.relate_pattern(hard, self._swept(a, b), _INTERIORS).any(axis=1)
+                swept = self._swept(a, b)
+                hit = hard.overlaps(swept).reshape(swept.shape).any(axis=1)
                 ok[np.unique(idx[0][hit])] = False
 
         # Moving objects: the piece ending at τ keeps a distance >= u·τ from the shape.
@@ -397,12 +439,12 @@ class PassiveSafetyShield:
         w = wall_need[idx]
         if w.any():  # walls: the turned body itself (a robot may stand touching them)
             hw = swept_hulls(self._pieces, a[w], b[w])
-            d = shapely.distance(hard, hw)
+            d = hard.distance(hw).reshape(hw.shape)
             dw = delta[w][:, None]
             bad = d < dw
             touch = (dw == 0).reshape(-1) & ~bad.any(axis=1)
             if touch.any():  # no margin: touching is allowed, overlapping is not
-                bad[touch] |= shapely.relate_pattern(hard, hw[touch], _INTERIORS)
+                bad[touch] |= hard.overlaps(hw[touch]).reshape(hw[touch].shape)
             ok[np.unique(idx[0][w][bad.any(axis=1)])] = False
         if self._round is not None:
             # Moving objects and a round robot: it lies in the disc of radius ρ about its
@@ -454,15 +496,17 @@ class PassiveSafetyShield:
         u = np.concatenate([self.speed_bounds(obs), [q[2] for q in parts]])
         still = u <= 0
         # Walls, and objects that cannot move: no overlap of interiors while moving.
-        solid = [self.walls(obs.static_map)] + [
-            shapely.Polygon(o.shape + o.position)
-            for o, s in zip(obs.objects, still[:n_obs], strict=True)
-            if s
-        ]
-        hard = solid[0] if len(solid) == 1 else shapely.union_all(solid)
+        hard = _Solid(
+            self._wall_parts(obs.static_map)[1],
+            [
+                shapely.Polygon(o.shape + o.position)
+                for o, s in zip(obs.objects, still[:n_obs], strict=True)
+                if s
+            ],
+        )
         # A map grown onto the robot (lidar) cannot be trusted where it stands: the walls
         # it already overlaps are left to the planner, which steps out of them.
-        overlap = bool(shapely.relate_pattern(hard, here, _INTERIORS))
+        overlap = bool(hard.overlaps(np.array([here], dtype=object))[0])
         gaps = np.full(len(u), np.inf)
         movers = np.flatnonzero(~still)
         shapes = _placed_polygons([local[i] for i in movers], [origins[i] for i in movers])
@@ -482,7 +526,7 @@ class PassiveSafetyShield:
             u,
             still,
             hard,
-            None if overlap else float(shapely.distance(hard, here)),
+            None if overlap else float(hard.distance(np.array([here], dtype=object))[0]),
             gaps,
             movers,
             positions,

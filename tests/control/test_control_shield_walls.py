@@ -1,0 +1,110 @@
+"""The shield asks the walls part by part (an STRtree) instead of as one union: the same
+verdicts, on maps of many small parts with still objects beside them."""
+
+from __future__ import annotations
+
+import math
+from unittest import mock
+
+import numpy as np
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from safezone.control import shield as shield_module
+from safezone.control.shield import PassiveSafetyShield, braking_plans
+from safezone.geometry.shapes import disc_vertices, rectangle_vertices
+from safezone.kinematics import Kinematics, braking_twists
+from safezone.mapping.occupancy import cells_to_geometry
+from safezone.types import (
+    ObjectKind,
+    Observation,
+    RobotSpec,
+    RobotState,
+    StaticMap,
+    TrackedObject,
+)
+
+BOUNDS = (-3.0, -3.0, 3.0, 3.0)
+
+
+class _Union:
+    """The walls and still objects as one union (the shield's test before the STRtree)."""
+
+    def __init__(self, tree: shapely.STRtree, extra: list[shapely.Geometry]):
+        self.geom = shapely.union_all([*tree.geometries, *extra])
+
+    def overlaps(self, geoms):  # type: ignore[no-untyped-def]
+        g = np.asarray(geoms, dtype=object).reshape(-1)
+        return shapely.relate_pattern(self.geom, g, "T********")
+
+    def distance(self, geoms):  # type: ignore[no-untyped-def]
+        return shapely.distance(self.geom, np.asarray(geoms, dtype=object).reshape(-1))
+
+
+@st.composite
+def scenes(draw):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(draw(st.integers(0, 2**31 - 1)))
+    turns = draw(st.booleans())
+    kin = Kinematics("diff-drive", omega_max=2.0, alpha_max=3.0) if turns else Kinematics()
+    shape = draw(st.sampled_from([rectangle_vertices(0.5, 0.3), disc_vertices(0.25, 12)]))
+    robot = RobotSpec(
+        shape=shape, v_max=1.0, a_max=draw(st.sampled_from([1.0, 2.0])), kinematics=kin
+    )
+    # Walls of many cells (0.25 m) blocked at random, none under the robot.
+    cell = 0.25
+    mask = rng.random((24, 24)) < draw(st.sampled_from([0.05, 0.15, 0.3]))
+    mask[10:14, 10:14] = False
+    walls = cells_to_geometry(mask, (BOUNDS[0], BOUNDS[1]), cell)
+    heading = float(rng.uniform(-math.pi, math.pi))
+    objs = []
+    for i in range(int(rng.integers(0, 4))):
+        pos = rng.uniform(-1.5, 1.5, 2)
+        ob = disc_vertices(float(rng.uniform(0.1, 0.3)), 10)
+        still = rng.random() < 0.6
+        vel = np.zeros(2) if still else rng.uniform(-1, 1, 2)
+        objs.append(
+            TrackedObject(
+                i,
+                ob,
+                pos,
+                vel,
+                ObjectKind.STATIC if still else ObjectKind.NONDETERMINISTIC,
+                np.array([pos - vel * 0.25, pos]),
+                speed_limit=0.0 if still else 1.0,
+            )
+        )
+    v0 = float(rng.uniform(0.0, 1.0))
+    state = RobotState(
+        np.zeros(2),
+        v0 * np.array([math.cos(heading), math.sin(heading)]),
+        heading,
+        np.array([v0, float(rng.uniform(-1, 1))]) if turns else None,
+    )
+    obs = Observation(0.0, state, tuple(objs), StaticMap(walls, BOUNDS))
+    if turns:
+        first = np.column_stack([rng.uniform(0, 1, 40), rng.uniform(-2, 2, 40)])
+    else:
+        a = rng.uniform(-math.pi, math.pi, 40)
+        first = rng.uniform(0, 1, (40, 1)) * np.column_stack([np.cos(a), np.sin(a)])
+    return robot, obs, first
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes())
+def test_the_walls_asked_part_by_part_give_the_unions_verdicts(scene):  # type: ignore[no-untyped-def]
+    robot, obs, first = scene
+    dt = 0.25
+
+    def verdicts() -> np.ndarray:
+        shield = PassiveSafetyShield()
+        shield.reset(robot, dt)
+        if robot.kinematics.holonomic:
+            return shield.admissible(obs, braking_plans(first, robot.a_max, dt, robot.v_max))
+        plans = braking_twists(robot.kinematics, first, robot.v_max, robot.a_max, dt)
+        return shield.admissible_twists(obs, plans)
+
+    parts = verdicts()
+    with mock.patch.object(shield_module, "_Solid", _Union):
+        union = verdicts()
+    assert np.array_equal(parts, union)
