@@ -29,7 +29,8 @@ BOUNDS = (-3.0, -3.0, 3.0, 3.0)
 
 
 class _Union:
-    """The walls and still objects as one union (the shield's test before the STRtree)."""
+    """The walls and still objects as one union, asked as the shield asked it before the
+    STRtree (its exact distance for the gap)."""
 
     def __init__(self, tree: shapely.STRtree, extra: list[shapely.Geometry]):
         self.geom = shapely.union_all([*tree.geometries, *extra])
@@ -38,8 +39,12 @@ class _Union:
         g = np.asarray(geoms, dtype=object).reshape(-1)
         return shapely.relate_pattern(self.geom, g, "T********")
 
-    def distance(self, geoms):  # type: ignore[no-untyped-def]
-        return shapely.distance(self.geom, np.asarray(geoms, dtype=object).reshape(-1))
+    def closer_than(self, geoms, dist):  # type: ignore[no-untyped-def]
+        g = np.asarray(geoms, dtype=object).reshape(-1)
+        return shapely.distance(self.geom, g) < np.asarray(dist, dtype=float).reshape(-1)
+
+    def gap(self, geom):  # type: ignore[no-untyped-def]
+        return float(shapely.distance(self.geom, geom))
 
 
 @st.composite
@@ -91,8 +96,9 @@ def scenes(draw):  # type: ignore[no-untyped-def]
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scenes())
-def test_the_walls_asked_part_by_part_give_the_unions_verdicts(scene):  # type: ignore[no-untyped-def]
+@given(scenes(), st.sampled_from([5.0, 0.3]))
+def test_the_walls_asked_part_by_part_give_the_unions_verdicts(scene, look):  # type: ignore[no-untyped-def]
+    """``look``: how far the shield looks for walls (0.3 m: its gap is mostly the bound)."""
     robot, obs, first = scene
     dt = 0.25
 
@@ -104,7 +110,28 @@ def test_the_walls_asked_part_by_part_give_the_unions_verdicts(scene):  # type: 
         plans = braking_twists(robot.kinematics, first, robot.v_max, robot.a_max, dt)
         return shield.admissible_twists(obs, plans)
 
-    parts = verdicts()
+    with mock.patch.object(shield_module, "_WALL_LOOK", look):
+        parts = verdicts()
     with mock.patch.object(shield_module, "_Solid", _Union):
         union = verdicts()
     assert np.array_equal(parts, union)
+
+
+def test_a_robot_touching_a_wall_may_drive_along_it_and_not_into_it():
+    """Touching is not overlapping: a robot whose side lies on a wall cell's edge is not
+    "inside" the walls (which would leave them to the planner), so driving into the wall
+    fails and driving along it passes; the same as the union's answers."""
+    robot = RobotSpec(shape=rectangle_vertices(0.5, 0.3), v_max=1.0, a_max=2.0)
+    cells = np.zeros((24, 24), dtype=bool)
+    cells[12, 8:16] = True  # the row of cells y 0.0..0.25 over x -1..1; the robot's top at 0
+    walls = cells_to_geometry(cells, (BOUNDS[0], BOUNDS[1]), 0.25)
+    state = RobotState(np.array([0.0, -0.15]), np.zeros(2), 0.0, None)
+    obs = Observation(0.0, state, (), StaticMap(walls, BOUNDS))
+    first = np.array([[0.3, 0.0], [0.0, 0.3], [0.0, -0.3]])  # along, into, away
+    expected = np.array([True, False, True])
+    for solid in (shield_module._Solid, _Union):
+        with mock.patch.object(shield_module, "_Solid", solid):
+            shield = PassiveSafetyShield()
+            shield.reset(robot, 0.25)
+            got = shield.admissible(obs, braking_plans(first, robot.a_max, 0.25, robot.v_max))
+        assert np.array_equal(got, expected), solid

@@ -116,13 +116,25 @@ class ShieldVerdict:
     admissible: bool
 
 
+#: How far around the robot the shield looks for walls when it bounds its distance to
+#: them, m (beyond it the bound is this: a lower bound only makes more of the exact tests).
+_WALL_LOOK = 5.0
+
+
+def _grown_boxes(geoms: NDArray[np.object_], d: FloatArray) -> NDArray[np.object_]:
+    """Each geometry's bounding box grown by ``d`` (m, one each): what lies within ``d``
+    of a geometry meets its grown box."""
+    b = shapely.bounds(geoms)
+    return shapely.box(b[:, 0] - d, b[:, 1] - d, b[:, 2] + d, b[:, 3] + d)
+
+
 class _Solid:
-    """What the robot must not overlap while it moves: the map's walls (one part each,
-    in an STRtree: cached per map) and the objects that cannot move. Every question is
-    answered from the parts near its geometries, exactly as from their union: the parts'
-    interiors are disjoint (the walls are one union; a still object may overlap a wall,
-    which changes no answer below, each being about any part or the nearest one). On a
-    cluttered map (26,000 wall parts) asking the union cost 15 ms a step."""
+    """What the robot must not overlap while it moves: the map's walls, one prepared part
+    each in an STRtree (cached per map), and the objects that cannot move. Each question
+    is answered from the parts near its geometries, exactly as from their union: the
+    walls' parts are the parts of one union, and a still object that overlaps a wall
+    changes no answer (each is about any part). On a cluttered map (26,000 wall parts)
+    asking the union cost 15 ms a step."""
 
     def __init__(self, tree: shapely.STRtree, extra: list[shapely.Geometry]):
         self.tree = tree
@@ -133,7 +145,7 @@ class _Solid:
         """Whether the interior of anything solid meets each of ``geoms``' interiors."""
         g = np.asarray(geoms, dtype=object).reshape(-1)
         out = np.zeros(len(g), dtype=bool)
-        gi, pi = self.tree.query(g, predicate="intersects")
+        gi, pi = self.tree.query(g)  # the parts whose boxes meet
         if len(gi):
             hit = shapely.relate_pattern(self.parts[pi], g[gi], _INTERIORS)
             out[gi[hit]] = True
@@ -141,15 +153,29 @@ class _Solid:
             out |= shapely.relate_pattern(self.extra[None, :], g[:, None], _INTERIORS).any(axis=1)
         return out
 
-    def distance(self, geoms: NDArray[np.object_]) -> FloatArray:
-        """Distance (m) from anything solid to each of ``geoms`` (inf if nothing is)."""
+    def closer_than(self, geoms: NDArray[np.object_], dist: FloatArray) -> BoolArray:
+        """Whether anything solid is nearer than ``dist`` (m, one per geometry) to each of
+        ``geoms``."""
         g = np.asarray(geoms, dtype=object).reshape(-1)
-        out = np.full(len(g), np.inf)
-        if len(self.parts):
-            (gi, _), d = self.tree.query_nearest(g, return_distance=True)
-            np.minimum.at(out, gi, d)
+        d = np.broadcast_to(np.asarray(dist, dtype=float).reshape(-1), g.shape)
+        out = np.zeros(len(g), dtype=bool)
+        gi, pi = self.tree.query(_grown_boxes(g, d))  # the parts whose boxes come near
+        if len(gi):
+            near = shapely.distance(self.parts[pi], g[gi]) < d[gi]
+            out[gi[near]] = True
         if len(self.extra):
-            out = np.minimum(out, shapely.distance(self.extra[None, :], g[:, None]).min(axis=1))
+            out |= (shapely.distance(self.extra[None, :], g[:, None]) < d[:, None]).any(axis=1)
+        return out
+
+    def gap(self, geom: shapely.Geometry) -> float:
+        """A lower bound on the distance (m) from anything solid to ``geom``: exact within
+        :data:`_WALL_LOOK`, else that."""
+        out = _WALL_LOOK
+        pi = self.tree.query(_grown_boxes(np.array([geom], dtype=object), np.array([out])))[1]
+        if len(pi):
+            out = min(out, float(shapely.distance(self.parts[pi], geom).min()))
+        if len(self.extra):
+            out = min(out, float(shapely.distance(self.extra, geom).min()))
         return out
 
 
@@ -294,7 +320,9 @@ class PassiveSafetyShield:
         if self._walls_of is None or self._walls_of[0] is not static_map:
             w = shapely.union(static_map.obstacles, bound_walls(static_map.bounds))
             shapely.prepare(w)
-            self._walls_of = (static_map, w, shapely.STRtree(shapely.get_parts(w)))
+            parts = shapely.get_parts(w)
+            shapely.prepare(parts)
+            self._walls_of = (static_map, w, shapely.STRtree(parts))
         return self._walls_of[1], self._walls_of[2]
 
     def movable_parts(
@@ -439,9 +467,8 @@ class PassiveSafetyShield:
         w = wall_need[idx]
         if w.any():  # walls: the turned body itself (a robot may stand touching them)
             hw = swept_hulls(self._pieces, a[w], b[w])
-            d = hard.distance(hw).reshape(hw.shape)
             dw = delta[w][:, None]
-            bad = d < dw
+            bad = hard.closer_than(hw, np.broadcast_to(dw, hw.shape)).reshape(hw.shape)
             touch = (dw == 0).reshape(-1) & ~bad.any(axis=1)
             if touch.any():  # no margin: touching is allowed, overlapping is not
                 bad[touch] |= hard.overlaps(hw[touch]).reshape(hw[touch].shape)
@@ -526,7 +553,7 @@ class PassiveSafetyShield:
             u,
             still,
             hard,
-            None if overlap else float(hard.distance(np.array([here], dtype=object))[0]),
+            None if overlap else hard.gap(here),
             gaps,
             movers,
             positions,
