@@ -74,6 +74,30 @@ def test_clipped_visibility_tests_agree_with_the_whole_region():
     assert g._clipped  # the clipped regions were used
 
 
+@pytest.mark.parametrize("share", [0.1, 0.3])
+def test_a_region_of_many_holes_is_clipped_to_the_same_region(share):
+    """The clip cuts each part's outline and only the holes near the box: the same region
+    as intersecting the whole, for boxes anywhere (on the edge, off the region, across
+    parts) of a cluttered free region (blocked cells scattered, walls grown)."""
+    from safezone.mapping.occupancy import cells_to_geometry
+
+    rng = np.random.default_rng(int(share * 10))
+    cells = cells_to_geometry(rng.random((80, 80)) < share, (0.0, 0.0), 0.5)
+    g = VisibilityGraph.region(shapely.buffer(cells, 0.2), (0.0, 0.0, 40.0, 40.0))
+    assert (
+        len(shapely.get_parts(g.free)) >= 1
+        and shapely.get_num_interior_rings(shapely.get_parts(g.free)).sum() > 50
+    )
+    for _ in range(60):
+        lo = rng.uniform(-4.0, 40.0, 2)
+        box = shapely.box(*lo, *(lo + rng.uniform(0.5, 16.0, 2)))
+        clip = g._clip(box)
+        assert clip.is_valid
+        assert shapely.equals(clip, shapely.intersection(g.free, box)) or (
+            clip.is_empty and shapely.intersection(g.free, box).is_empty
+        )
+
+
 @pytest.mark.parametrize("name", ["lak303d"])
 def test_nodes_hidden_from_a_hub_change_no_distance(name, monkeypatch):
     """Dropping the nodes provably hidden from every point near a hub gives the same

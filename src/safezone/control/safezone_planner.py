@@ -108,9 +108,9 @@ class SafeZonePlanner(ZonePlannerBase):
         step (from rest at ``a_max`` = 1 m/s² the 0.3 level's is already 0.25 m/s). It
         trades: with diff-drive (``a_max`` 1 m/s², perfect perception) ``crowdnav-circle``
         (500 episodes) 0.878 -> 0.928 successes (timeouts 34 -> 13) in 14.05 -> 14.31 s,
-        but past a person standing 0.45-0.65 m from the robot's side it creeps at 0.1
-        m/s where the three levels drive on at about 0.24 m/s (9.4 -> 15.7 s for 4 m);
-        see the README.
+        but past a person standing 0.4-0.8 m beside the robot's start it creeps at 0.1
+        m/s where the three levels drive on at about 0.24 m/s (4 m in 13.1-19.0 s
+        instead of 8.6-11.2 s; ``benchmarks/standing_person.py``); see the README.
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot

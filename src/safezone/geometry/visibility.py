@@ -318,12 +318,45 @@ class VisibilityGraph:
             return self.free, None
         hit = self._clipped.get(key)
         if hit is None:
-            hit = shapely.intersection(self.free, shapely.box(*box))
+            hit = self._clip(shapely.box(*box))
             shapely.prepare(hit)
             if len(self._clipped) >= _CLIP_CACHE:
                 self._clipped.pop(next(iter(self._clipped)))
             self._clipped[key] = hit
         return hit, box
+
+    def _clip(self, box: shapely.Geometry) -> shapely.Geometry:
+        """The free region within ``box``: each part's outline clipped to it, less the
+        holes that meet it. The same region as ``intersection(free, box)``; faster where
+        the region has thousands of holes (a cluttered map's scattered cells: 10 ms a clip
+        there), since only the holes near the box are cut."""
+        shells, holes, tree = self._outline
+        pieces = []
+        for i in np.flatnonzero(shapely.intersects(shells, box)):
+            piece = shapely.intersection(shells[i], box)
+            near = holes[i][tree[i].query(box, predicate="intersects")] if tree[i] else []
+            if len(near):
+                piece = shapely.difference(piece, shapely.union_all(near))
+            pieces.append(piece)
+        if not pieces:
+            return shapely.Polygon()
+        return pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
+
+    @cached_property
+    def _outline(
+        self,
+    ) -> tuple[NDArray[np.object_], list[NDArray[np.object_]], list[shapely.STRtree | None]]:
+        """The free region's parts as outlines (polygons without holes), the holes of each
+        (polygons) and an STRtree of them (None without holes)."""
+        parts = shapely.get_parts(self.free)
+        shells = shapely.polygons(shapely.get_exterior_ring(parts))
+        holes, trees = [], []
+        for part in parts:
+            rings = shapely.get_rings(part)[1:]
+            h = shapely.polygons(rings) if len(rings) else np.zeros(0, dtype=object)
+            holes.append(h)
+            trees.append(shapely.STRtree(h) if len(h) else None)
+        return shells, holes, trees
 
     @cached_property
     def _n_vertices(self) -> int:
