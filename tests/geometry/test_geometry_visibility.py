@@ -75,11 +75,15 @@ def test_clipped_visibility_tests_agree_with_the_whole_region():
 
 
 @pytest.mark.parametrize("share", [0.1, 0.3])
-def test_a_region_of_many_holes_is_clipped_to_the_same_region(share):
+def test_a_region_of_many_holes_is_clipped_to_the_same_region(share, monkeypatch):
     """The clip cuts each part's outline and only the holes near the box: the same region
     as intersecting the whole, for boxes anywhere (on the edge, off the region, across
-    parts) of a cluttered free region (blocked cells scattered, walls grown)."""
+    parts) of a cluttered free region (blocked cells scattered, walls grown; clipped hole
+    by hole however few its holes, here)."""
+    from safezone.geometry import visibility
     from safezone.mapping.occupancy import cells_to_geometry
+
+    monkeypatch.setattr(visibility, "_CLIP_HOLES", 0)
 
     rng = np.random.default_rng(int(share * 10))
     cells = cells_to_geometry(rng.random((80, 80)) < share, (0.0, 0.0), 0.5)

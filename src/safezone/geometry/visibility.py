@@ -50,6 +50,8 @@ _SAMPLES_PER_CHUNK = 4_000_000
 #: visibility query (see :meth:`VisibilityGraph._region_around`), to tiles of this size (m),
 #: keeping this many clipped regions.
 _CLIP_MIN_VERTICES, _CLIP_TILE, _CLIP_CACHE = 2_000, 8.0, 16
+#: A free region with at least this many holes is clipped hole by hole (VisibilityGraph._clip).
+_CLIP_HOLES = 1_000
 #: Hubs of points queried together, and their radii, are on a grid of this size (m).
 _HUB_GRID = 0.5
 #: Points queried together that spread wider than this (m) are pruned in groups of it.
@@ -326,10 +328,14 @@ class VisibilityGraph:
         return hit, box
 
     def _clip(self, box: shapely.Geometry) -> shapely.Geometry:
-        """The free region within ``box``: each part's outline clipped to it, less the
-        holes that meet it. The same region as ``intersection(free, box)``; faster where
+        """The free region within ``box``: with at least ``_CLIP_HOLES`` holes, each
+        part's outline clipped to it, less the holes that meet it; else
+        ``intersection(free, box)``. The same region either way; the first is faster where
         the region has thousands of holes (a cluttered map's scattered cells: 10 ms a clip
-        there), since only the holes near the box are cut."""
+        there), since only the holes near the box are cut, but its index is built once per
+        region, which a map under lidar renews every few steps."""
+        if self._n_holes < _CLIP_HOLES:
+            return shapely.intersection(self.free, box)
         shells, holes, tree = self._outline
         pieces = []
         for i in np.flatnonzero(shapely.intersects(shells, box)):
@@ -357,6 +363,10 @@ class VisibilityGraph:
             holes.append(h)
             trees.append(shapely.STRtree(h) if len(h) else None)
         return shells, holes, trees
+
+    @cached_property
+    def _n_holes(self) -> int:
+        return int(shapely.get_num_interior_rings(shapely.get_parts(self.free)).sum())
 
     @cached_property
     def _n_vertices(self) -> int:
