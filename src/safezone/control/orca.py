@@ -27,7 +27,7 @@ from safezone.control.global_path import PathFollowingPlanner
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import max_radius
 from safezone.types import Decision, DecisionMode, Observation, StaticMap
-from safezone.world.world import bound_walls
+from safezone.world.world import map_walls
 
 
 def _rings(geom: shapely.Geometry) -> list[list[tuple[float, float]]]:
@@ -110,7 +110,7 @@ class OrcaPlanner(PathFollowingPlanner):
         self._build(static_map)
 
     def _build(self, static_map: StaticMap) -> None:
-        walls = shapely.union(static_map.obstacles, bound_walls(static_map.bounds))
+        walls = map_walls(static_map)
         self._sim = OrcaStepper(self.dt, self.params, _rings(walls))
         self._map_version = static_map.version
 

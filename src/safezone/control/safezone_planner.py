@@ -39,7 +39,7 @@ from safezone.prediction.predictors import Forecast
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
 from safezone.types import Decision, DecisionMode, ObjectKind, Observation, StaticMap
 from safezone.world.speed_limits import ISO_13855_APPROACH_SPEED
-from safezone.world.world import bound_walls
+from safezone.world.world import map_walls
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -391,7 +391,7 @@ class SafeZonePlanner(ZonePlannerBase):
         which was the first step's), then whenever the map changes."""
         held = self._walls_of
         if held is None or not (held[0] is m.obstacles and held[1] == (m.bounds, m.version)):
-            geom = shapely.union(m.obstacles, bound_walls(m.bounds))
+            geom = map_walls(m)
             shapely.prepare(geom)
             # (holding the obstacles themselves: an id() could be reused by another map)
             self._walls_of = held = (m.obstacles, (m.bounds, m.version), geom)

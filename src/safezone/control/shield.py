@@ -59,7 +59,7 @@ from safezone.geometry.minkowski import (
 from safezone.kinematics.arcs import round_radius
 from safezone.types import Decision, DecisionMode, Observation, RobotSpec, StaticMap
 from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
-from safezone.world.world import bound_walls
+from safezone.world.world import map_walls
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -318,7 +318,7 @@ class PassiveSafetyShield:
     def _wall_parts(self, static_map: StaticMap) -> tuple[shapely.Geometry, shapely.STRtree]:
         """:meth:`walls` and an STRtree of its parts (cached per map)."""
         if self._walls_of is None or self._walls_of[0] is not static_map:
-            w = shapely.union(static_map.obstacles, bound_walls(static_map.bounds))
+            w = map_walls(static_map)
             shapely.prepare(w)
             parts = shapely.get_parts(w)
             shapely.prepare(parts)

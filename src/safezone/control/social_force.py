@@ -32,7 +32,7 @@ from safezone.control.global_path import PathFollowingPlanner
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import point_segment_distance
 from safezone.types import Decision, DecisionMode, ObjectKind, Observation, StaticMap
-from safezone.world.world import bound_walls
+from safezone.world.world import map_walls
 
 FloatArray = NDArray[np.float64]
 
@@ -116,7 +116,7 @@ class SocialForcePlanner(PathFollowingPlanner):
         self._set_walls(static_map)
 
     def _set_walls(self, static_map: StaticMap) -> None:
-        walls = shapely.union(static_map.obstacles, bound_walls(static_map.bounds))
+        walls = map_walls(static_map)
         self._walls = polygon_edges(walls)
         self._map_version = static_map.version
 

@@ -21,7 +21,7 @@ from safezone.geometry.shapes import disc_vertices
 from safezone.geometry.visibility import GoalDistances, VisibilityGraph
 from safezone.planning.grid_geodesic import GridGeodesicMap
 from safezone.types import StaticMap
-from safezone.world.world import bound_walls
+from safezone.world.world import map_walls
 
 FloatArray = NDArray[np.float64]
 
@@ -123,7 +123,7 @@ def geodesic_map(
         grid_map = GridGeodesicMap.build(static_map.grid, static_map.bounds, radius, previous)
         _remember(key, grid_map)
         return grid_map
-    pieces = convex_pieces(shapely.union(static_map.obstacles, bound_walls(static_map.bounds)))
+    pieces = convex_pieces(map_walls(static_map))
     if margin > 0:
         robot_pieces = convex_pieces(shape)
         grown = [

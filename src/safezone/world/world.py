@@ -69,6 +69,11 @@ def bound_walls(bounds: tuple[float, float, float, float]) -> shapely.Geometry:
     return shapely.union_all(boxes)
 
 
+def map_walls(static_map: StaticMap) -> shapely.Geometry:
+    """A static map's obstacles and its edge (:func:`bound_walls`) as one geometry (m)."""
+    return shapely.union(static_map.obstacles, bound_walls(static_map.bounds))
+
+
 @dataclass
 class World:
     """Static obstacles, map bounds and moving objects.
