@@ -320,3 +320,27 @@ def test_a_reused_planner_takes_the_walls_of_its_new_map() -> None:
         assert walls.contains(shapely.Point(wall))
         other = (0.0, 4.5) if smap is first else (2.5, 0.0)
         assert not walls.contains(shapely.Point(other))
+
+
+def test_annular_zones_let_the_robot_follow_a_person_who_walks_on_ahead() -> None:
+    """A person walks at 1 m/s along the robot's way, 1.6 m ahead: the plain zones hold
+    where they are now at every step of the horizon, so the robot turns aside; the annular
+    ones leave behind where they surely are no longer, and it follows straight on (the
+    shield passes both)."""
+    static = StaticMap(obstacles=shapely.GeometryCollection(), bounds=(0.0, 0.0, 12.0, 6.0))
+    pos, vel = np.array([3.6, 3.0]), np.array([1.0, 0.0])
+    hist = np.vstack([pos - vel * DT * j for j in range(7, -1, -1)])
+    person = TrackedObject(0, disc_vertices(0.3, 12), pos, vel, ObjectKind.NONDETERMINISTIC, hist)
+    obs = Observation(
+        0.0, RobotState(np.array([2.0, 3.0]), np.array([1.0, 0.0])), (person,), static
+    )
+    out = {}
+    for annular in (False, True):
+        planner = make_planner("safezone", annular=annular)
+        planner.reset([11.0, 3.0], static, ROBOT, DT)
+        out[annular] = planner.plan(obs)
+    assert out[True].velocity == pytest.approx([1.0, 0.0])
+    assert abs(out[False].velocity[1]) > 0.1
+    assert not out[True].info["shielded"] and not out[False].info["shielded"]
+    assert make_planner("safezone", annular=True).config()["annular"] is True
+    assert "annular" not in make_planner("safezone").config()

@@ -7,6 +7,7 @@ from safezone.prediction.errors import (
     heading_error_pdf,
     speed_bound,
     speed_error_pdf,
+    speed_lower_bound,
 )
 
 
@@ -50,6 +51,11 @@ def test_bounds_match_scipy_truncnorm(p):
     for v, s in ((0.0, 0.2), (0.8, 0.1), (1.2, 0.6)):
         ref = stats.truncnorm(-v / s, np.inf, scale=s)
         assert float(speed_bound(v, s, p)) == pytest.approx(v + ref.ppf((1 + p) / 2), rel=1e-9)
+        lo = float(speed_lower_bound(v, s, p))
+        assert lo == pytest.approx(max(v + ref.ppf((1 - p) / 2), 0.0), rel=1e-9, abs=1e-12)
+        # The speed lies between the two bounds with probability p.
+        hi = float(speed_bound(v, s, p))
+        assert ref.cdf(hi - v) - ref.cdf(lo - v) == pytest.approx(p, rel=1e-9)
 
 
 def test_stopped_heading_bound_is_pi_and_exact_speed_has_no_margin():

@@ -123,3 +123,76 @@ def test_a_person_standing_for_long_is_no_longer_taken_as_paused():
     assert forever.build([long_standing], [stopped], 0.25, 1).geometry(1).area == pytest.approx(
         a_recent
     )
+
+
+@pytest.mark.parametrize(("half", "inner"), [(0.0, 0.5), (0.1, 0.6), (0.6, 0.3), (2.0, 0.7)])
+def test_annular_pieces_cover_the_annular_sector_and_leave_its_hole(half, inner):
+    heading, radius = -0.4, 1.0
+    rng = np.random.default_rng(3)
+    union = shapely.union_all(
+        [
+            shapely.LineString(p) if len(p) == 2 else shapely.Polygon(p)
+            for p in sector_pieces(heading, half, radius, inner)
+        ]
+    )
+    phi = heading + rng.uniform(-half, half, 4000)
+    s = np.sqrt(rng.uniform(inner**2, radius**2, 4000))
+    inside = shapely.points(np.column_stack([s * np.cos(phi), s * np.sin(phi)]))
+    assert union.buffer(1e-9).covers(shapely.multipoints(inside))
+    # Nothing nearer than the inner chords (a piece is at most π wide): the origin and the
+    # points a little short of the inner radius are out.
+    width = min(2 * half, np.pi)
+    near = inner * np.cos(width / 2) * 0.999
+    phi_near = heading + rng.uniform(-half, half, 500)
+    s_near = rng.uniform(0, near, 500)
+    pts = shapely.points(np.column_stack([s_near * np.cos(phi_near), s_near * np.sin(phi_near)]))
+    assert not shapely.intersects(union, pts).any()
+
+
+def test_a_whole_disc_stays_whole_with_an_inner_radius():
+    ring = sector_pieces(0.0, np.pi, 1.0, 0.5)
+    disc = sector_pieces(0.0, np.pi, 1.0)
+    assert len(ring) == len(disc) == 1 and np.array_equal(ring[0], disc[0])
+
+
+def test_annular_zones_hold_the_whole_step_of_every_motion_in_the_band():
+    from safezone.prediction.errors import heading_bound, speed_bound, speed_lower_bound
+    from safezone.prediction.predictors import Forecast
+
+    robot = disc_vertices(0.3, 16)
+    dt, horizon, p = 0.25, 8, 0.95
+    person = _track(disc_vertices(0.3, 16), [1.0, -2.0], [0.0, 1.0], ObjectKind.NONDETERMINISTIC)
+    f = Forecast(np.array([1.0]), np.array([np.pi / 2]), 0.08, 0.12, stopped=False)
+    annular = SafeZoneBuilder(robot, p, annular=True).build([person], [f], dt, horizon)
+    plain = SafeZoneBuilder(robot, p).build([person], [f], dt, horizon)
+    lo, hi = float(speed_lower_bound(1.0, 0.08, p)), float(speed_bound(1.0, 0.08, p))
+    half = float(heading_bound(0.12, p))
+    assert 0.7 < lo < 1.0 < hi
+    cspace = SafeZoneBuilder(robot, p).cspace_pieces(person.shape)[0] + person.position
+    rng = np.random.default_rng(5)
+    speed = np.concatenate([[lo, hi], rng.uniform(lo, hi, 30)])
+    head = np.pi / 2 + np.concatenate([[-half, half], rng.uniform(-half, half, 30)])
+    vel = np.column_stack([speed * np.cos(head), speed * np.sin(head)])
+    for k in range(1, horizon + 1):
+        zone = annular.union(k).buffer(1e-9)
+        for t in np.linspace((k - 1) * dt, k * dt, 5):
+            bodies = shapely.polygons(cspace[None] + t * vel[:, None, :])
+            assert zone.covers(shapely.union_all(bodies)), (k, t)
+        # Within the plain zone, which also holds where the person is now; from step 2 on
+        # the annular one leaves that out once the slowest motion has carried them off.
+        assert plain.union(k).buffer(1e-9).covers(annular.union(k))
+        gone = (k - 1) * dt * lo > 0.6 + 1e-6
+        assert bool(annular.contains_points(person.position[None], k)[0]) is not gone
+        assert bool(plain.contains_points(person.position[None], k)[0])
+
+
+def test_annular_zones_of_a_known_motion_are_its_step():
+    robot = disc_vertices(0.3, 16)
+    box = rectangle_vertices(1.0, 1.0)
+    cart = SafeZoneBuilder(robot, 0.95, annular=True).build(
+        [_track(box, [0, 0], [2.0, 0], ObjectKind.DETERMINISTIC)], [None], 0.25, horizon=3
+    )
+    for k in (1, 2, 3):
+        step = np.array([[2.0 * 0.25 * (k - 1), 0.0], [2.0 * 0.25 * k, 0.0]])
+        ref = minkowski_sum(minkowski_sum(box, step), -robot)
+        assert cart.union(k).symmetric_difference(ref).area < 1e-9

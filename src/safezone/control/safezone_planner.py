@@ -8,8 +8,9 @@ Departures from ``paper`` (each kept because it measured better; see the README 
 * **Speed as a decision** ("changing the robot's speed is a better way to avoid
   collisions"): each direction is tried at several speeds, and the robot's motion is
   simulated under its acceleration limit, braking to stop at the target.
-* **Objective**: the estimated time to the goal ``|Q − act|/s + |SP(Q, B)|/v_max`` instead
-  of ``|SP(Q, B)|`` alone, so that a slower but safe approach can win.
+* **Objective**: the shortest-path length left after the first step, ``|SP(x₁, B)|``
+  (the robot replans every step), instead of ``|SP(Q, B)|``: it never crawls to a path
+  vertex and stops there.
 * **Evasion** instead of run-away: when no candidate is admissible, the one (or a stop)
   that keeps the robot out of the zones for the most steps, then the fastest.
 * Standing objects' zones grow for at most ``standing_growth`` steps (a person who stands
@@ -111,6 +112,18 @@ class SafeZonePlanner(ZonePlannerBase):
         but past a person standing 0.4-0.8 m beside the robot's start it creeps at 0.1
         m/s where the three levels drive on at about 0.24 m/s (4 m in 13.1-19.0 s
         instead of 8.6-11.2 s; ``benchmarks/standing_person.py``); see the README.
+    annular
+        Zones that leave behind where a moving object surely no longer is: each step's zone
+        holds the object's positions during that step only, under the speed band
+        ``[v_lo, v_hi]`` at confidence ``p``
+        (:func:`~safezone.prediction.errors.speed_lower_bound`; a deterministic mover's
+        known step), rather than everything from where it is now (``shape ⊕ k·K``, the
+        sector from the origin). Off by default: measured with the shield, perfect
+        perception, the same episodes, ``crowd-20`` (100) 24.80 -> 23.40 s and
+        ``crowdnav-circle`` (100) 11.12 -> 11.08 s, but ``pedestrians`` (100) 0.93 -> 0.89
+        successes (UNIV 0.85 -> 0.79, HOTEL 0.97 -> 0.91: real people slow down and turn,
+        and a robot that passes close behind them is walked into more often); see the
+        README.
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -135,8 +148,10 @@ class SafeZonePlanner(ZonePlannerBase):
         turn_horizon: int = TURN_HORIZON,
         person_margin: float = 0.0,
         turn_speeds: tuple[float, ...] | None = None,
+        annular: bool = False,
         **kwargs: Any,
     ):
+        self.annular = bool(annular)
         kwargs.setdefault("n_directions", 48)
         kwargs.setdefault("samples", 3)
         # The last observed velocity predicts a random walk best (measured: window 1 gave
@@ -287,6 +302,7 @@ class SafeZonePlanner(ZonePlannerBase):
             **({"turn_horizon": self.turn_horizon} if self.turn_horizon != TURN_HORIZON else {}),
             **({"turn_speeds": list(self.turn_speeds)} if self.turn_speeds is not None else {}),
             **({"person_margin": self.person_margin} if self.person_margin else {}),
+            **({"annular": True} if self.annular else {}),
             # (only when on, so that configurations without it keep their identity)
             **(
                 {"calibrate": True, "calibration_gamma": self.calibration_gamma}
@@ -302,6 +318,7 @@ class SafeZonePlanner(ZonePlannerBase):
             standing_growth=self.standing_growth,
             wary_of_paused=True,
             wary_steps=self.wary_steps,
+            annular=self.annular,
         )
 
     def forecasts(self, obs: Observation, steps: int) -> list[Forecast | None]:

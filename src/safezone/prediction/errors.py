@@ -73,6 +73,14 @@ def heading_bound(sigma_d: ArrayLike, p: float, stopped: ArrayLike = False) -> F
     return np.where(np.asarray(stopped, dtype=bool), np.pi, np.clip(q, 0.0, np.pi))
 
 
+def _speed_quantile(v: ArrayLike, sigma_v: ArrayLike, u: float) -> FloatArray:
+    """``v + q_v(u)``: the speed at quantile ``u`` of the truncated speed error, m/s."""
+    v = np.maximum(np.asarray(v, dtype=float), 0.0)
+    s = np.maximum(np.asarray(sigma_v, dtype=float), _SIGMA_EPS)
+    q = _truncated_quantile(np.full_like(s * v, u), -v / s, np.full_like(v * s, np.inf)) * s
+    return v + np.where(np.asarray(sigma_v) <= 0, 0.0, q)
+
+
 def speed_bound(v: ArrayLike, sigma_v: ArrayLike, p: float) -> FloatArray:
     """``v_hi = v + q_v((1 + p)/2)``: the upper speed bound at confidence ``p``, m/s.
 
@@ -85,10 +93,12 @@ def speed_bound(v: ArrayLike, sigma_v: ArrayLike, p: float) -> FloatArray:
     p
         Confidence level in (0, 1).
     """
-    v = np.maximum(np.asarray(v, dtype=float), 0.0)
-    s = np.maximum(np.asarray(sigma_v, dtype=float), _SIGMA_EPS)
-    q = (
-        _truncated_quantile(np.full_like(s * v, (1 + p) / 2), -v / s, np.full_like(v * s, np.inf))
-        * s
-    )
-    return v + np.where(np.asarray(sigma_v) <= 0, 0.0, q)
+    return _speed_quantile(v, sigma_v, (1 + p) / 2)
+
+
+def speed_lower_bound(v: ArrayLike, sigma_v: ArrayLike, p: float) -> FloatArray:
+    """``v_lo = v + q_v((1 − p)/2)``: the lower speed bound at confidence ``p``, m/s (>= 0;
+    with :func:`speed_bound`, the speed lies in ``[v_lo, v_hi]`` with probability ``p``).
+    The parameters are :func:`speed_bound`'s: ``v`` and ``sigma_v`` in m/s, ``p`` in (0, 1).
+    """
+    return np.maximum(_speed_quantile(v, sigma_v, (1 - p) / 2), 0.0)

@@ -25,7 +25,7 @@ import shapely
 from numpy.typing import NDArray
 
 from safezone.geometry.minkowski import ConvexSumBatch, convex_pieces, prepare_piece
-from safezone.prediction.errors import heading_bound, speed_bound
+from safezone.prediction.errors import heading_bound, speed_bound, speed_lower_bound
 from safezone.prediction.predictors import Forecast
 from safezone.safezones.sector import sector_pieces
 from safezone.types import ObjectKind, TrackedObject
@@ -138,7 +138,9 @@ class SafeZoneBuilder:
         standing_growth: int | None = None,
         wary_of_paused: bool = False,
         wary_steps: int | None = None,
+        annular: bool = False,
     ):
+        self.annular = bool(annular)
         self.robot_shape = np.asarray(robot_shape, dtype=float)
         self.p = float(p)
         self.standing_growth = standing_growth
@@ -197,11 +199,19 @@ class SafeZoneBuilder:
                 wary = stopped & np.array([self._recently_moved(objects[i]) for i in nd])
                 v = np.where(wary, np.maximum(v, [objects[i].max_speed for i in nd]), v)
             half = heading_bound([f.sigma_d for f in fs], self.p, stopped)  # type: ignore[union-attr]
-            v_hi = speed_bound(v, [f.sigma_v for f in fs], self.p)  # type: ignore[union-attr]
+            sig = [f.sigma_v for f in fs]  # type: ignore[union-attr]
+            v_hi = speed_bound(v, sig, self.p)
+            v_lo = (
+                np.where(stopped, 0.0, speed_lower_bound(v, sig, self.p))
+                if self.annular
+                else np.zeros(len(fs))
+            )
             for j, i in enumerate(nd):
                 f = fs[j]
                 assert f is not None
-                pieces = sector_pieces(float(f.heading[0]), float(half[j]), float(v_hi[j]) * dt)
+                pieces = sector_pieces(
+                    float(f.heading[0]), float(half[j]), float(v_hi[j]) * dt, float(v_lo[j]) * dt
+                )
                 out[i] = (pieces, bool(stopped[j]))
         for i, o in enumerate(objects):
             if out[i] is None:
@@ -233,7 +243,8 @@ class SafeZoneBuilder:
         speed = float(np.hypot(v[0], v[1]))
         if self.wary_of_paused and speed <= 1e-9 and obj.max_speed > 0:
             return sector_pieces(0.0, np.pi, obj.max_speed * dt)
-        return sector_pieces(float(np.arctan2(v[1], v[0])), 0.0, speed * dt)
+        inner = speed * dt if self.annular else 0.0
+        return sector_pieces(float(np.arctan2(v[1], v[0])), 0.0, speed * dt, inner)
 
     def build(
         self,
@@ -280,7 +291,10 @@ class SafeZoneBuilder:
         owners: list[NDArray[np.int64]] = []
         for k in range(1, horizon + 1):
             h = np.empty(len(own), dtype=object)
-            h[~is_still] = sums_moving.polygons(float(k))
+            if self.annular:
+                h[~is_still] = self._during_step(sums_moving, k)
+            else:
+                h[~is_still] = sums_moving.polygons(float(k))
             h[is_still] = sums_still.polygons(float(k if cap is None else min(k, cap)))
             if calibrated:
                 extra, extra_own = self._calibrated_pieces(objects, calibrated, k)
@@ -291,6 +305,18 @@ class SafeZoneBuilder:
                 hulls.append(h)
                 owners.append(own)
         return ZoneSet(hulls=hulls, owners=owners)
+
+    @staticmethod
+    def _during_step(sums: ConvexSumBatch, k: int) -> NDArray[np.object_]:
+        """Where each piece can be during step ``k`` (between ``t = (k − 1)·dt`` and
+        ``k·dt``) when its displacement piece ``b`` excludes the origin (an annular sector:
+        the speed bounded below): the hull of ``a ⊕ (k − 1)·b`` and ``a ⊕ k·b``. With ``b``
+        holding the origin that is ``a ⊕ k·b`` itself (a convex ``b`` then holds
+        ``(k − 1)/k·b``)."""
+        if sums.n == 0:
+            return np.empty(0, dtype=object)
+        both = np.concatenate([sums.vertices(float(k - 1)), sums.vertices(float(k))], axis=1)
+        return shapely.convex_hull(shapely.multipoints(both))
 
     def _calibrated_pieces(
         self,

@@ -20,7 +20,9 @@ FloatArray = NDArray[np.float64]
 MAX_ARC_STEP = np.pi / 12
 
 
-def sector_pieces(heading: float, half_angle: float, radius: float) -> list[FloatArray]:
+def sector_pieces(
+    heading: float, half_angle: float, radius: float, inner: float = 0.0
+) -> list[FloatArray]:
     """Convex pieces covering the sector of ``radius`` m around ``heading`` ± ``half_angle``.
 
     Parameters
@@ -31,6 +33,11 @@ def sector_pieces(heading: float, half_angle: float, radius: float) -> list[Floa
         Half the opening, rad, in [0, π]; π gives a whole disc.
     radius
         Largest displacement ρ, m (0 gives the point at the origin).
+    inner
+        Smallest displacement, m (0: the sector from the origin). With ``inner > 0`` each
+        piece's vertex at the origin is replaced by its two points at ``inner`` on its edge
+        rays: the pieces cover the annular sector ``inner <= s <= ρ`` (the inner arc by
+        its chords, so still a cover), except that a whole disc stays whole.
 
     Returns
     -------
@@ -41,8 +48,14 @@ def sector_pieces(heading: float, half_angle: float, radius: float) -> list[Floa
     if radius <= 0:
         return [np.zeros((1, 2))]
     half = float(np.clip(half_angle, 0.0, np.pi))
+    r_in = float(np.clip(inner, 0.0, radius))
     if half <= 1e-12:
-        return [np.array([[0.0, 0.0], [radius * np.cos(heading), radius * np.sin(heading)]])]
+        tip = [radius * np.cos(heading), radius * np.sin(heading)]
+        if r_in <= 0:
+            return [np.array([[0.0, 0.0], tip])]
+        if r_in >= radius:
+            return [np.array([tip])]
+        return [np.array([[r_in * np.cos(heading), r_in * np.sin(heading)], tip])]
     if half >= np.pi - 1e-12:
         n = int(np.ceil(2 * np.pi / MAX_ARC_STEP))
         ang = heading + (np.arange(n) + 0.5) * (2 * np.pi / n)
@@ -57,8 +70,11 @@ def sector_pieces(heading: float, half_angle: float, radius: float) -> list[Floa
         step = (a1 - a0) / n
         mids = a0 + (np.arange(n) + 0.5) * step
         r_mid = radius / np.cos(step / 2)
-        pts = [[0.0, 0.0], [radius * np.cos(a0), radius * np.sin(a0)]]
+        pts = [[0.0, 0.0]] if r_in <= 0 else [[r_in * np.cos(a0), r_in * np.sin(a0)]]
+        pts.append([radius * np.cos(a0), radius * np.sin(a0)])
         pts += [[r_mid * np.cos(m), r_mid * np.sin(m)] for m in mids]
         pts.append([radius * np.cos(a1), radius * np.sin(a1)])
+        if r_in > 0:
+            pts.append([r_in * np.cos(a1), r_in * np.sin(a1)])
         out.append(np.array(pts))
     return out
