@@ -165,3 +165,34 @@ def test_a_door_declared_in_the_map_reaches_the_planner_whatever_the_input(scans
     else:
         nav.step([1.0, 3.0], (0, 0), [])
     assert seen[-1].static_map.movable == (door,)
+
+
+def test_walls_given_and_seen_make_one_map_while_the_scans_show_nothing_new() -> None:
+    """With walls given at reset, a wall they did not tell of joins the planner's map from
+    the scans, and then the map stays the same object while the scans, taken from new
+    places, are published again and again (the given walls seen from new angles change
+    cells that those walls explain): the planner rebuilds nothing."""
+    import shapely
+
+    from safezone.sensing.lidar import Lidar, geometry_edges
+    from safezone.types import Observation
+
+    walls = shapely.union(shapely.box(3.9, 0.0, 4.1, 2.5), shapely.Point(2.0, 4.0).buffer(0.4))
+    extra = shapely.box(0.5, 2.8, 3.0, 3.0)  # not given
+    lidar = Lidar(beams=360, max_range=8.0)
+    nav = Navigator(robot_radius=0.25, v_max=1.0, dt=0.25)
+    nav.reset(goal=[7.0, 1.0], walls=walls, bounds=(0.0, 0.0, 8.0, 6.0))
+    seen: list[Observation] = []
+    plan = nav._planner.plan
+    nav._planner.plan = lambda obs: (seen.append(obs), plan(obs))[1]  # type: ignore[method-assign]
+    published = []
+    for k in range(12):
+        p = np.array([1.0 + 0.1 * k, 1.0])
+        ranges = lidar.scan(p, geometry_edges([walls, extra]))
+        nav.step_scan(p, (0.4, 0.0), lidar.angles(), ranges, 8.0)
+        published.append(nav._estimator.static_map)
+    assert len({id(m) for m in published}) == 12  # the scans' map: new every scan
+    maps = [o.static_map for o in seen]
+    assert all(m is maps[0] for m in maps)
+    assert maps[0].grid is None and maps[0].obstacles.covers(walls)
+    assert maps[0].obstacles.intersects(extra.centroid)

@@ -40,6 +40,7 @@ from safezone.control.base import (
 from safezone.errors import GeometryError, SafezoneError
 from safezone.geometry.shapes import MAX_COORDINATE, disc_vertices, validate_vertices
 from safezone.kinematics import Kinematics, kinematics_from, world_velocity
+from safezone.mapping.occupancy import cells_to_geometry
 from safezone.types import (
     Decision,
     DecisionMode,
@@ -612,6 +613,11 @@ class Navigator:
         self._map = smap
         self._given = smap
         self._estimator: Any = None
+        #: The map the scans published last, and the planner's map made from it with the
+        #: walls given (see :meth:`step_scan`).
+        self._merged: tuple[StaticMap, StaticMap] | None = None
+        #: The grid's (origin, cell, shape) and its cells the given walls explain.
+        self._explained: tuple[object, NDArray[np.bool_]] | None = None
         self._t: float | None = None
         self._hist: dict[int, deque[tuple[float, FloatArray]]] = {}
         self._last_seen: dict[int, float] = {}
@@ -732,15 +738,7 @@ class Navigator:
         now = self._clock(t)
         self._inside(p, "position")
         self._estimator.update(now, p, a, np.minimum(r, max_range), float(max_range))
-        sensed = self._estimator.static_map
-        # Walls given at reset stay known; the grid adds what the scans showed.
-        smap = StaticMap(
-            obstacles=shapely.union(self._given.obstacles, sensed.obstacles),
-            bounds=self._map.bounds,
-            version=sensed.version,
-            grid=sensed.grid if self._given.obstacles.is_empty else None,
-            movable=self._given.movable + sensed.movable,
-        )
+        smap = self._scan_map(self._estimator.static_map)
         v0 = _point(velocity, "velocity")
         obs = Observation(
             time=now,
@@ -752,6 +750,65 @@ class Navigator:
         dec = self._command(self._timed_plan(obs), obs.robot)
         dec.info["tracks"] = len(obs.objects)
         return dec
+
+    def _scan_map(self, sensed: StaticMap) -> StaticMap:
+        """The planner's map from the map the scans published: the walls given at
+        :meth:`reset` stay known, and the scans add what they showed.
+
+        Without walls given it is the scans' map (its grid included). With walls given
+        the planner gets walls alone, exact: the given ones and the occupied cells they
+        do not explain (a cell whose centre lies within half a cell's diagonal of a given
+        wall is that wall seen; the others are structure the walls did not tell of). It is
+        made again only when those cells, or the structure seen to move, change: the
+        planner and its shield keep their walls per map object, and on every new one
+        built the exact visibility graph again (60 ms a step, as a wall seen from a new
+        angle changes a few cells nearly every scan).
+        """
+        given = self._given
+        if given.obstacles.is_empty:
+            if self._merged is None or self._merged[0] is not sensed:
+                merged = StaticMap(
+                    obstacles=shapely.union(given.obstacles, sensed.obstacles),
+                    bounds=self._map.bounds,
+                    version=sensed.version,
+                    grid=sensed.grid,
+                    movable=given.movable + sensed.movable,
+                )
+                self._merged = (sensed, merged)
+            return self._merged[1]
+        grid = sensed.grid
+        if grid is None:  # (the estimator always publishes a grid)
+            raise SafezoneError("step_scan: the scans' map has no grid")
+        key = (grid.origin, grid.cell, grid.shape)
+        if self._explained is None or self._explained[0] != key:
+            xs, ys = grid.centres()
+            cx, cy = np.meshgrid(xs, ys)
+            near = shapely.dwithin(
+                given.obstacles,
+                shapely.points(np.column_stack([cx.ravel(), cy.ravel()])),
+                grid.cell * np.sqrt(0.5) + 1e-9,
+            ).reshape(grid.shape)
+            self._explained = (key, near)
+        occupied = grid.occupied & ~self._explained[1]
+        held = self._merged
+        if (
+            held is not None
+            and held[0].grid is not None
+            and np.array_equal(held[0].grid.occupied & ~self._explained[1], occupied)
+            and held[0].movable == sensed.movable
+        ):
+            return held[1]
+        merged = StaticMap(
+            obstacles=shapely.union(
+                given.obstacles, cells_to_geometry(occupied, grid.origin, grid.cell)
+            ),
+            bounds=self._map.bounds,
+            version=sensed.version,
+            grid=None,
+            movable=given.movable + sensed.movable,
+        )
+        self._merged = (sensed, merged)
+        return merged
 
     def _timed_plan(self, obs: Observation) -> Decision:
         """The planner's decision, with its wall and CPU time in ``info`` (ms)."""
