@@ -124,3 +124,37 @@ def test_nodes_hidden_from_a_hub_change_no_distance(name, monkeypatch):
             assert np.array_equal(fast, slow)
         pruned += sum(int(h.sum()) for h in gd._hidden.values())
     assert pruned > 0  # it dropped some
+
+
+def test_the_rejection_raster_is_sound():
+    """Every cell the raster calls solid lies wholly outside the free region, and every
+    cell it calls clear (with its 8 neighbours) wholly inside it; open space far from any
+    wall is found clear, and the inside of a wall solid."""
+    from safezone.geometry.visibility import _build_raster, _free_region
+
+    rng = np.random.default_rng(4)
+    walls = shapely.union_all(
+        [
+            shapely.box(x, y, x + w, y + 0.3)
+            for x, y, w in rng.uniform([0, 0, 0.5], [18, 18, 4], (12, 3))
+        ]
+        + [shapely.Point(*c).buffer(0.5, quad_segs=4) for c in rng.uniform(0, 20, (6, 2))]
+    )
+    bounds = (0.0, 0.0, 20.0, 20.0)
+    free = _free_region(walls, bounds)
+    r = _build_raster(free, bounds)
+    ny, nx = r.solid.shape
+    iy, ix = np.mgrid[0:ny, 0:nx]
+    boxes = shapely.box(
+        r.origin[0] + ix * r.cell,
+        r.origin[1] + iy * r.cell,
+        r.origin[0] + (ix + 1) * r.cell,
+        r.origin[1] + (iy + 1) * r.cell,
+    )
+    solid = rng.choice(np.flatnonzero(r.solid.ravel()), 3000, replace=False)
+    assert not shapely.intersects(free, boxes.ravel()[solid]).any()
+    clear = rng.choice(np.flatnonzero(r.clear.ravel()), 3000, replace=False)
+    grown = shapely.buffer(boxes.ravel()[clear], r.cell, cap_style="square", join_style="mitre")
+    assert shapely.covers(free, shapely.intersection(grown, shapely.box(*bounds))).all()
+    # Not merely sound: most of the open space is clear, and a wall's inside is solid.
+    assert r.clear.mean() > 0.5 and r.solid.sum() > 0

@@ -478,8 +478,15 @@ def _build_raster(free: shapely.Geometry, bounds: tuple[float, float, float, flo
     solid = np.zeros(gx.size, dtype=bool)
     free_cell = np.zeros(gx.size, dtype=bool)
     if len(bpts):
-        d, _ = cKDTree(bpts).query(np.column_stack([gx.ravel(), gy.ravel()]))
-        deep = d > cell * np.sqrt(0.5) + step
+        # Only "farther than the threshold" matters: a search bounded by it answers that
+        # alike (inf beyond it) and stops early, where a full nearest search crosses the
+        # open space to the nearest wall (0.62 against 0.06 s on a 20 m map, 512² cells).
+        thr = cell * np.sqrt(0.5) + step
+        # (bounded a little beyond it, so that a distance of exactly thr is still found)
+        d, _ = cKDTree(bpts).query(
+            np.column_stack([gx.ravel(), gy.ravel()]), distance_upper_bound=thr * (1 + 1e-9)
+        )
+        deep = d > thr
         solid = outside & deep
         free_cell = ~outside & deep
     # A cell is "clear" when it and its 8 neighbours are wholly free (binary erosion).
