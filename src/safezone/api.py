@@ -760,9 +760,9 @@ class Navigator:
         do not explain (a cell whose centre lies within half a cell's diagonal of a given
         wall is that wall seen; the others are structure the walls did not tell of). It is
         made again only when those cells, or the structure seen to move, change: the
-        planner and its shield keep their walls per map object, and on every new one
-        built the exact visibility graph again (60 ms a step, as a wall seen from a new
-        angle changes a few cells nearly every scan).
+        planner and its shield keep their walls per map object, and each new map rebuilt
+        the exact visibility graph (60 ms a step, as a wall seen from a new angle changes
+        a few cells nearly every scan).
         """
         given = self._given
         if given.obstacles.is_empty:
@@ -794,6 +794,7 @@ class Navigator:
         if (
             held is not None
             and held[0].grid is not None
+            and held[0].grid.shape == grid.shape
             and np.array_equal(held[0].grid.occupied & ~self._explained[1], occupied)
             and held[0].movable == sensed.movable
         ):

@@ -129,6 +129,14 @@ class SafeZoneBuilder:
         least this many observed steps (its whole recent history) is taken as standing, not
         as about to restart (a person who has reached a destination). None: wary forever.
         Deterministic objects (doors, patrols) stay wary however long they pause.
+    annular
+        Each step's zone of a moving object holds only where it can be during that step:
+        a non-deterministic one's speed bounded below too (``v_lo``,
+        :func:`~safezone.prediction.errors.speed_lower_bound`, the annular sector from
+        ``v_lo·dt`` to ``v_hi·dt``), a deterministic one its known step, and the zone of
+        step ``k`` the hull of ``shape ⊕ (k − 1)·K`` and ``shape ⊕ k·K``. False: the
+        paper's ``shape ⊕ k·K`` with ``K`` from the origin, which holds where the object is
+        now at every step. A stopped or paused object keeps its whole disc.
     """
 
     def __init__(
