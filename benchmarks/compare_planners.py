@@ -3,7 +3,10 @@ timeout, J, time.
 
 Run:  python benchmarks/compare_planners.py [--scenario default] [--seeds 100]
       [--planners shortest-path,paper,paper+shield,safezone-shield,safezone]
-      [--perception perfect|lidar]
+      [--perception perfect|lidar] [--set KEY=VALUE ...]
+
+``--set``: a planner parameter given to every planner listed (e.g. ``--planners safezone
+--set annular=true``).
 
 ``NAME+shield`` runs a planner under the passive-safety shield, ``NAME-shield`` without it,
 ``NAME`` with its default (the shield on for safezone only).
@@ -16,6 +19,7 @@ import argparse
 import numpy as np
 
 from safezone import load_scenario, run_episode, summarize
+from safezone.cli import parse_assignments
 from safezone.control.base import planner_from_spec
 
 
@@ -27,7 +31,9 @@ def main() -> None:
         "--planners", default="shortest-path,paper,paper+shield,safezone-shield,safezone"
     )
     ap.add_argument("--perception", default="perfect", choices=["perfect", "lidar"])
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
+    params = parse_assignments(args.set)
     sc = load_scenario(args.scenario)
     print(f"{args.scenario}, seeds 0..{args.seeds - 1}")
     cols = [
@@ -46,7 +52,11 @@ def main() -> None:
     print("|" + "---|" * len(cols))
     for spec in args.planners.split(","):
         rows = [
-            summarize(run_episode(sc, planner_from_spec(spec), seed=s, perception=args.perception))
+            summarize(
+                run_episode(
+                    sc, planner_from_spec(spec, **params), seed=s, perception=args.perception
+                )
+            )
             for s in range(args.seeds)
         ]
         ok = [r for r in rows if r["success"]]
@@ -57,7 +67,7 @@ def main() -> None:
         t = np.mean([r["time_s"] for r in ok]) if ok else float("nan")
         fault = sum(bool(r["at_fault"]) for r in rows if r["collision"])
         cells = [
-            spec,
+            spec + "".join(f" {a}" for a in args.set),
             f"{rate['success']:.2f}",
             f"{rate['collision']:.2f}",
             str(fault),

@@ -177,14 +177,14 @@ def planner_options(factory: Callable[..., Any]) -> list[str]:
     return sorted(names)
 
 
-def planner_from_spec(spec: str) -> Planner:
+def planner_from_spec(spec: str, **params: Any) -> Planner:
     """A planner from ``NAME``, ``NAME+shield`` (under the passive-safety shield) or
-    ``NAME-shield`` (without it), as benchmark scripts name them."""
+    ``NAME-shield`` (without it), as benchmark scripts name them, with its ``params``."""
     if spec.endswith("+shield"):
-        return make_planner(spec[: -len("+shield")], shield=True)
+        return make_planner(spec[: -len("+shield")], shield=True, **params)
     if spec.endswith("-shield"):
-        return make_planner(spec[: -len("-shield")], shield=False)
-    return make_planner(spec)
+        return make_planner(spec[: -len("-shield")], shield=False, **params)
+    return make_planner(spec, **params)
 
 
 def timed_plan(planner: Planner, obs: Observation) -> tuple[Decision, float, float]:

@@ -119,8 +119,9 @@ class SafeZonePlanner(ZonePlannerBase):
         (:func:`~safezone.prediction.errors.speed_lower_bound`; a deterministic mover's
         known step), rather than everything from where it is now (``shape ⊕ k·K``, the
         sector from the origin). Off by default: measured with the shield, perfect
-        perception, the same episodes, ``crowd-20`` (100) 24.80 -> 23.40 s and
-        ``crowdnav-circle`` (100) 11.12 -> 11.08 s, but ``pedestrians`` (100) 0.93 -> 0.89
+        perception, the same episodes, ``crowd-20`` (100) 24.80 -> 23.40 s,
+        ``crowdnav-circle`` (100) 11.12 -> 11.08 s and ``paper-world`` (100) 0.79 -> 0.84
+        successes, ``runaway`` the same, but ``pedestrians`` (100) 0.93 -> 0.89
         successes (UNIV 0.85 -> 0.79, HOTEL 0.97 -> 0.91: real people slow down and turn,
         and a robot that passes close behind them is walked into more often); see the
         README.
