@@ -68,3 +68,32 @@ def test_turn_speeds_leave_a_holonomic_robot_at_its_speeds_and_enter_the_config_
 def test_turn_speeds_out_of_range_are_refused_by_name(levels):  # type: ignore[no-untyped-def]
     with pytest.raises(SafezoneError, match="turn_speeds"):
         make_planner("safezone", turn_speeds=levels)
+
+
+def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_passes_it():
+    """``creep``: where the best admissible motion of a robot with a heading only turns it
+    on the spot, it creeps along the way on at the fastest speed the shield passes, below
+    the lowest level; at that very observation the planner without it only turns."""
+    scene = SCENE.replace("time_limit: 3", "time_limit: 2").replace(
+        "position: [0.3, 1.05]", "position: [0.6, 0.9]"
+    )
+    seen: list = []
+    planner = make_planner("safezone", creep=True)
+    inner = planner.planner  # (the shield's planner)
+    plan = inner.plan
+    inner.plan = lambda obs: (seen.append(obs), plan(obs))[1]  # type: ignore[method-assign]
+    e = Simulator(
+        load_scenario_text(scene), planner, seed=0, perception="perfect", keep_decisions=True
+    ).run()
+    crept = [k for k, d in enumerate(e.decisions) if d.info.get("creep")]
+    assert crept
+    for k in crept:
+        d = e.decisions[k]
+        assert 0 < d.twist[0] <= 0.3 + 1e-9 and not d.info["shielded"]
+    plain = make_planner("safezone")
+    sc = load_scenario_text(scene)
+    plain.reset(sc.goal, sc.world.static_map(), sc.robot, sc.dt)
+    d = plain.plan(seen[crept[0]])
+    assert abs(d.twist[0]) < 1e-9 and "creep" not in d.info
+    assert make_planner("safezone", creep=True).config()["creep"] is True
+    assert "creep" not in make_planner("safezone").config()

@@ -54,6 +54,9 @@ SPEEDS = (1.0, 0.6, 0.3)
 #: Within this of the goal (m) a robot with a heading owes no turn (the scenarios' goal
 #: tolerance).
 ARRIVED = 0.1
+#: Halvings of the creep's speed cap (see :meth:`SafeZonePlanner._creep`): to within
+#: 0.3·v_max/64.
+CREEP_STEPS = 6
 #: A robot that turns on the spot also tries each target turning first, moving once its
 #: heading is within this of the way there, rad.
 TURN_FIRST = 0.3
@@ -125,6 +128,14 @@ class SafeZonePlanner(ZonePlannerBase):
         successes (UNIV 0.85 -> 0.79, HOTEL 0.97 -> 0.91: real people slow down and turn,
         and a robot that passes close behind them is walked into more often); see the
         README.
+    creep
+        For a robot with a heading: where the best admissible motion only turns it on the
+        spot (the stall beside a person who stands, when even the lowest level's first
+        step fails the shield), creep along the way on at the fastest speed below the
+        lowest level that the shield passes (bisection, :data:`CREEP_STEPS` halvings),
+        if that motion is admissible and scores better. Unlike a creep level in
+        ``turn_speeds`` it is tried only there, so it never slows a robot that could
+        drive on; see the README's kinematics section for what it measured.
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -150,9 +161,11 @@ class SafeZonePlanner(ZonePlannerBase):
         person_margin: float = 0.0,
         turn_speeds: tuple[float, ...] | None = None,
         annular: bool = False,
+        creep: bool = False,
         **kwargs: Any,
     ):
         self.annular = bool(annular)
+        self.creep = bool(creep)
         kwargs.setdefault("n_directions", 48)
         kwargs.setdefault("samples", 3)
         # The last observed velocity predicts a random walk best (measured: window 1 gave
@@ -304,6 +317,7 @@ class SafeZonePlanner(ZonePlannerBase):
             **({"turn_speeds": list(self.turn_speeds)} if self.turn_speeds is not None else {}),
             **({"person_margin": self.person_margin} if self.person_margin else {}),
             **({"annular": True} if self.annular else {}),
+            **({"creep": True} if self.creep else {}),
             # (only when on, so that configurations without it keep their identity)
             **(
                 {"calibrate": True, "calibration_gamma": self.calibration_gamma}
@@ -660,7 +674,7 @@ class SafeZonePlanner(ZonePlannerBase):
             here = float(dist.distance(act[None])[0])
             if np.isfinite(here):
                 bound = np.maximum(bound, here - np.linalg.norm(x1 - act, axis=1))
-        i, _ = (
+        i, best = (
             (-1, np.inf)
             if inside_now
             else lazy_argmin(
@@ -671,6 +685,18 @@ class SafeZonePlanner(ZonePlannerBase):
                 stop=self.over_budget,
             )
         )
+        if i >= 0 and self.creep and headings is not None and abs(float(first[i][0])) < 1e-9:
+            creep = self._creep(obs, seen, fixed, zs, dist, best)
+            if creep is not None:
+                cmd, target, cap = creep
+                return self._decision(
+                    obs,
+                    cmd,
+                    DecisionMode.NORMAL,
+                    target=target,
+                    zones=zones_out,
+                    info={"speed_cap": cap, "creep": True, "predicted": predicted},
+                )
         if i >= 0:
             return self._decision(
                 obs,
@@ -685,6 +711,48 @@ class SafeZonePlanner(ZonePlannerBase):
         dec = self._evade(obs, act, v0, q, s, zs, dist, zones_out, seen)
         dec.info["predicted"] = predicted
         return dec
+
+    def _creep(
+        self,
+        obs: Observation,
+        seen: Observation,
+        way: FloatArray,
+        zs: ZoneSet,
+        dist: Any,
+        best: float,
+    ) -> tuple[FloatArray, FloatArray, float] | None:
+        """For a robot with a heading whose best admissible motion only turns it on the
+        spot: the fastest creep along the way on (the goal, the next path vertex) that the
+        shield passes, below the lowest speed level, if it is admissible and scores better
+        than ``best``. The speed cap is found by bisection on the first step's twist
+        (``CREEP_STEPS`` halvings), then checked whole. Returns the first twist, the target
+        and the cap (m/s), or None."""
+        r = self.robot
+        hi = min(self.speeds) * r.v_max
+        out = None
+        for target in way:
+            lo_c, hi_c, found = 0.0, hi, None
+            for _ in range(CREEP_STEPS):
+                c = 0.5 * (lo_c + hi_c)
+                _, tw, _ = self.arc_trajectories(obs, target[None], np.array([c]))
+                if tw[0, 0] <= 1e-9:  # facing away: no creep that way
+                    break
+                if self._passes_shield(seen, tw)[0]:
+                    lo_c, found = c, c
+                else:
+                    hi_c = c
+            if found is None:
+                continue
+            traj, tw, heads = self.arc_trajectories(obs, target[None], np.array([found]))
+            if not self._admissible(seen, traj, zs, tw)[0]:
+                continue
+            at = traj[:, self._score_step]
+            score = float(dist.distance(at)[0]) + float(
+                self._turn_cost(way, at, heads[:, self._score_step])[0]
+            )
+            if score < best and (out is None or score < out[3]):
+                out = (tw[0], target, found, score)
+        return None if out is None else out[:3]
 
     def _calibrated(
         self, seen: Observation, obs: Observation, forecasts: list[Forecast | None]
