@@ -53,6 +53,7 @@ def test_a_robot_with_a_heading_drives_at_its_turn_speeds_and_by_default_at_the_
     default = _forward_speeds()
     assert (default[1:] > 0.2).all()  # the 0.3 level, tracked
     assert np.array_equal(default, _forward_speeds(speeds=(1.0, 0.6, 0.3)))
+    assert np.array_equal(default, _forward_speeds(creep=False))  # no stall here
 
 
 def test_turn_speeds_leave_a_holonomic_robot_at_its_speeds_and_enter_the_config_when_given():
@@ -78,7 +79,7 @@ def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_
         "position: [0.3, 1.05]", "position: [0.6, 0.9]"
     )
     seen: list = []
-    planner = make_planner("safezone", creep=True)
+    planner = make_planner("safezone")
     inner = planner.planner  # (the shield's planner)
     plan = inner.plan
     inner.plan = lambda obs: (seen.append(obs), plan(obs))[1]  # type: ignore[method-assign]
@@ -90,10 +91,10 @@ def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_
     for k in crept:
         d = e.decisions[k]
         assert 0 < d.twist[0] <= 0.3 + 1e-9 and not d.info["shielded"]
-    plain = make_planner("safezone")
+    plain = make_planner("safezone", creep=False)
     sc = load_scenario_text(scene)
     plain.reset(sc.goal, sc.world.static_map(), sc.robot, sc.dt)
     d = plain.plan(seen[crept[0]])
     assert abs(d.twist[0]) < 1e-9 and "creep" not in d.info
-    assert make_planner("safezone", creep=True).config()["creep"] is True
-    assert "creep" not in make_planner("safezone").config()
+    assert make_planner("safezone").config()["creep"] is True  # the default
+    assert make_planner("safezone", creep=False).config()["creep"] is False

@@ -110,7 +110,8 @@ class SafeZonePlanner(ZonePlannerBase):
         default): ``speeds``. ``(1.0, 0.6, 0.3, 0.1)`` lets a robot that brakes slowly
         creep on beside a person who stands, where the shield passes no faster first
         step (from rest at ``a_max`` = 1 m/s² the 0.3 level's is already 0.25 m/s). It
-        trades: with diff-drive (``a_max`` 1 m/s², perfect perception) ``crowdnav-circle``
+        trades (measured with ``creep`` off): with diff-drive (``a_max`` 1 m/s², perfect
+        perception) ``crowdnav-circle``
         (500 episodes) 0.878 -> 0.928 successes (timeouts 34 -> 13) in 14.05 -> 14.31 s,
         but past a person standing 0.4-0.8 m beside the robot's start it creeps at 0.1
         m/s where the three levels drive on at about 0.24 m/s (4 m in 13.1-19.0 s
@@ -134,8 +135,12 @@ class SafeZonePlanner(ZonePlannerBase):
         step fails the shield), creep along the way on at the fastest speed below the
         lowest level that the shield passes (bisection, :data:`CREEP_STEPS` halvings),
         if that motion is admissible and scores better. Unlike a creep level in
-        ``turn_speeds`` it is tried only there, so it never slows a robot that could
-        drive on; see the README's kinematics section for what it measured.
+        ``turn_speeds`` it is tried only there, so it does not slow a robot that could
+        drive on. On by default (measured with differential drive, ``a_max`` 1 m/s²:
+        ``crowdnav-circle`` (500) 0.878 -> 0.900, ``crowd-20`` (100) 0.85 -> 0.87, ``maps``
+        the same, past a standing person the same times in 10 of 12 placements; see the
+        README's kinematics section). A holonomic robot never turns on the spot: no
+        change.
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -161,7 +166,7 @@ class SafeZonePlanner(ZonePlannerBase):
         person_margin: float = 0.0,
         turn_speeds: tuple[float, ...] | None = None,
         annular: bool = False,
-        creep: bool = False,
+        creep: bool = True,
         **kwargs: Any,
     ):
         self.annular = bool(annular)
@@ -317,7 +322,9 @@ class SafeZonePlanner(ZonePlannerBase):
             **({"turn_speeds": list(self.turn_speeds)} if self.turn_speeds is not None else {}),
             **({"person_margin": self.person_margin} if self.person_margin else {}),
             **({"annular": True} if self.annular else {}),
-            **({"creep": True} if self.creep else {}),
+            # (recorded on or off: it changes what a robot with a heading does, so the
+            # configurations from before it existed must not match today's)
+            "creep": self.creep,
             # (only when on, so that configurations without it keep their identity)
             **(
                 {"calibrate": True, "calibration_gamma": self.calibration_gamma}
