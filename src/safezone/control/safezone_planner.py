@@ -738,6 +738,8 @@ class SafeZonePlanner(ZonePlannerBase):
         hi = min(self.speeds) * r.v_max
         out = None
         for target in way:
+            if self.over_budget():  # (a planning time budget: the turn found stands)
+                break
             lo_c, hi_c, found = 0.0, hi, None
             for _ in range(CREEP_STEPS):
                 c = 0.5 * (lo_c + hi_c)
