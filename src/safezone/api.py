@@ -613,9 +613,10 @@ class Navigator:
         self._map = smap
         self._given = smap
         self._estimator: Any = None
-        #: The map the scans published last, and the planner's map made from it with the
-        #: walls given (see :meth:`step_scan`).
-        self._merged: tuple[StaticMap, StaticMap] | None = None
+        #: The map the scans published last, the planner's map made from it with the
+        #: walls given, and (with walls given) the occupied cells it holds (see
+        #: :meth:`_scan_map`).
+        self._merged: tuple[StaticMap, StaticMap, NDArray[np.bool_] | None] | None = None
         #: The grid's (origin, cell, shape) and its cells the given walls explain.
         self._explained: tuple[object, NDArray[np.bool_]] | None = None
         self._t: float | None = None
@@ -774,7 +775,7 @@ class Navigator:
                     grid=sensed.grid,
                     movable=given.movable + sensed.movable,
                 )
-                self._merged = (sensed, merged)
+                self._merged = (sensed, merged, None)
             return self._merged[1]
         grid = sensed.grid
         if grid is None:  # (the estimator always publishes a grid)
@@ -793,9 +794,8 @@ class Navigator:
         held = self._merged
         if (
             held is not None
-            and held[0].grid is not None
-            and held[0].grid.shape == grid.shape
-            and np.array_equal(held[0].grid.occupied & ~self._explained[1], occupied)
+            and held[2] is not None
+            and np.array_equal(held[2], occupied)
             and held[0].movable == sensed.movable
         ):
             return held[1]
@@ -808,7 +808,7 @@ class Navigator:
             grid=None,
             movable=given.movable + sensed.movable,
         )
-        self._merged = (sensed, merged)
+        self._merged = (sensed, merged, occupied)
         return merged
 
     def _timed_plan(self, obs: Observation) -> Decision:

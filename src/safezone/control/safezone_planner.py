@@ -484,16 +484,20 @@ class SafeZonePlanner(ZonePlannerBase):
         targets: FloatArray,
         speeds: FloatArray,
         align: FloatArray | None = None,
+        steps: int | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`trajectories` for a robot with a heading: each step the velocity
         toward the target (as there) is tracked (:func:`safezone.kinematics.track`) within
         the robot's limits and driven along its exact arc. Returns the arcs' step ends
         ``(m, H + 1, 2)`` (m), the twists of the first step ``(m, 2)`` and the headings at
-        the step ends ``(m, H + 1)`` (rad). ``align``: see :func:`~safezone.kinematics.track`."""
+        the step ends ``(m, H + 1)`` (rad). ``align``: see :func:`~safezone.kinematics.track`.
+        ``steps``: drive only this many steps (``H``, the horizon, by default; 1 when only
+        the first twist is wanted)."""
         r = self.robot
         kin = r.kinematics
         m = len(targets)
-        pos = np.empty((m, self.horizon + 1, 2))
+        h = self.horizon if steps is None else int(steps)
+        pos = np.empty((m, h + 1, 2))
         pose = np.empty((m, 3))
         pose[:, :2] = obs.robot.position
         pose[:, 2] = obs.robot.heading
@@ -503,10 +507,10 @@ class SafeZonePlanner(ZonePlannerBase):
             (m, 2),
         ).copy()
         first = np.empty((m, 2))
-        heads = np.empty((m, self.horizon + 1))
+        heads = np.empty((m, h + 1))
         heads[:, 0] = pose[:, 2]
         a = r.a_max
-        for k in range(1, self.horizon + 1):
+        for k in range(1, h + 1):
             rem = targets - pose[:, :2]
             d = np.linalg.norm(rem, axis=1)
             u = np.where(d[:, None] > 1e-12, rem / np.maximum(d, 1e-12)[:, None], 0.0)
@@ -743,7 +747,7 @@ class SafeZonePlanner(ZonePlannerBase):
             lo_c, hi_c, found = 0.0, hi, None
             for _ in range(CREEP_STEPS):
                 c = 0.5 * (lo_c + hi_c)
-                _, tw, _ = self.arc_trajectories(obs, target[None], np.array([c]))
+                _, tw, _ = self.arc_trajectories(obs, target[None], np.array([c]), steps=1)
                 if tw[0, 0] <= 1e-9:  # facing away: no creep that way
                     break
                 if self._passes_shield(seen, tw)[0]:
