@@ -17,7 +17,8 @@ collection then costs about 40 ms on the step it falls on).
 Run:  python benchmarks/planner_latency.py [--objects 0,5,10,20,50] [--episodes 3]
       [--planners shortest-path,paper,safezone-shield,safezone]
 
-(``NAME+shield``: under the passive-safety shield; ``NAME-shield``: without it.)
+(``NAME+shield``: under the passive-safety shield; ``NAME-shield``: without it;
+``NAME:KEY=VALUE;KEY=VALUE``: with those parameters, e.g. ``safezone:lookahead=16``.)
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ import gc  # noqa: E402
 import numpy as np  # noqa: E402
 
 from safezone import run_episode  # noqa: E402
-from safezone.control.base import planner_from_spec  # noqa: E402
+from safezone.cli import parse_assignments  # noqa: E402
+from safezone.control.base import Planner, planner_from_spec  # noqa: E402
 from safezone.scenario.loader import spec_from_mapping  # noqa: E402
 from safezone.scenario.scenario import build_scenario  # noqa: E402
 
@@ -112,7 +114,7 @@ def main() -> None:
         for e in range(args.episodes):
             sc = hall(n, e)
             for p in planners:
-                ep = run_episode(sc, planner_from_spec(p), seed=e, perception="perfect")
+                ep = run_episode(sc, _planner(p), seed=e, perception="perfect")
                 cpu[p].extend(ep.plan_cpu_ms.tolist())
                 wall[p].extend(ep.plan_ms.tolist())
 
@@ -124,6 +126,13 @@ def main() -> None:
         )
         cells = " ".join(f"{_cell(cpu[p], wall[p]):>30}" for p in planners)
         print(f"{n:7d} {cells}   {ratios}", flush=True)
+
+
+def _planner(spec: str) -> Planner:
+    """``NAME[+shield|-shield][:KEY=VALUE;...]`` (see the module docstring)."""
+    name, _, params = spec.partition(":")
+    items = [x for x in params.split(";") if x.strip()]
+    return planner_from_spec(name, **parse_assignments(items, flag=spec))
 
 
 def _cell(cpu: list[float], wall: list[float]) -> str:

@@ -344,3 +344,36 @@ def test_annular_zones_let_the_robot_follow_a_person_who_walks_on_ahead() -> Non
     assert not out[True].info["shielded"] and not out[False].info["shielded"]
     assert make_planner("safezone", annular=True).config()["annular"] is True
     assert "annular" not in make_planner("safezone").config()
+
+
+def test_the_lookahead_only_ranks_and_with_nobody_about_changes_nothing() -> None:
+    """With nobody about the lookahead's delay is zero everywhere (the sweep with the
+    objects is the sweep without), so every decision is the plain rule's; with a crowd
+    the decision is still one the shield passes (it ranks what is admissible)."""
+    sc = load_scenario_text(ROOM)
+    eps = [
+        run_episode(sc, make_planner("safezone", lookahead=la), seed=0, perception="perfect")
+        for la in (0, 16)
+    ]
+    assert np.array_equal(eps[0].commands, eps[1].commands)
+    assert make_planner("safezone", lookahead=16).config()["lookahead"] == 16
+    assert "lookahead" not in make_planner("safezone").config()
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"lookahead": -1},
+        {"lookahead": True},
+        {"lookahead": 2.5},
+        {"lookahead": 4},  # (not beyond turn_score_step)
+        {"lookahead": 16, "lookahead_margin": -0.1},
+        {"lookahead": 16, "lookahead_weight": float("inf")},
+    ],
+)
+def test_lookahead_parameters_are_checked(bad: dict[str, object]) -> None:
+    from safezone.errors import SafezoneError
+
+    field = list(bad)[-1]  # (the one that is wrong)
+    with pytest.raises(SafezoneError, match=field):
+        make_planner("safezone", **bad)

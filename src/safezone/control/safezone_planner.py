@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from safezone.control.base import limit_velocities, register, row_norms
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
+from safezone.control.lookahead import CELLS_PER_STEP, TerminalTiles, TimeToGoal
 from safezone.control.shield import PassiveSafetyShield, braking_plans
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
@@ -141,6 +142,25 @@ class SafeZonePlanner(ZonePlannerBase):
         the same, past a standing person the same times in 10 of 12 placements; see the
         README's kinematics section). A holonomic robot never turns on the spot: no
         change.
+    lookahead
+        Steps ``T`` of the time-aware value (:mod:`safezone.control.lookahead`); 0 (the
+        default): off. When on, each admissible motion is scored by ``|SP(x₁, B)|`` plus
+        ``lookahead_weight`` times the delay (m, at ``v_max``) that objects walking on at
+        their observed velocities would cost the quickest way to the goal from ``x₁``
+        over the next ``T`` steps: where the first step that looks best leads into
+        someone's way, a step aside or a wait ranks first. It ranks only; what is
+        admissible is unchanged. Measured with the shield, perfect perception, the same
+        episodes (``lookahead=16``): ``crowdnav-circle`` (500) 11.13 -> 10.94 s,
+        ``crowd-20`` (100) 24.80 -> 23.93 s, ``paper-world`` 0.79 -> 0.84 successes,
+        ``pedestrians`` (100) 0.93 both, but ``default`` 0.89 -> 0.85 (people walking into
+        the stopped robot); off by default (see the README).
+    lookahead_margin
+        Clearance the lookahead keeps from each object's disc (its shape's circumscribed
+        one grown by the robot's), m.
+    lookahead_weight
+        The weight of the lookahead's delay against ``|SP(x₁, B)|`` (measured on
+        ``crowdnav-circle``, 500 episodes, ``lookahead=24`` and 16: 1, the time to the
+        goal alone, 11.60 s; 0.5, the default, 11.02 and 10.95 s; 0.3 at 16: 11.01 s).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -167,10 +187,30 @@ class SafeZonePlanner(ZonePlannerBase):
         turn_speeds: tuple[float, ...] | None = None,
         annular: bool = False,
         creep: bool = True,
+        lookahead: int = 0,
+        lookahead_margin: float = 0.1,
+        lookahead_weight: float = 0.5,
         **kwargs: Any,
     ):
         self.annular = bool(annular)
         self.creep = bool(creep)
+        if isinstance(lookahead, bool) or not isinstance(lookahead, int) or lookahead < 0:
+            raise SafezoneError(
+                f"safezone: lookahead must be an integer >= 0 (steps; 0: off), got {lookahead!r}"
+            )
+        for name, value in (
+            ("lookahead_margin", lookahead_margin),
+            ("lookahead_weight", lookahead_weight),
+        ):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not (0 <= value < np.inf)
+            ):
+                raise SafezoneError(f"safezone: {name} must be a finite number >= 0, got {value!r}")
+        self.lookahead = int(lookahead)
+        self.lookahead_margin = float(lookahead_margin)
+        self.lookahead_weight = float(lookahead_weight)
         kwargs.setdefault("n_directions", 48)
         kwargs.setdefault("samples", 3)
         # The last observed velocity predicts a random walk best (measured: window 1 gave
@@ -220,6 +260,11 @@ class SafeZonePlanner(ZonePlannerBase):
                 f"({self.horizon}), got {turn_score_step!r}"
             )
         self.turn_score_step = int(turn_score_step)
+        if self.lookahead and self.lookahead <= self.turn_score_step:
+            raise SafezoneError(
+                f"safezone: lookahead must exceed turn_score_step ({self.turn_score_step}) "
+                f"when on, got {self.lookahead}"
+            )
         if isinstance(turn_horizon, bool) or not isinstance(turn_horizon, int) or turn_horizon < 1:
             raise SafezoneError(
                 f"safezone: turn_horizon must be an integer >= 1, got {turn_horizon!r}"
@@ -239,6 +284,8 @@ class SafeZonePlanner(ZonePlannerBase):
         self._walls_of: tuple[shapely.Geometry, object, shapely.Geometry] | None = None
         self._keep_out_of: tuple[StaticMap, shapely.Geometry | None] | None = None
         self._calib: ConformalCalibrator | None = None
+        #: The lookahead's terminal values, with the goal field they are of.
+        self._tiles: tuple[Any, TerminalTiles] | None = None
 
     def reset(self, goal, static_map, robot, dt, rng=None):  # type: ignore[no-untyped-def]
         """See :class:`~safezone.control.base.Planner`."""
@@ -257,6 +304,7 @@ class SafeZonePlanner(ZonePlannerBase):
         self._walls_of = None
         self._walls(static_map)
         self._score_step = min(self.turn_score_step, self.horizon)
+        self._tiles = None
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
             if self.calibrate
@@ -322,6 +370,15 @@ class SafeZonePlanner(ZonePlannerBase):
             **({"turn_speeds": list(self.turn_speeds)} if self.turn_speeds is not None else {}),
             **({"person_margin": self.person_margin} if self.person_margin else {}),
             **({"annular": True} if self.annular else {}),
+            **(
+                {
+                    "lookahead": self.lookahead,
+                    "lookahead_margin": self.lookahead_margin,
+                    "lookahead_weight": self.lookahead_weight,
+                }
+                if self.lookahead
+                else {}
+            ),
             # (recorded on or off: it changes what a robot with a heading does, so the
             # configurations from before it existed must not match today's)
             "creep": self.creep,
@@ -685,13 +742,32 @@ class SafeZonePlanner(ZonePlannerBase):
             here = float(dist.distance(act[None])[0])
             if np.isfinite(here):
                 bound = np.maximum(bound, here - np.linalg.norm(x1 - act, axis=1))
+        exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx]  # noqa: E731
+        if self.lookahead and not inside_now:
+            step = self._score_step if headings is not None else 1
+            ttg = TimeToGoal(
+                act,
+                self.goal,
+                seen.objects,
+                self._reach,
+                self.robot.v_max,
+                self.dt,
+                self.lookahead,
+                self.lookahead_margin,
+                self._terminal(dist),
+                keep_steps=(step,),
+            )
+            late = self.lookahead_weight * self.robot.v_max * ttg.delay(x1, step)
+            late = np.where(np.isfinite(late), late, 1e3)
+            bound = bound + late
+            exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx] + late[idx]  # noqa: E731
         i, best = (
             (-1, np.inf)
             if inside_now
             else lazy_argmin(
                 np.arange(len(q)),
                 bound - tie,
-                lambda idx: sp_x1(idx) - tie[idx] + turn[idx],
+                exact_score,
                 lambda idx: self._admissible(seen, traj[idx], zs, first[idx]),
                 stop=self.over_budget,
             )
@@ -722,6 +798,14 @@ class SafeZonePlanner(ZonePlannerBase):
         dec = self._evade(obs, act, v0, q, s, zs, dist, zones_out, seen)
         dec.info["predicted"] = predicted
         return dec
+
+    def _terminal(self, dist: Any) -> TerminalTiles:
+        """The lookahead's terminal values of goal field ``dist``, kept while it stands."""
+        held = self._tiles
+        if held is None or held[0] is not dist:
+            cell = self.robot.v_max * self.dt / CELLS_PER_STEP
+            self._tiles = held = (dist, TerminalTiles(dist.distance, cell))
+        return held[1]
 
     def _creep(
         self,
