@@ -59,24 +59,33 @@ class TerminalTiles:
     def window(self, i0: int, j0: int, n: int) -> FloatArray:
         """Values ``(n, n)`` of the cells ``(i0 + r, j0 + c)`` (row: y, column: x)."""
         t = TILE
-        out = np.empty((n, n))
-        for ti in range(i0 // t, (i0 + n - 1) // t + 1):
-            for tj in range(j0 // t, (j0 + n - 1) // t + 1):
-                tile = self._tiles.get((ti, tj))
-                if tile is None:
-                    ys = self.cell * (ti * t + np.arange(t))
-                    xs = self.cell * (tj * t + np.arange(t))
-                    gx, gy = np.meshgrid(xs, ys)
-                    pts = np.column_stack([gx.ravel(), gy.ravel()])
-                    tile = np.asarray(self.distance(pts), dtype=float).reshape(t, t)
-                    if len(self._tiles) > 4096:
-                        self._tiles.clear()
-                    self._tiles[(ti, tj)] = tile
-                r0, c0 = max(i0, ti * t), max(j0, tj * t)
-                r1, c1 = min(i0 + n, (ti + 1) * t), min(j0 + n, (tj + 1) * t)
-                out[r0 - i0 : r1 - i0, c0 - j0 : c1 - j0] = tile[
-                    r0 - ti * t : r1 - ti * t, c0 - tj * t : c1 - tj * t
+        keys = [
+            (ti, tj)
+            for ti in range(i0 // t, (i0 + n - 1) // t + 1)
+            for tj in range(j0 // t, (j0 + n - 1) // t + 1)
+        ]
+        missing = [k for k in keys if k not in self._tiles]
+        if missing:
+            # (one query for every new tile: the goal field's work is shared by its points)
+            if len(self._tiles) + len(missing) > 4096:
+                self._tiles.clear()
+            gy, gx = np.mgrid[0:t, 0:t]
+            pts = np.concatenate(
+                [
+                    self.cell * np.column_stack([(tj * t + gx).ravel(), (ti * t + gy).ravel()])
+                    for ti, tj in missing
                 ]
+            )
+            values = np.asarray(self.distance(pts), dtype=float).reshape(len(missing), t, t)
+            self._tiles.update(zip(missing, values, strict=True))
+        out = np.empty((n, n))
+        for ti, tj in keys:
+            tile = self._tiles[(ti, tj)]
+            r0, c0 = max(i0, ti * t), max(j0, tj * t)
+            r1, c1 = min(i0 + n, (ti + 1) * t), min(j0 + n, (tj + 1) * t)
+            out[r0 - i0 : r1 - i0, c0 - j0 : c1 - j0] = tile[
+                r0 - ti * t : r1 - ti * t, c0 - tj * t : c1 - tj * t
+            ]
         return out
 
 

@@ -286,6 +286,8 @@ class SafeZonePlanner(ZonePlannerBase):
         self._calib: ConformalCalibrator | None = None
         #: The lookahead's terminal values, with the goal field they are of.
         self._tiles: tuple[Any, TerminalTiles] | None = None
+        #: The step's lookahead and the step its delays are of (None: off this step).
+        self._lookahead_of_step: tuple[TimeToGoal, int] | None = None
 
     def reset(self, goal, static_map, robot, dt, rng=None):  # type: ignore[no-untyped-def]
         """See :class:`~safezone.control.base.Planner`."""
@@ -743,6 +745,7 @@ class SafeZonePlanner(ZonePlannerBase):
             if np.isfinite(here):
                 bound = np.maximum(bound, here - np.linalg.norm(x1 - act, axis=1))
         exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx]  # noqa: E731
+        self._lookahead_of_step = None
         if self.lookahead and not inside_now:
             step = self._score_step if headings is not None else 1
             ttg = TimeToGoal(
@@ -757,8 +760,8 @@ class SafeZonePlanner(ZonePlannerBase):
                 self._terminal(dist),
                 keep_steps=(step,),
             )
-            late = self.lookahead_weight * self.robot.v_max * ttg.delay(x1, step)
-            late = np.where(np.isfinite(late), late, 1e3)
+            late = self._late(ttg, x1, step)
+            self._lookahead_of_step = (ttg, step)
             bound = bound + late
             exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx] + late[idx]  # noqa: E731
         i, best = (
@@ -798,6 +801,12 @@ class SafeZonePlanner(ZonePlannerBase):
         dec = self._evade(obs, act, v0, q, s, zs, dist, zones_out, seen)
         dec.info["predicted"] = predicted
         return dec
+
+    def _late(self, ttg: TimeToGoal, at: FloatArray, step: int) -> FloatArray:
+        """The lookahead's term of the score at points ``at`` of step ``step``: the delay
+        (s) at ``v_max``, weighted, m; 1000 m where the way is shut."""
+        late = self.lookahead_weight * self.robot.v_max * ttg.delay(at, step)
+        return np.where(np.isfinite(late), late, 1e3)
 
     def _terminal(self, dist: Any) -> TerminalTiles:
         """The lookahead's terminal values of goal field ``dist``, kept while it stands."""
@@ -847,6 +856,8 @@ class SafeZonePlanner(ZonePlannerBase):
             score = float(dist.distance(at)[0]) + float(
                 self._turn_cost(way, at, heads[:, self._score_step])[0]
             )
+            if self._lookahead_of_step is not None:  # (scored as the others were)
+                score += float(self._late(self._lookahead_of_step[0], at, self._score_step)[0])
             if score < best and (out is None or score < out[3]):
                 out = (tw[0], target, found, score)
         return None if out is None else out[:3]
