@@ -159,3 +159,19 @@ def test_a_person_walking_away_ahead_costs_nothing_and_one_walking_across_does()
     across = _value([_person(0, (2.0, 2.0), (-1.0, 0.0))]).delay(np.array([[0.0, 0.25]]))[0]
     assert away == pytest.approx(0.0, abs=1e-9)
     assert across > 0.05
+
+
+def test_the_margin_is_for_people_walking_not_for_those_who_stand():
+    """0.4 m from a walking person's disc, 0.1 m at most from a standing one's (a wide
+    berth of someone standing by the goal would keep the robot from it)."""
+    here = np.array([0.0, 0.0])
+
+    def blocked_at(speed: float) -> bool:
+        ob = _person(0, (0.85, 0.0), (0.0, speed))  # 0.85 m away: 0.3 + 0.3 + 0.25
+        tt = TimeToGoal(here, GOAL, [ob], 0.3, V, DT, 6, 0.4, TerminalTiles(_euclid, CELL))
+        occ = tt._occupancy([ob], 0.3, 0.4, 1.0, *tt.window_of(here, CELL, 6)[:2])
+        c = tt.n // 2
+        return bool(occ[0][c, c])
+
+    assert blocked_at(0.5)
+    assert not blocked_at(0.0)

@@ -10,7 +10,7 @@ step aside or a wait would have been quicker.
 programming backwards over ``T`` steps of ``dt``, the least time to the goal of a robot
 that moves at most ``v_max`` per step (or waits) and stays out of every object's nominal
 future (its shape's circumscribed disc, grown by the robot's and a margin, moving at its
-observed velocity); after ``T``
+observed velocity; the margin at most :data:`STANDING_MARGIN` for one that stands); after ``T``
 steps, ``|SP(x, B)| / v_max``. The planner adds the *delay* it finds (the value less the
 same sweep with nobody about, which cancels the grid's own error) to ``|SP(x₁, B)|``. It
 is a value, not a constraint: the safe zones and the shield still decide what is
@@ -42,6 +42,11 @@ IntArray = NDArray[np.int64]
 CELLS_PER_STEP = 2
 #: The footprint's reach, cells.
 _REACH = 2.25
+#: An object slower than this stands (m/s) ...
+STANDS = 0.1
+#: ... and is kept at most this far from (m): a wide berth of someone who stands by the
+#: goal would keep the robot from it.
+STANDING_MARGIN = 0.1
 #: Terminal values are computed in square tiles of this many cells a side, kept per goal
 #: field (the robot's window moves about two cells a step; most of it was computed before).
 TILE = 16
@@ -155,7 +160,7 @@ class TimeToGoal:
         gy, gx = (i0 + gi)[:, None] * cell, (j0 + gi)[None, :] * cell
         at_goal = (gx - goal[0]) ** 2 + (gy - goal[1]) ** 2 <= (0.5 * cell) ** 2
         fixed = np.where(walls, np.inf, np.where(at_goal, 0.0, np.nan))
-        occ = self._occupancy(objects, robot_radius + margin, max_radius, i0, j0)
+        occ = self._occupancy(objects, robot_radius, margin, max_radius, i0, j0)
         # Channel 0: with the objects; channel 1: nobody about.
         v = np.stack([value, value])
         keep = ~np.isnan(fixed)
@@ -191,13 +196,15 @@ class TimeToGoal:
     def _occupancy(
         self,
         objects: Sequence[TrackedObject],
-        grow: float,
+        robot_radius: float,
+        margin: float,
         max_radius: float,
         i0: int,
         j0: int,
     ) -> BoolArray:
-        """``occ[t]``: the cells (row, column) within each object's disc, grown by ``grow``
-        (m), where its nominal motion has it at step ``t`` (0..T)."""
+        """``occ[t]``: the cells (row, column) within each object's disc, grown by the
+        robot's radius and ``margin`` (m; at most :data:`STANDING_MARGIN` for an object that
+        stands), where its nominal motion has it at step ``t`` (0..T)."""
         n, cell, steps = self.n, self.cell, self.steps
         occ = np.zeros((steps + 1, n, n), dtype=bool)
         if not objects:
@@ -211,9 +218,11 @@ class TimeToGoal:
             [float(np.sqrt((np.asarray(o.shape) ** 2).sum(axis=1)).max()) for o in objects]
         )
         keep = rad <= max_radius
+        moving = np.hypot(vel[:, 0], vel[:, 1]) > STANDS
+        grow = robot_radius + np.where(moving, margin, min(margin, STANDING_MARGIN))
         t = np.arange(steps + 1)
         # Radii to the cell (a stamp per distinct radius: people share theirs).
-        r_cells = np.round((rad[keep] + grow) / cell * 4) / 4
+        r_cells = np.round((rad[keep] + grow[keep]) / cell * 4) / 4
         for r in np.unique(r_cells):
             dy, dx = _disc_offsets(float(r))
             mine = np.flatnonzero(keep)[r_cells == r]

@@ -150,13 +150,20 @@ class SafeZonePlanner(ZonePlannerBase):
         over the next ``T`` steps: where the first step that looks best leads into
         someone's way, a step aside or a wait ranks first. It ranks only; what is
         admissible is unchanged. Measured with the shield, perfect perception, the same
-        episodes (``lookahead=16``): ``crowdnav-circle`` (500) 11.13 -> 10.94 s,
-        ``crowd-20`` (100) 24.80 -> 23.93 s, ``paper-world`` 0.79 -> 0.84 successes,
-        ``pedestrians`` (100) 0.93 both, but ``default`` 0.89 -> 0.85 (people walking into
-        the stopped robot); off by default (see the README).
+        episodes (``lookahead=16``): ``crowdnav-circle`` (500) 0.990 -> 0.994 successes
+        in 11.13 -> 10.93 s, ``crowd-20`` (100) 24.80 -> 23.61 s, ``pedestrians`` (100)
+        0.93 -> 0.98 (UNIV 0.85 -> 0.94) in 12.89 -> 13.86 s, ``paper-world`` 0.79 ->
+        0.81, ``runaway`` 0.97 both (7.04 -> 7.27 s), ``default`` 0.89 -> 0.88 in 19.49
+        -> 18.69 s; off by default until every table is rerun with it (see the README).
     lookahead_margin
-        Clearance the lookahead keeps from each object's disc (its shape's circumscribed
-        one grown by the robot's), m.
+        Clearance the lookahead keeps from each moving object's disc (its shape's
+        circumscribed one grown by the robot's), m; from one that stands at most
+        :data:`~safezone.control.lookahead.STANDING_MARGIN` (a wide berth of someone who
+        stands by the goal kept the robot from it: 8 timeouts in 100 ``crowd-20``
+        episodes). 0.4 by default: the robot keeps out of where people are walking, and
+        fewer walk into it (measured with ``lookahead=16``, against 0.1: ``pedestrians``
+        0.93 -> 0.98 successes, UNIV 0.82 -> 0.94, in 12.71 -> 13.86 s; ``default``
+        0.85 -> 0.88; ``crowdnav-circle`` 0.988 -> 0.994).
     lookahead_weight
         The weight of the lookahead's delay against ``|SP(x₁, B)|`` (measured on
         ``crowdnav-circle``, 500 episodes, ``lookahead=24`` and 16: 1, the time to the
@@ -188,7 +195,7 @@ class SafeZonePlanner(ZonePlannerBase):
         annular: bool = False,
         creep: bool = True,
         lookahead: int = 0,
-        lookahead_margin: float = 0.1,
+        lookahead_margin: float = 0.4,
         lookahead_weight: float = 0.5,
         **kwargs: Any,
     ):
