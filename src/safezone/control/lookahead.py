@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
+from safezone.geometry.shapes import max_radius
 from safezone.types import ObjectKind, TrackedObject
 
 FloatArray = NDArray[np.float64]
@@ -121,7 +122,7 @@ class TimeToGoal:
     goal
         The goal, m; within half a cell of it counts as arrived.
     objects
-        What to keep out of (those of circumscribed radius above ``max_radius`` m, walls
+        What to keep out of (those of circumscribed radius above ``max_object_radius`` m, walls
         as tracks, are left to the zones).
     robot_radius, v_max, dt, steps, margin
         The robot's circumscribed radius (m), top speed (m/s), the step (s), the steps
@@ -144,10 +145,10 @@ class TimeToGoal:
         steps: int,
         margin: float,
         terminal: TerminalTiles,
-        max_radius: float = 1.0,
+        max_object_radius: float = 1.0,
         keep_steps: Sequence[int] = (1,),
     ):
-        self.dt, self.steps, self.v_max = float(dt), int(steps), float(v_max)
+        self.dt, self.steps = float(dt), int(steps)
         cell = self.cell = terminal.cell
         # Cells the robot can reach by step t lie within _REACH·t of the centre's cell.
         i0, j0, n = self.window_of(centre, cell, steps)
@@ -160,7 +161,7 @@ class TimeToGoal:
         gy, gx = (i0 + gi)[:, None] * cell, (j0 + gi)[None, :] * cell
         at_goal = (gx - goal[0]) ** 2 + (gy - goal[1]) ** 2 <= (0.5 * cell) ** 2
         fixed = np.where(walls, np.inf, np.where(at_goal, 0.0, np.nan))
-        occ = self._occupancy(objects, robot_radius, margin, max_radius, i0, j0)
+        occ = self._occupancy(objects, robot_radius, margin, max_object_radius, i0, j0)
         # Channel 0: with the objects; channel 1: nobody about.
         v = np.stack([value, value])
         keep = ~np.isnan(fixed)
@@ -198,7 +199,7 @@ class TimeToGoal:
         objects: Sequence[TrackedObject],
         robot_radius: float,
         margin: float,
-        max_radius: float,
+        max_object_radius: float,
         i0: int,
         j0: int,
     ) -> BoolArray:
@@ -214,10 +215,8 @@ class TimeToGoal:
             [np.zeros(2) if o.kind == ObjectKind.STATIC else o.velocity for o in objects],
             dtype=float,
         ).reshape(-1, 2)
-        rad = np.array(
-            [float(np.sqrt((np.asarray(o.shape) ** 2).sum(axis=1)).max()) for o in objects]
-        )
-        keep = rad <= max_radius
+        rad = np.array([max_radius(o.shape) for o in objects])
+        keep = rad <= max_object_radius
         moving = np.hypot(vel[:, 0], vel[:, 1]) > STANDS
         grow = robot_radius + np.where(moving, margin, min(margin, STANDING_MARGIN))
         t = np.arange(steps + 1)

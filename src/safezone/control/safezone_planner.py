@@ -293,8 +293,8 @@ class SafeZonePlanner(ZonePlannerBase):
         self._calib: ConformalCalibrator | None = None
         #: The lookahead's terminal values, with the goal field they are of.
         self._tiles: tuple[Any, TerminalTiles] | None = None
-        #: The step's lookahead and the step its delays are of (None: off this step).
-        self._lookahead_of_step: tuple[TimeToGoal, int] | None = None
+        #: The step's lookahead (None: off this step).
+        self._lookahead_value: TimeToGoal | None = None
 
     def reset(self, goal, static_map, robot, dt, rng=None):  # type: ignore[no-untyped-def]
         """See :class:`~safezone.control.base.Planner`."""
@@ -752,7 +752,7 @@ class SafeZonePlanner(ZonePlannerBase):
             if np.isfinite(here):
                 bound = np.maximum(bound, here - np.linalg.norm(x1 - act, axis=1))
         exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx]  # noqa: E731
-        self._lookahead_of_step = None
+        self._lookahead_value = None
         if self.lookahead and not inside_now:
             step = self._score_step if headings is not None else 1
             ttg = TimeToGoal(
@@ -768,7 +768,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 keep_steps=(step,),
             )
             late = self._late(ttg, x1, step)
-            self._lookahead_of_step = (ttg, step)
+            self._lookahead_value = ttg
             bound = bound + late
             exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx] + late[idx]  # noqa: E731
         i, best = (
@@ -863,8 +863,8 @@ class SafeZonePlanner(ZonePlannerBase):
             score = float(dist.distance(at)[0]) + float(
                 self._turn_cost(way, at, heads[:, self._score_step])[0]
             )
-            if self._lookahead_of_step is not None:  # (scored as the others were)
-                score += float(self._late(self._lookahead_of_step[0], at, self._score_step)[0])
+            if self._lookahead_value is not None:  # (scored as the others were)
+                score += float(self._late(self._lookahead_value, at, self._score_step)[0])
             if score < best and (out is None or score < out[3]):
                 out = (tw[0], target, found, score)
         return None if out is None else out[:3]
