@@ -250,3 +250,28 @@ def test_the_start_of_a_path_is_the_whole_paths_beginning() -> None:
             assert np.array_equal(whole[1:-1][far][0], start[1:-1][far_start][0])
         shortened += len(start) < len(whole)
     assert shortened > 10  # most paths here have more than one bend
+
+
+def test_points_inside_the_grown_walls_leave_by_the_free_cells_next_to_them() -> None:
+    sc = load_scenario("movingai/arena")
+    snap = _truth(sc)
+    grid_map = geodesic_map(StaticMap(snap.polygons(), sc.world.bounds, grid=snap), sc.robot.shape)
+    assert isinstance(grid_map, GridGeodesicMap)
+    field = grid_map.to_goal(sc.goal)
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(sc.world.bounds[:2], sc.world.bounds[2:], (3000, 2))
+    walled = pts[~grid_map.graph.contains(pts)]
+    assert len(walled) > 100
+    got = field.distance(walled)
+    ny, nx = grid_map.free_cells.shape
+    cell, (ox, oy) = grid_map.cell, grid_map.origin
+    want = np.full(len(walled), np.inf)
+    for k, (x, y) in enumerate(walled):  # the reference: each of the 3 × 3 cells in turn
+        r0, c0 = int(np.floor((y - oy) / cell)), int(np.floor((x - ox) / cell))
+        for r, c in itertools.product(range(r0 - 1, r0 + 2), range(c0 - 1, c0 + 2)):
+            if 0 <= r < ny and 0 <= c < nx and grid_map.free_cells[r, c]:
+                centre = np.array([ox + (c + 0.5) * cell, oy + (r + 0.5) * cell])
+                d = field.cell_dist[r, c] + float(np.linalg.norm(centre - (x, y)))
+                want[k] = min(want[k], d)
+    assert np.isfinite(want).any() and np.isinf(want).any()
+    np.testing.assert_allclose(got, want, rtol=1e-12)

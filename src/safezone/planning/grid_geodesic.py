@@ -432,15 +432,18 @@ class GridGoalDistances:
         geo = self.geo
         out = np.full(len(p), np.inf)
         inside = geo.graph.contains(p)
-        for i in np.flatnonzero(~inside):
+        walled = np.flatnonzero(~inside)
+        if len(walled):
             # Just inside the grown walls (a robot that touches them within rounding): the
-            # way out through the free cells next to it.
-            near = geo._around(p[i], 1)
-            if len(near):
-                d = self.cell_dist.reshape(-1)[near] + np.linalg.norm(
-                    geo._centre(near) - p[i], axis=1
-                )
-                out[i] = float(d.min())
+            # way out through the free cells next to it, all such points at once (a
+            # lookahead's window asks for thousands of them).
+            rr, cc, ok = geo._blocks(p[walled], 1)
+            cen = np.stack(
+                [geo.origin[0] + (cc + 0.5) * geo.cell, geo.origin[1] + (rr + 0.5) * geo.cell],
+                axis=-1,
+            )
+            d = self.cell_dist[rr, cc] + np.linalg.norm(cen - p[walled][:, None, :], axis=-1)
+            out[walled] = np.where(ok, d, np.inf).min(axis=1)
         if not inside.any():
             return out
         q = p[inside]
