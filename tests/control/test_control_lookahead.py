@@ -71,12 +71,22 @@ def test_separable_footprint_is_the_disc_minimum_filter(seed):
 
 @pytest.mark.parametrize("i0,j0,n", [(0, 0, 16), (-37, 5, 41), (-3, -70, 9), (100, -1, 33)])
 def test_terminal_tiles_assemble_the_window_exactly(i0, j0, n):
-    tiles = TerminalTiles(_euclid, CELL)
-    tiles.window(i0 - 5, j0 + 3, n)  # (tiles kept from another window)
+    asked: list[int] = []
+
+    def counted(pts):  # type: ignore[no-untyped-def]
+        asked.append(len(pts))
+        return _euclid(pts)
+
+    tiles = TerminalTiles(counted, CELL)
+    tiles.window(i0 - 5, j0 + 3, n)  # (cells kept from another window)
     got = tiles.window(i0, j0, n)
     gy, gx = np.mgrid[i0 : i0 + n, j0 : j0 + n] * CELL
     ref = _euclid(np.column_stack([gx.ravel(), gy.ravel()])).reshape(n, n)
     assert np.array_equal(got, ref)
+    # Only the cells the first window did not hold were asked for, once each.
+    overlap = max(0, n - 5) * max(0, n - 3)
+    assert asked == [n * n, n * n - overlap] if overlap < n * n else asked == [n * n]
+    assert np.array_equal(tiles.window(i0, j0, n), ref) and len(asked) == 2
 
 
 def _reference_delay(objects, at, steps):

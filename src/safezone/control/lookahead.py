@@ -55,7 +55,8 @@ TILE = 16
 
 class TerminalTiles:
     """``|SP(x, B)|`` (m) on the cell centres of a grid aligned to multiples of ``cell``
-    (m), computed tile by tile on demand and kept (for one goal field ``distance``)."""
+    (m), computed cell by cell on demand and kept (for one goal field ``distance``) in
+    square tiles of :data:`TILE` cells, NaN where not computed yet."""
 
     def __init__(self, distance: Callable[[FloatArray], FloatArray], cell: float):
         self.distance = distance
@@ -63,35 +64,38 @@ class TerminalTiles:
         self._tiles: dict[tuple[int, int], FloatArray] = {}
 
     def window(self, i0: int, j0: int, n: int) -> FloatArray:
-        """Values ``(n, n)`` of the cells ``(i0 + r, j0 + c)`` (row: y, column: x)."""
+        """Values ``(n, n)`` of the cells ``(i0 + r, j0 + c)`` (row: y, column: x).
+
+        Only the window's cells not computed before are asked for, in one query: the
+        robot's window moves about two cells a step, so a step asks for a strip of about
+        ``2n`` cells (whole tiles on new ground would come in bursts of ``TILE·n`` cells
+        every ``TILE / 2`` steps)."""
         t = TILE
         keys = [
             (ti, tj)
             for ti in range(i0 // t, (i0 + n - 1) // t + 1)
             for tj in range(j0 // t, (j0 + n - 1) // t + 1)
         ]
-        missing = [k for k in keys if k not in self._tiles]
-        if missing:
-            # (one query for every new tile: the goal field's work is shared by its points)
-            if len(self._tiles) + len(missing) > 4096:
-                self._tiles.clear()
-            gy, gx = np.mgrid[0:t, 0:t]
-            pts = np.concatenate(
-                [
-                    self.cell * np.column_stack([(tj * t + gx).ravel(), (ti * t + gy).ravel()])
-                    for ti, tj in missing
-                ]
-            )
-            values = np.asarray(self.distance(pts), dtype=float).reshape(len(missing), t, t)
-            self._tiles.update(zip(missing, values, strict=True))
+        if len(self._tiles) + len(keys) > 4096:
+            self._tiles.clear()
         out = np.empty((n, n))
+        spans = []
         for ti, tj in keys:
-            tile = self._tiles[(ti, tj)]
+            tile = self._tiles.get((ti, tj))
+            if tile is None:
+                tile = self._tiles[(ti, tj)] = np.full((t, t), np.nan)
             r0, c0 = max(i0, ti * t), max(j0, tj * t)
             r1, c1 = min(i0 + n, (ti + 1) * t), min(j0 + n, (tj + 1) * t)
-            out[r0 - i0 : r1 - i0, c0 - j0 : c1 - j0] = tile[
-                r0 - ti * t : r1 - ti * t, c0 - tj * t : c1 - tj * t
-            ]
+            part = tile[r0 - ti * t : r1 - ti * t, c0 - tj * t : c1 - tj * t]
+            out[r0 - i0 : r1 - i0, c0 - j0 : c1 - j0] = part
+            spans.append((part, r0 - i0, c0 - j0))
+        rows, cols = np.nonzero(np.isnan(out))
+        if len(rows):
+            # (one query for all of them: the goal field's work is shared by its points)
+            pts = self.cell * np.column_stack([j0 + cols, i0 + rows]).astype(float)
+            out[rows, cols] = np.asarray(self.distance(pts), dtype=float)
+            for part, r, c in spans:  # (views of the tiles: written back in place)
+                part[...] = out[r : r + part.shape[0], c : c + part.shape[1]]
         return out
 
 
