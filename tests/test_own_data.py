@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 import yaml
 
 from safezone.bench.store import ResultStore
@@ -119,15 +120,20 @@ def test_the_summary_bounds_the_shortest_path_on_a_large_grid(tmp_path, monkeypa
     ep = types.SimpleNamespace(scenario=sc)
     exact, is_exact = summary.reference_path(ep)
     assert is_exact is True
+    import safezone.planning.bounded_geodesic as bounded
     import safezone.scenario.scenario as scenario_module
-
-    monkeypatch.setattr(scenario_module, "MAX_EXACT_VERTICES", 0)  # as if it were cluttered
-    bound, is_exact = summary.reference_path(ep)
-    assert is_exact is False
 
     def length(p):  # type: ignore[no-untyped-def]
         return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
 
+    monkeypatch.setattr(scenario_module, "MAX_EXACT_VERTICES", 0)  # as if it were cluttered
+    # The grid field's path bounds where the geodesic can be; the graph of the map cut to
+    # that ellipse finds it.
+    cut, is_exact = summary.reference_path(ep)
+    assert is_exact is True and length(cut) == pytest.approx(length(exact), abs=1e-9)
+    monkeypatch.setattr(bounded, "MAX_VERTICES", 0)  # the cut map too large: the bound
+    bound, is_exact = summary.reference_path(ep)
+    assert is_exact is False
     assert length(exact) - 1e-9 <= length(bound) <= 1.05 * length(exact)
     assert np.allclose(bound[0], sc.start) and np.allclose(bound[-1], sc.goal)
 

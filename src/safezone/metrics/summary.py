@@ -10,6 +10,7 @@ import shapely
 
 from safezone.kinematics import body_at
 from safezone.metrics.cost import cost_j
+from safezone.planning.bounded_geodesic import bounded_exact_path
 from safezone.planning.geodesic import geodesic_map
 from safezone.scenario.scenario import large_grid
 from safezone.sim.episode import Episode, Outcome
@@ -117,20 +118,30 @@ def reference_path(ep: Episode) -> tuple[np.ndarray | None, bool | None]:
     """The shortest path from start to goal on the true static map (m) and whether it is
     exact (False: an upper bound).
 
-    Exact (the visibility graph of the exact configuration space) unless the map is a
-    large grid (:func:`~safezone.scenario.scenario.large_grid`): then the path of the
-    planners' grid distance field, pulled tight with the exact visibility test, for the
-    robot's circumscribed disc. That path is collision-free for the robot, so its length
-    bounds the true one from above (measured: 1.1 % above on ``lak303d``, 7.4 % on
-    ``maze512-4-0`` problem 119, whose corridors are one cell wide).
+    Exact: the visibility graph of the exact configuration space. On a large grid
+    (:func:`~safezone.scenario.scenario.large_grid`), whose whole graph takes minutes, the
+    path of the planners' grid distance field (pulled tight with the exact visibility test,
+    for the robot's circumscribed disc: collision-free, so an upper bound, 1.1 % above the
+    geodesic on ``lak303d``, 7.4 % on ``maze512-4-0`` problem 119) bounds where the
+    geodesic can be, and the graph is built on the map cut to that ellipse alone
+    (:func:`~safezone.planning.bounded_geodesic.bounded_exact_path`); the upper bound is
+    returned, as not exact, only when that cut map is too large.
     """
     sc = ep.scenario
     snap = large_grid(sc)
     static = sc.world.static_map()
-    if snap is not None:  # the map perfect perception hands the planners (cached alike)
-        static = dataclasses.replace(static, grid=snap)
-    path = geodesic_map(static, sc.robot.shape).path(sc.start, sc.goal)
-    return path, None if path is None else snap is None
+    if snap is None:
+        path = geodesic_map(static, sc.robot.shape).path(sc.start, sc.goal)
+        return path, None if path is None else True
+    # (the map perfect perception hands the planners, cached alike)
+    upper = geodesic_map(dataclasses.replace(static, grid=snap), sc.robot.shape).path(
+        sc.start, sc.goal
+    )
+    if upper is None:
+        return None, None
+    bound = float(np.linalg.norm(np.diff(upper, axis=0), axis=1).sum())
+    exact = bounded_exact_path(static, sc.robot.shape, sc.start, sc.goal, bound)
+    return (upper, False) if exact is None else (exact, True)
 
 
 def summarize(ep: Episode) -> dict[str, Any]:

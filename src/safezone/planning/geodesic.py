@@ -123,6 +123,15 @@ def geodesic_map(
         grid_map = GridGeodesicMap.build(static_map.grid, static_map.bounds, radius, previous)
         _remember(key, grid_map)
         return grid_map
+    gm = build_exact(static_map, shape, margin)
+    _remember(key, gm)
+    return gm
+
+
+def build_exact(static_map: StaticMap, robot_shape: FloatArray, margin: float = 0.0) -> GeodesicMap:
+    """The exact geodesic map of a polygonal static map, built afresh and not cached (see
+    :func:`geodesic_map` for the parameters)."""
+    shape = np.asarray(robot_shape, dtype=float)
     pieces = convex_pieces(map_walls(static_map))
     if margin > 0:
         robot_pieces = convex_pieces(shape)
@@ -142,9 +151,7 @@ def geodesic_map(
     else:
         cspace = configuration_space(pieces, shape)
     graph = VisibilityGraph.from_obstacles(cspace, static_map.bounds)
-    gm = GeodesicMap(cspace=cspace, graph=graph, _goals=OrderedDict())
-    _remember(key, gm)
-    return gm
+    return GeodesicMap(cspace=cspace, graph=graph, _goals=OrderedDict())
 
 
 def _remember(key: str, value: GeodesicMap | GridGeodesicMap) -> None:
