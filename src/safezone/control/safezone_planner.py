@@ -167,7 +167,10 @@ class SafeZonePlanner(ZonePlannerBase):
     lookahead_weight
         The weight of the lookahead's delay against ``|SP(x₁, B)|`` (measured on
         ``crowdnav-circle``, 500 episodes, ``lookahead=24`` and 16: 1, the time to the
-        goal alone, 11.60 s; 0.5, the default, 11.02 and 10.95 s; 0.3 at 16: 11.01 s).
+        goal alone, 11.60 s; 0.5, the default, 11.02 and 10.95 s; 0.3 at 16: 11.01 s,
+        with ``lookahead_margin`` 0.1 then; with the margin at 0.4, the first 100
+        episodes: 0.5 11.01 s, 1 10.79 s, 2 11.52 s; with ``annular`` zones, 0.5 10.96 s,
+        1 10.68 s, 1.5 11.00 s; see the README).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
