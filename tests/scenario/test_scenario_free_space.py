@@ -64,3 +64,14 @@ def test_connectivity_needs_no_whole_region_when_cells_prove_it() -> None:
     space = _corridors(1, 0.7)
     assert space.connected(left / 0.5 * 0.7, right / 0.5 * 0.7)
     assert space._whole is not None  # neither: decided on the whole region
+
+
+def test_a_door_one_cell_wide_is_proved_open_without_the_whole_region() -> None:
+    # 1 m cells (8room_000's): a free passage of 0.37 m through the door, where no quarter
+    # cell fits; sixths do.
+    space = _corridors(1, 1.0)
+    assert space.split == 6
+    assert space.connected(np.array([5.0, 7.0]), np.array([16.5, 7.0]))
+    assert space._whole is None
+    parts = [p for p in shapely.get_parts(space.whole()) if p.covers(shapely.Point(5.0, 7.0))]
+    assert parts[0].covers(shapely.Point(16.5, 7.0))

@@ -39,8 +39,25 @@ _DISC_VERTICES = 16
 _EDGE_FACTOR = 1.05
 #: Half side of the box about a point in which it looks for wholly free sub-cells, m.
 _LINK_REACH = 1.5
-#: Each cell is split this many times along each axis for the wholly free test.
+#: Each cell is split at least this many times along each axis for the wholly free test ...
 _SPLIT = 4
+#: ... and at most this many, so that a door one cell wide holds wholly free sub-cells.
+_MAX_SPLIT = 8
+
+
+def sub_cells(cell: float, radius: float) -> int:
+    """How many times to split a cell of ``cell`` m along each axis for the wholly free
+    test: :data:`_SPLIT`, or more (up to :data:`_MAX_SPLIT`) when a door one cell wide is
+    open to the disc of ``radius`` m. Its free passage is ``w = cell − 2·1.05·radius``
+    wide, anywhere against the sub-cells' grid, so it holds a whole sub-cell once they are
+    no wider than ``w / 2``: on 8room_000 at 1 m cells, 6 sub-cells of 0.17 m in a passage
+    of 0.37 m, where quarter cells never fit and every problem through a door built the
+    whole region (2.2 s of a 3 s build)."""
+    w = cell - 2 * radius * _EDGE_FACTOR
+    for n in range(_SPLIT, _MAX_SPLIT + 1):
+        if w > 0 and cell / n <= w / 2:
+            return n
+    return _SPLIT
 
 
 class FreeSpace:
@@ -56,6 +73,7 @@ class FreeSpace:
         self.rects = stacked_runs(grid.rectangles(cell))
         self.bounds = tuple(float(b) for b in grid.bounds(cell))
         self._disc = disc_vertices(radius, _DISC_VERTICES)
+        self.split = sub_cells(self.cell, self.radius)
         self._inner = shapely.box(*self.bounds).buffer(-radius * _EDGE_FACTOR, join_style="mitre")
         self._whole: shapely.Geometry | None = None
         self._labels: NDArray[np.int32] | None = None
@@ -116,7 +134,7 @@ class FreeSpace:
 
     def _cell_labels(self) -> NDArray[np.int32]:
         """Labels of the side-by-side connected parts of the wholly free sub-cells (a
-        cell split :data:`_SPLIT` × :data:`_SPLIT`; 0: not wholly free). A sub-cell is
+        cell split ``split`` × ``split``, :func:`sub_cells`; 0: not wholly free). A sub-cell is
         wholly free when every wall cell, and the map's edge (a ring of wall cells), is
         farther from it than ``1.05·radius``: the robot's polygon lies in its circle, so
         the sub-cell then meets no configuration-space obstacle and lies in the shrunk
@@ -126,16 +144,17 @@ class FreeSpace:
         sub-cells by that block and then by the disc of that radius gives it exactly. (Sub-cells,
         not cells: the free passage through a door one cell wide lies in its middle.)"""
         if self._labels is None:
-            occ = np.repeat(np.repeat(self._padded(), _SPLIT, axis=0), _SPLIT, axis=1)
+            n = self.split
+            occ = np.repeat(np.repeat(self._padded(), n, axis=0), n, axis=1)
             grown = binary_dilation(occ, structure=np.ones((3, 3), bool))
             # Within 1.05·radius of a grown sub-cell's centre: a dilation by the disc of
             # that radius in sub-cells (the same as a distance transform's threshold, and
             # cheaper on millions of sub-cells).
-            reach = (self.radius * _EDGE_FACTOR + 1e-9) / (self.cell / _SPLIT)
+            reach = (self.radius * _EDGE_FACTOR + 1e-9) / (self.cell / n)
             k = int(np.floor(reach))
             dy, dx = np.mgrid[-k : k + 1, -k : k + 1]
             near = binary_dilation(grown, structure=dx * dx + dy * dy <= reach * reach)
-            wholly = ~near[_SPLIT:-_SPLIT, _SPLIT:-_SPLIT]
+            wholly = ~near[n:-n, n:-n]
             self._labels = label(wholly)[0].astype(np.int32)
         return self._labels
 
@@ -165,7 +184,7 @@ class FreeSpace:
         labels = self._cell_labels()
         ny, nx = labels.shape
         x0, y0 = self.bounds[0], self.bounds[1]
-        sub = self.cell / _SPLIT
+        sub = self.cell / self.split
         k = int(np.ceil(_LINK_REACH / sub))
         c = int(np.floor((p[0] - x0) / sub))
         r = int(np.floor((p[1] - y0) / sub))
