@@ -79,7 +79,7 @@ class TerminalTiles:
         if len(self._tiles) + len(keys) > 4096:
             self._tiles.clear()
         out = np.empty((n, n))
-        spans = []
+        spans: list[tuple[FloatArray, int, int]] = []
         for ti, tj in keys:
             tile = self._tiles.get((ti, tj))
             if tile is None:
