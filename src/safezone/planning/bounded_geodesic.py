@@ -31,8 +31,12 @@ FloatArray = NDArray[np.float64]
 
 #: How far (m) the cutting polygon may lie inside its ellipse (see the module docstring).
 TOLERANCE = 0.05
-#: A cut map with more wall vertices than this is not searched (None is returned).
-MAX_VERTICES = 60_000
+#: A cut map with more wall vertices than this is not searched (None is returned): as
+#: large as a whole map whose graph is built (``safezone.scenario.scenario``'s
+#: ``MAX_EXACT_VERTICES``). Its graph costs about 1.5 ms of CPU a vertex here: the large
+#: maps benchmark's cut maps have at most 1,952 vertices (3.0 s; 896 on maze512-4-0, 471 on
+#: 8room_000).
+MAX_VERTICES = 10_000
 
 
 def ellipse_polygon(start: FloatArray, goal: FloatArray, total: float) -> shapely.Polygon:
