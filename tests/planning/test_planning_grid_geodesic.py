@@ -5,10 +5,12 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from safezone.geometry.shapes import disc_vertices
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.planning import grid_geodesic
 from safezone.planning.geodesic import geodesic_map
@@ -252,14 +254,32 @@ def test_the_start_of_a_path_is_the_whole_paths_beginning() -> None:
     assert shortened > 10  # most paths here have more than one bend
 
 
-def test_points_inside_the_grown_walls_leave_by_the_free_cells_next_to_them() -> None:
-    sc = load_scenario("movingai/arena")
-    snap = _truth(sc)
-    grid_map = geodesic_map(StaticMap(snap.polygons(), sc.world.bounds, grid=snap), sc.robot.shape)
+def _open_grid() -> tuple[StaticMap, np.ndarray, np.ndarray]:
+    """A 12 m square of 1 m cells, free to its edge but for a block in the middle: its map,
+    a disc robot of radius 0.3 m and a goal."""
+    occ = np.zeros((12, 12), dtype=bool)
+    occ[5:7, 4:8] = True
+    snap = GridSnapshot((0.0, 0.0), 1.0, occ, np.ones_like(occ))
+    static = StaticMap(snap.polygons(), (0.0, 0.0, 12.0, 12.0), grid=snap)
+    return static, disc_vertices(0.3, 16), np.array([6.0, 10.5])
+
+
+@pytest.mark.parametrize("where", ["arena", "open grid"])
+def test_points_inside_the_grown_walls_leave_by_the_free_cells_next_to_them(where: str) -> None:
+    if where == "arena":
+        sc = load_scenario("movingai/arena")
+        snap = _truth(sc)
+        static = StaticMap(snap.polygons(), sc.world.bounds, grid=snap)
+        shape, goal = sc.robot.shape, sc.goal
+    else:  # (1 m cells free at the edge: cells off the map must not stand in for them)
+        static, shape, goal = _open_grid()
+    grid_map = geodesic_map(static, shape)
     assert isinstance(grid_map, GridGeodesicMap)
-    field = grid_map.to_goal(sc.goal)
+    field = grid_map.to_goal(goal)
     rng = np.random.default_rng(1)
-    pts = rng.uniform(sc.world.bounds[:2], sc.world.bounds[2:], (3000, 2))
+    # (and off the map by up to 3 m: no free cell within one cell of those far out)
+    lo, hi = np.array(static.bounds[:2]) - 3.0, np.array(static.bounds[2:]) + 3.0
+    pts = rng.uniform(lo, hi, (3000, 2))
     walled = pts[~grid_map.graph.contains(pts)]
     assert len(walled) > 100
     got = field.distance(walled)
