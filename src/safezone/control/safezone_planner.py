@@ -154,7 +154,9 @@ class SafeZonePlanner(ZonePlannerBase):
         in 11.13 -> 10.93 s, ``crowd-20`` (100) 24.80 -> 23.61 s, ``pedestrians`` (100)
         0.93 -> 0.98 (UNIV 0.85 -> 0.94) in 12.89 -> 13.86 s, ``paper-world`` 0.79 ->
         0.81, ``runaway`` 0.97 both (7.04 -> 7.27 s), ``default`` 0.89 -> 0.88 in 19.49
-        -> 18.69 s; off by default until every table is rerun with it (see the README).
+        -> 18.69 s. Off by default: about 1.7× the median step and 0.1 s on the first
+        step of a map with walls would cost issue 16's latency goals, and every table
+        would have to be rerun with it (see the README).
     lookahead_margin
         Clearance the lookahead keeps from each moving object's disc (its shape's
         circumscribed one grown by the robot's), m; from one that stands at most
