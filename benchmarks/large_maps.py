@@ -17,8 +17,10 @@ checking that they are joined, the world), then one episode of ``--planner`` und
 against the summary's reference shortest path (the exact geodesic where it can be built,
 else the planners' grid field pulled tight, an upper bound: ``exact`` says which), and the
 planning CPU time per step (median and p99). Results are appended to ``--out`` (JSON lines)
-as episodes finish; a rerun skips those already there. ``--build-only`` times the scenario
-builds alone (no episode; written to ``large-maps-build.jsonl`` unless ``--out`` is given).
+as episodes finish; a rerun skips those already there. ``--set KEY=VALUE`` (repeatable)
+sets a planner parameter; each configuration's rows are kept apart in ``--out``.
+``--build-only`` times the scenario builds alone (no episode; written to
+``large-maps-build.jsonl`` unless ``--out`` is given).
 
     python benchmarks/large_maps.py [--maps random,maze512-4-0,8room_000] [--problems 20]
         [--maps-dir DIR] [--perception perfect|lidar] [--workers 2] [--out large-maps.jsonl]
@@ -95,14 +97,14 @@ def _problems(map_path: Path, n: int, max_length: float, cell: float) -> list[in
     return [ok[j] for j in picks]
 
 
-def _episode(job: tuple[str, str, int, float, str, str, bool]) -> dict[str, object]:
+def _episode(job: tuple[str, str, int, float, str, str, bool, str]) -> dict[str, object]:
     from safezone.control import make_planner
     from safezone.errors import SafezoneError
     from safezone.metrics import summarize
     from safezone.scenario.loader import load_scenario_text
     from safezone.sim import Simulator
 
-    label, map_file, line, cell, planner, perception, build_only = job
+    label, map_file, line, cell, planner, perception, build_only, config = job
     doc = json.dumps(  # a YAML flow mapping
         {
             "name": f"{label}#{line}",
@@ -124,7 +126,8 @@ def _episode(job: tuple[str, str, int, float, str, str, bool]) -> dict[str, obje
     build_s = time.process_time() - c0
     if build_only:
         return {"map": label, "line": line, "cell": cell, "build_cpu_s": build_s}
-    ep = Simulator(sc, make_planner(planner), seed=0, perception=perception).run()
+    planned = make_planner(planner, **json.loads(config))
+    ep = Simulator(sc, planned, seed=0, perception=perception).run()
     s = summarize(ep)
     ref = s["shortest_path_m"]
     return {
@@ -132,6 +135,7 @@ def _episode(job: tuple[str, str, int, float, str, str, bool]) -> dict[str, obje
         "line": line,
         "cell": cell,
         "planner": planner,
+        "config": config,
         "perception": perception,
         "build_cpu_s": build_s,
         "outcome": str(ep.outcome),
@@ -155,11 +159,21 @@ def main() -> None:
     ap.add_argument("--room-cell", type=float, default=1.0, help="8room_000's cell, m")
     ap.add_argument("--data", type=Path, default=Path("large-maps-data"))
     ap.add_argument("--planner", default="safezone")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a planner parameter (repeatable), e.g. --set lookahead=16",
+    )
     ap.add_argument("--perception", default="perfect", choices=("perfect", "lidar"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="default: large-maps.jsonl")
     ap.add_argument("--build-only", action="store_true", help="time the scenario builds alone")
     args = ap.parse_args()
+    from safezone.cli import parse_assignments
+
+    config = json.dumps(parse_assignments(args.set), sort_keys=True)
     if args.out is None:
         args.out = Path("large-maps-build.jsonl" if args.build_only else "large-maps.jsonl")
     from importlib import resources
@@ -167,7 +181,10 @@ def main() -> None:
     rows = []
     if args.out.exists():
         rows = [json.loads(t) for t in args.out.read_text().splitlines() if t.strip()]
-    done = {(r["map"], r["line"]) for r in rows}
+    # (a row without a configuration is of the defaults; build rows have none)
+    done = {(r["map"], r["line"], r.get("config", "{}")) for r in rows}
+    key = "{}" if args.build_only else config
+    rows = [r for r in rows if r.get("config", "{}") == key]
     jobs = []
     for name in [m for m in args.maps.split(",") if m]:
         cell = CELL
@@ -186,7 +203,7 @@ def main() -> None:
         else:
             path = Path(str(resources.files("safezone") / "data" / "maps" / f"{name}.map"))
         for line in _problems(path, args.problems, args.max_length, cell):
-            if (name, line) not in done:
+            if (name, line, key) not in done:
                 jobs.append(
                     (
                         name,
@@ -196,6 +213,7 @@ def main() -> None:
                         args.planner,
                         args.perception,
                         args.build_only,
+                        config,
                     )
                 )
     with ProcessPoolExecutor(args.workers) as ex, args.out.open("a") as fh:

@@ -377,3 +377,51 @@ def test_lookahead_parameters_are_checked(bad: dict[str, object]) -> None:
     field = list(bad)[-1]  # (the one that is wrong)
     with pytest.raises(SafezoneError, match=field):
         make_planner("safezone", **bad)
+
+
+def _grid_map(occupied: np.ndarray) -> StaticMap:
+    snap = GridSnapshot((0.0, 0.0), 0.5, occupied, np.ones_like(occupied))
+    ny, nx = occupied.shape
+    return StaticMap(snap.polygons(), (0.0, 0.0, 0.5 * nx, 0.5 * ny), grid=snap)
+
+
+def _zigzag_cells() -> np.ndarray:
+    occ = np.zeros((24, 40), dtype=bool)  # 20 m × 12 m
+    for j, c in enumerate(range(6, 40, 8)):  # five walls, each open at the other end
+        occ[:, c] = True
+        occ[(slice(19, 24) if j % 2 == 0 else slice(0, 5)), c] = False
+    return occ
+
+
+def _scattered_cells() -> np.ndarray:
+    occ = np.random.default_rng(0).random((24, 40)) < 0.1
+    occ[0:3, 0:4] = occ[20:, 36:] = False  # (the start's and the goal's corners free)
+    return occ
+
+
+@pytest.mark.parametrize("cells", [_zigzag_cells, _scattered_cells])
+def test_safezone_on_a_grid_map_drives_the_exact_geodesic(cells) -> None:  # type: ignore[no-untyped-def]
+    """On a grid map (as from lidar, or a large map) the way is ranked through the next
+    bend of the way, not by the grid field alone, which bends the path toward the grid's
+    16 directions, and the bend itself is a candidate: within 0.5 % of the exact geodesic
+    (1.0024 and 1.0018; with the field alone 1.023 on the zigzag and 1.022 among the
+    scattered cells; without the bend as a candidate 1.0077 and 1.0039)."""
+    static = _grid_map(cells())
+    start, goal = np.array([1.3, 1.1]), np.array([18.6, 10.9])
+    planner = make_planner("safezone")
+    planner.reset(goal, static, ROBOT, DT)
+    x, v = start.copy(), np.zeros(2)
+    visited = [x]
+    for k in range(400):
+        dec = planner.plan(Observation(k * DT, RobotState(x, v), (), static))
+        v = dec.velocity
+        x = x + v * DT
+        visited.append(x)
+        if np.linalg.norm(x - goal) < 0.1:
+            break
+    assert np.linalg.norm(x - goal) < 0.1
+    driven = float(np.linalg.norm(np.diff(np.array(visited), axis=0), axis=1).sum())
+    shortest = geodesic_map(StaticMap(static.obstacles, static.bounds), ROBOT.shape).length(
+        start, goal
+    )
+    assert driven <= 1.005 * shortest

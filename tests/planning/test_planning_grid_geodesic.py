@@ -251,6 +251,11 @@ def test_the_start_of_a_path_is_the_whole_paths_beginning() -> None:
         if far.any():
             assert np.array_equal(whole[1:-1][far][0], start[1:-1][far_start][0])
         shortened += len(start) < len(whole)
+        two = field.path(p, start_only=2)  # (up to the second such vertex)
+        assert two is not None
+        k = len(two) - 1
+        assert np.array_equal(two[:k], whole[:k]) and np.array_equal(two[-1], goal)
+        assert len(two) >= min(len(start) + 1, len(whole))
     assert shortened > 10  # most paths here have more than one bend
 
 
@@ -295,3 +300,74 @@ def test_points_inside_the_grown_walls_leave_by_the_free_cells_next_to_them(wher
                 want[k] = min(want[k], d)
     assert np.isfinite(want).any() and np.isinf(want).any()
     np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def _zigzag() -> tuple[StaticMap, np.ndarray]:
+    """A 20 m × 12 m grid of 0.5 m cells crossed by five walls, each with a gap at the
+    other end from the last: a way with a bend at every wall's end; and a disc robot of
+    radius 0.3 m."""
+    occ = np.zeros((24, 40), dtype=bool)
+    for j, c in enumerate(range(6, 40, 8)):
+        occ[:, c] = True
+        occ[(slice(19, 24) if j % 2 == 0 else slice(0, 5)), c] = False
+    snap = GridSnapshot((0.0, 0.0), 0.5, occ, np.ones_like(occ))
+    return StaticMap(snap.polygons(), (0.0, 0.0, 20.0, 12.0), grid=snap), disc_vertices(0.3, 16)
+
+
+def test_the_first_bend_is_a_corner_of_the_exact_geodesic() -> None:
+    """The grid's way pulled tight bends at cell centres, up to a cell off the walls' ends
+    (going through one of them costs up to 0.44 m here); the bend found from it lies on a
+    shortest way: going through it costs nothing against the exact geodesic (up to the
+    grid's walls, grown by a 32-gon, and the exact ones by the robot's 16-gon)."""
+    static, shape = _zigzag()
+    geo = geodesic_map(static, shape)
+    assert isinstance(geo, GridGeodesicMap)
+    exact = geodesic_map(StaticMap(static.obstacles, static.bounds), shape)
+    goal = np.array([18.6, 10.9])
+    field, exact_field = geo.to_goal(goal), exact.to_goal(goal)
+    pts = np.random.default_rng(0).uniform((0.0, 0.0), (20.0, 12.0), (300, 2))
+    pts = pts[geo.graph.contains(pts)][:60]
+    through_centre, through_bend = [], []
+    for p in pts:
+        way = field.path(p, start_only=True)
+        assert way is not None
+        bend = grid_geodesic.first_bend(field, p, way[1])
+        two = field.path(p, start_only=2)  # (its second vertex given: the same bend)
+        assert two is not None and np.array_equal(two[:2], way[:2])
+        if len(two) > 2:
+            assert np.array_equal(grid_geodesic.first_bend(field, p, two[1], two[2]), bend)
+        assert geo.graph.visible(p, bend)[0]
+        here = exact_field.distance(p[None])[0]
+        for c, out in ((way[1], through_centre), (bend, through_bend)):
+            out.append(np.linalg.norm(p - c) + exact_field.distance(c[None])[0] - here)
+    assert max(through_bend) < 0.005
+    assert max(through_centre) > 0.1  # (what the bend mends)
+
+
+def test_distances_through_the_bend_where_it_is_seen_and_the_fields_elsewhere() -> None:
+    static, shape = _zigzag()
+    geo = geodesic_map(static, shape)
+    assert isinstance(geo, GridGeodesicMap)
+    goal = np.array([18.6, 10.9])
+    field = geo.to_goal(goal)
+    start = np.array([5.2, 2.0])
+    way = field.path(start, start_only=True)
+    via = grid_geodesic.ViaCorner.of(field, way)
+    assert isinstance(via, grid_geodesic.ViaCorner)
+    assert np.linalg.norm(via.corner - start) > 1.0  # (a wall's end up ahead)
+    pts = start + np.random.default_rng(2).uniform(-2.0, 2.0, (400, 2))
+    got, own = via.distance(pts), field.distance(pts)
+    seen = geo.graph.visible(pts, via.corner) & np.isfinite(own)
+    assert 50 < seen.sum() < len(pts)
+    want = np.linalg.norm(pts[seen] - via.corner, axis=1) + via.corner_dist
+    np.testing.assert_allclose(got[seen], want, rtol=1e-12)
+    np.testing.assert_array_equal(got[~seen], own[~seen])
+    # Never below the straight distance: a lazy search may still be ordered by it.
+    ok = np.isfinite(got)
+    assert np.all(got[ok] >= np.linalg.norm(pts[ok] - goal, axis=1) - 1e-9)
+    # No way: the field itself; the goal in sight: straight there.
+    assert grid_geodesic.ViaCorner.of(field, None) is field
+    near = np.array([18.0, 10.0])
+    straight = grid_geodesic.ViaCorner.of(field, field.path(near, start_only=True))
+    assert isinstance(straight, grid_geodesic.ViaCorner) and straight.corner_dist == 0.0
+    np.testing.assert_allclose(straight.distance(near[None]), np.linalg.norm(near - goal))

@@ -35,6 +35,7 @@ from safezone.errors import SafezoneError
 from safezone.geometry.shapes import point_segment_distance
 from safezone.geometry.visibility import VisibilityGraph
 from safezone.kinematics import braking_twists, integrate, track, world_velocity, wrap
+from safezone.planning.grid_geodesic import GridGoalDistances, ViaCorner
 from safezone.prediction.conformal import ConformalCalibrator, motion_class
 from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
@@ -173,6 +174,12 @@ class SafeZonePlanner(ZonePlannerBase):
         with ``lookahead_margin`` 0.1 then; with the margin at 0.4, the first 100
         episodes: 0.5 11.01 s, 1 10.79 s, 2 11.52 s; with ``annular`` zones, 0.5 10.96 s,
         1 10.68 s, 1.5 11.00 s; see the README).
+    corner_guided
+        On a grid map (a large map, or one built from lidar), rank the next positions by
+        their way to the goal through the next corner of the way where they see it
+        (:class:`~safezone.planning.grid_geodesic.ViaCorner`) rather than by the grid
+        field alone, whose error depends on the direction and bends the robot's path
+        toward the grid's. On by default; no change on an exact map (see the README).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -202,9 +209,11 @@ class SafeZonePlanner(ZonePlannerBase):
         lookahead: int = 0,
         lookahead_margin: float = 0.4,
         lookahead_weight: float = 0.5,
+        corner_guided: bool = True,
         **kwargs: Any,
     ):
         self.annular = bool(annular)
+        self.corner_guided = bool(corner_guided)
         self.creep = bool(creep)
         if isinstance(lookahead, bool) or not isinstance(lookahead, int) or lookahead < 0:
             raise SafezoneError(
@@ -396,6 +405,8 @@ class SafeZonePlanner(ZonePlannerBase):
             # (recorded on or off: it changes what a robot with a heading does, so the
             # configurations from before it existed must not match today's)
             "creep": self.creep,
+            # (the same: it changes what any robot does on a grid map)
+            "corner_guided": self.corner_guided,
             # (only when on, so that configurations without it keep their identity)
             **(
                 {"calibrate": True, "calibration_gamma": self.calibration_gamma}
@@ -699,12 +710,21 @@ class SafeZonePlanner(ZonePlannerBase):
         zs = self._builder.build(obs.objects, forecasts, self.dt, self.horizon, calibrated)
         predicted = self.predicted(obs, forecasts, self.horizon)
         zones_out = [zs.geometry(k) for k in (1, self.horizon)]
-        dist = geo.to_goal(self.goal)
+        field = geo.to_goal(self.goal)
+        dist = (
+            ViaCorner.of(field, self._path)
+            if self.corner_guided and isinstance(field, GridGoalDistances)
+            else field
+        )
 
         pts = ray_candidates(
             act, self.n_directions, self.samples, self._ray_length, [self._static_boundary]
         )
         fixed = self.fixed_candidates(act)
+        if isinstance(dist, ViaCorner) and len(fixed) > 1:
+            # The bend itself rather than the cell centre near it that the grid's way
+            # turns at.
+            fixed = np.array([fixed[0], dist.corner])
         pts = np.vstack([fixed, pts])
         n_s = len(self.speeds)
         q = np.repeat(pts, n_s, axis=0)
@@ -769,7 +789,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 self.dt,
                 self.lookahead,
                 self.lookahead_margin,
-                self._terminal(dist),
+                self._terminal(field),
                 keep_steps=(step,),
             )
             late = self._late(ttg, x1, step)

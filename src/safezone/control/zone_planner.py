@@ -294,8 +294,9 @@ class ZonePlannerBase:
     def unreachable(self, act: FloatArray, v0: FloatArray) -> Decision | None:
         """A braking NO_PATH decision when the goal cannot be reached on the static map."""
         assert self._geo is not None
-        # (reused by fixed_candidates, which needs only the path's next vertex)
-        self._path = self._geo.path(act, self.goal, start_only=True)
+        # (reused by fixed_candidates, which needs only the path's next vertex, and by
+        # safezone's ranking through the next bend on a grid map, the one after it too)
+        self._path = self._geo.path(act, self.goal, start_only=2)
         if self._path is not None:
             return None
         if np.isfinite(self._geo_exact.to_goal(self.goal).distance(act)[0]):

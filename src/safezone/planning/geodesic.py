@@ -62,7 +62,7 @@ class GeodesicMap:
         return float(self.to_goal(goal).distance(start)[0])
 
     def path(
-        self, start: ArrayLike, goal: ArrayLike, start_only: bool = False
+        self, start: ArrayLike, goal: ArrayLike, start_only: bool | int = False
     ) -> FloatArray | None:
         """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None.
         ``start_only`` is accepted for the grid maps' sake (:meth:`GridGeodesicMap.path

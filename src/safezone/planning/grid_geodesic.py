@@ -356,7 +356,7 @@ class GridGeodesicMap:
         return float(self.to_goal(goal).distance(start)[0])
 
     def path(
-        self, start: ArrayLike, goal: ArrayLike, start_only: bool = False
+        self, start: ArrayLike, goal: ArrayLike, start_only: bool | int = False
     ) -> FloatArray | None:
         """Shortest path polyline ``(k, 2)`` from ``start`` to ``goal``, or None; with
         ``start_only``, only its beginning (see :meth:`GridGoalDistances.path`)."""
@@ -501,13 +501,14 @@ class GridGoalDistances:
         np.minimum.at(out, i[seen], total[i, j][seen])
         return out
 
-    def path(self, start: ArrayLike, start_only: bool = False) -> FloatArray | None:
+    def path(self, start: ArrayLike, start_only: bool | int = False) -> FloatArray | None:
         """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None.
 
         ``start_only``: only its vertices up to the first one more than 1 mm from
-        ``start``, then the goal (the same vertices as the whole path's, which is pulled
-        tight greedily from its start; a planner that steers for the next vertex needs no
-        more, and on a cluttered map pulling the rest tight cost 0.1-0.2 s a step).
+        ``start`` (an integer ``n``: up to the ``n``-th such vertex), then the goal (the
+        same vertices as the whole path's, which is pulled tight greedily from its start;
+        a planner that steers for the next vertex needs no more, and on a cluttered map
+        pulling the rest tight cost 0.1-0.2 s a step).
         """
         x = np.asarray(start, dtype=float).reshape(2)
         geo = self.geo
@@ -536,7 +537,130 @@ class GridGoalDistances:
                 break
             chain.append(cur)
         pts = np.vstack([x[None], geo._centre(np.array(chain, np.int64)), self.goal[None]])
-        return _pull_tight(geo.graph, pts, first_far=1e-3 if start_only else None)
+        n_far = int(start_only)
+        return _pull_tight(geo.graph, pts, first_far=1e-3 if n_far else None, far_count=n_far)
+
+
+@dataclass(frozen=True)
+class ViaCorner:
+    """Distances to the goal through the next corner of the way, where it is in sight.
+
+    A 16-neighbour field overestimates a length by up to 2.7 %, and by how much depends on
+    its direction, so a robot that ranks its next positions by the field alone drifts
+    toward the grid's directions (measured: path / exact geodesic 1.020-1.024 at the
+    median on the 512 × 512 maps). The way from the robot pulled tight
+    (:meth:`GridGoalDistances.path`) bends at obstacle corners as the exact geodesic
+    does; from any point that sees its first bend ``corner`` the length on is taken as
+    ``|x − corner| + D(corner)``, the same for every such point up to the straight part,
+    so the ranking among them is that of the exact geodesic through that corner. Points
+    that do not see it keep the field's value. Never below the straight distance to the
+    goal (``D(corner) ≥ |corner − goal|``), so that stays a valid bound for a lazy search.
+
+    Attributes
+    ----------
+    field
+        The grid field.
+    corner
+        The first bend of the way from the robot (the goal if it is in sight), m.
+    corner_dist
+        The field's distance of ``corner`` to the goal, m.
+    """
+
+    field: GridGoalDistances
+    corner: FloatArray
+    corner_dist: float
+
+    @classmethod
+    def of(cls, field: GridGoalDistances, way: FloatArray | None) -> GridGoalDistances | ViaCorner:
+        """``field`` through the first bend of ``way`` (a polyline from the robot to the
+        goal, m, as :meth:`GridGoalDistances.path` gives it; best with ``start_only=2``,
+        whose second vertex saves pulling it tight again), or ``field`` itself when there
+        is no way."""
+        if way is None or len(way) < 2:
+            return field
+        start = np.asarray(way[0], dtype=float)
+        ahead = [np.asarray(v, dtype=float) for v in way[1:] if np.hypot(*(v - start)) > 1e-3]
+        if not ahead or np.linalg.norm(ahead[0] - field.goal) <= 1e-12:
+            return cls(field, field.goal.copy(), 0.0)
+        after = ahead[1] if len(ahead) > 1 else None
+        if after is not None and len(ahead) == 2:
+            # A way cut short ends with the goal, whether the vertex before sees it or
+            # not (with ``start_only=2`` it is the whole way's: the goal is appended early
+            # only after a second far vertex; with ``start_only=True`` it may not be).
+            if not field.geo.graph.visible(ahead[0], after)[0]:
+                after = None
+        corner = first_bend(field, start, ahead[0], after)
+        if np.linalg.norm(corner - field.goal) <= 1e-12:
+            return cls(field, field.goal.copy(), 0.0)
+        d = float(field.distance(corner[None])[0])
+        if not np.isfinite(d):
+            return field
+        return cls(field, corner, d)
+
+    @property
+    def goal(self) -> FloatArray:
+        """The goal, m."""
+        return self.field.goal
+
+    def distance(self, points: ArrayLike) -> FloatArray:
+        """Length of the way from each point to the goal, m (inf if none or not free)."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        out = self.field.distance(p)
+        idx = np.flatnonzero(np.isfinite(out))
+        if len(idx):
+            seen = self.field.geo.graph.visible(p[idx], self.corner)
+            via = np.linalg.norm(p[idx[seen]] - self.corner, axis=1) + self.corner_dist
+            out[idx[seen]] = via
+        return out
+
+
+def first_bend(
+    field: GridGoalDistances,
+    start: FloatArray,
+    vertex: FloatArray,
+    after: FloatArray | None = None,
+    tries: int = 8,
+) -> FloatArray:
+    """The corner where the shortest way from ``start`` first bends, m, from the first
+    vertex ``vertex`` of the way pulled tight (:meth:`GridGoalDistances.path`: a cell
+    centre, up to a cell off the corner it turns at, or short of it) and the vertex
+    ``after`` it (pulled tight from ``vertex`` when not given).
+
+    The taut way in the same homotopy goes around every wall inside the triangle
+    ``start, vertex, after`` on ``vertex``'s side: its first bend is the wall vertex inside
+    it seen from ``start`` at the widest angle from ``after`` (the nearest of those in
+    line). If no wall vertex lies inside, ``start`` sees ``after``, which becomes the
+    vertex (at most ``tries`` times; the goal ends it)."""
+    graph = field.geo.graph
+    for _ in range(tries):
+        if np.linalg.norm(vertex - field.goal) <= 1e-12:
+            return vertex
+        if after is None:
+            nxt = field.path(vertex, start_only=True)
+            if nxt is None or len(nxt) < 2:
+                return vertex
+            after = nxt[1]
+        e, f = after - start, vertex - start
+        side = float(np.sign(e[0] * f[1] - e[1] * f[0]))
+        if side != 0:
+            tri = np.array([start, vertex, after])
+            region, _ = graph.region_within(tri, tri)
+            pts = shapely.get_coordinates(shapely.boundary(region))
+            # Strictly inside the triangle: on the inner side of each of its edges in
+            # turn (the triangle start, vertex, after turns against ``side``).
+            inside = np.ones(len(pts), dtype=bool)
+            for a, b in ((start, vertex), (vertex, after), (after, start)):
+                ab, ap = b - a, pts - a
+                inside &= -side * (ab[0] * ap[:, 1] - ab[1] * ap[:, 0]) > 1e-9
+            cand = pts[inside]
+            if len(cand):
+                rel = cand - start
+                # The angle from ``after`` toward ``vertex``'s side; the distance for ties.
+                ang = side * np.arctan2(e[0] * rel[:, 1] - e[1] * rel[:, 0], rel @ e)
+                far = np.hypot(rel[:, 0], rel[:, 1])
+                return cand[int(np.lexsort((far, -np.round(ang, 12)))[0])]
+        vertex, after = after, None
+    return vertex
 
 
 #: Slots of the goal's row: the cells within two cells of the goal's (5 × 5).
@@ -793,15 +917,20 @@ def _square_dilation(mask: BoolArray, k: int) -> BoolArray:
 
 
 def _pull_tight(
-    graph: VisibilityGraph, pts: FloatArray, window: int = 64, first_far: float | None = None
+    graph: VisibilityGraph,
+    pts: FloatArray,
+    window: int = 64,
+    first_far: float | None = None,
+    far_count: int = 1,
 ) -> FloatArray:
     """Shortcut a polyline: from each kept point, jump to the farthest point it sees.
 
-    ``first_far``: stop at the first kept point farther than this from ``pts[0]`` (m) and
-    end with ``pts[-1]``: the whole result's vertices up to there, since each jump depends
-    only on the point it starts from."""
+    ``first_far``: stop at the ``far_count``-th kept point farther than this from
+    ``pts[0]`` (m) and end with ``pts[-1]``: the whole result's vertices up to there, since
+    each jump depends only on the point it starts from."""
     out = [pts[0]]
     i, m = 0, len(pts) - 1
+    far = 0
     while i < m:
         hi = min(i + window, m)
         cand = np.arange(i + 1, hi + 1)
@@ -809,7 +938,9 @@ def _pull_tight(
         j = int(cand[np.flatnonzero(vis)[-1]]) if vis.any() else i + 1
         out.append(pts[j])
         i = j
-        if first_far is not None and i < m and np.hypot(*(pts[j] - pts[0])) > first_far:
-            out.append(pts[m])
-            break
+        if first_far is not None and np.hypot(*(pts[j] - pts[0])) > first_far:
+            far += 1
+            if far >= far_count and i < m:
+                out.append(pts[m])
+                break
     return np.array(out)
