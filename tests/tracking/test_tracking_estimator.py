@@ -179,6 +179,8 @@ def test_vacated_regions_that_are_structure() -> None:
         (TrackerParams, "mover_size", 0.0),
         (TrackerParams, "mover_size", float("nan")),
         (TrackerParams, "straight_tol", -0.01),
+        (TrackerParams, "mover_radius", 0.0),
+        (TrackerParams, "mover_radius", float("nan")),
     ],
 )
 def test_a_bad_parameter_is_refused_by_name_and_value(make, field, value):
@@ -317,3 +319,53 @@ def test_no_wall_at_first_sight_with_an_infinite_mover_size() -> None:
     (obj,) = est.objects(0.0)
     assert obj.kind == ObjectKind.NONDETERMINISTIC
     assert est.tracker.tracks[obj.id].wall_evidence is None
+
+
+def test_arc_radius_tells_a_pillar_from_people_faces_and_corners() -> None:
+    from safezone.tracking.tracker import arc_radius
+
+    a = np.linspace(np.pi / 2, 3 * np.pi / 2, 30)  # near halves, seen from the left
+    assert arc_radius(np.column_stack([3 + 0.4 * np.cos(a), 0.4 * np.sin(a)]), 0.01) == (
+        pytest.approx(0.4)
+    )
+    assert arc_radius(np.column_stack([3 + 0.25 * np.cos(a), 0.25 * np.sin(a)]), 0.01) == (
+        pytest.approx(0.25)
+    )
+    face = np.column_stack([np.full(30, 3.0), np.linspace(-0.3, 0.3, 30)])
+    assert arc_radius(face, 0.01) == 0.0  # flat
+    # A face bent by 9 mm over 0.6 m lies on a circle of 5 m, but bulges too little to be
+    # told from a flat one (a robot's side is no pillar).
+    b = np.linspace(-0.06, 0.06, 30)
+    bent = np.column_stack([8.0 - 5.0 * np.cos(b), 5.0 * np.sin(b)])
+    assert arc_radius(bent, 0.01) == 0.0
+    corner = np.vstack([face[:15], np.column_stack([np.linspace(3.0, 3.4, 15), np.zeros(15)])])
+    assert arc_radius(corner, 0.01) == 0.0  # no circle within 1 cm
+    assert arc_radius(face[:5], 0.01) == 0.0  # too few points to say
+
+
+@pytest.mark.parametrize("distance", [2.0, 5.0, 8.0])
+def test_a_pillar_is_static_at_first_sight_and_people_and_a_robot_are_not(distance: float) -> None:
+    """The `default` scene's round pillar (radius 0.4 m) is a wall at first sight, from near
+    and far; people (0.25 and 0.3 m) and the patrolling robot (0.6 m × 0.4 m, seen at its
+    corner) start as movers."""
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    o = np.array([1.0, 5.0])
+    pillar = shapely.Point(o[0] + distance, 5.0).buffer(0.4, quad_segs=32)
+    people = [
+        shapely.Point(o[0] + distance, 7.5).buffer(0.25, quad_segs=32),
+        shapely.Point(o[0] + distance, 2.5).buffer(0.3, quad_segs=32),
+    ]
+    robot = shapely.affinity.rotate(shapely.box(-0.3, -0.2, 0.3, 0.2), 35.0)
+    robot = shapely.affinity.translate(robot, o[0] + distance + 1.5, 6.2)
+    _, est = next(_scene_run(lambda k: [room, pillar, robot, *people], o[None]))
+    objs, tracks = est.objects(0.0), est.tracker.tracks
+
+    def nearest(x: float, y: float) -> int:
+        return min(objs, key=lambda ob: float(np.linalg.norm(ob.position - [x, y]))).id
+
+    p = nearest(o[0] + distance, 5.0)
+    assert tracks[p].wall_at_first_sight and tracks[p].kind == ObjectKind.STATIC
+    assert tracks[p].wall_evidence.startswith("round, radius 0.4")
+    for x, y in [(o[0] + distance, 7.5), (o[0] + distance, 2.5), (o[0] + distance + 1.5, 6.2)]:
+        t = nearest(x, y)
+        assert tracks[t].wall_evidence is None and tracks[t].kind == ObjectKind.NONDETERMINISTIC

@@ -139,7 +139,14 @@ class TrackerParams:
         scan later. A scene with cars or trucks needs its own.
     straight_tol
         Largest distance of a straight run's points from their chord, m (a few times the
-        range noise).
+        range noise); a third of it, the RMS a round thing's points keep from their circle.
+    mover_radius
+        The largest radius of a round mover, m: a track whose returns are the near side of
+        a round thing of a larger radius (:func:`arc_radius`: a pillar, a column, a
+        round table) is a wall at first sight, as one with a long straight face is
+        (``inf``: none is). 0.35 m by default: people are 0.25-0.3 m in every scene here;
+        a round robot or cart larger than that is taken for a pillar until it is seen to
+        move, one scan later.
     """
 
     eps: float = 0.3
@@ -160,6 +167,7 @@ class TrackerParams:
     pause_speed: float = 0.15
     mover_size: float = 1.5
     straight_tol: float = 0.03
+    mover_radius: float = 0.35
 
     def __post_init__(self) -> None:
         check_fields(
@@ -186,6 +194,10 @@ class TrackerParams:
                     "> 0 m (inf: no wall at first sight)",
                 ),
                 "straight_tol": (positive, "> 0 m"),
+                "mover_radius": (
+                    lambda v: not isinstance(v, bool) and v > 0 and not np.isnan(v),
+                    "> 0 m (inf: no round wall at first sight)",
+                ),
             },
         )
 
@@ -341,6 +353,38 @@ def straight_run(points: FloatArray, tol: float) -> float:
     line = shapely.simplify(shapely.linestrings(pts), tol, preserve_topology=False)
     xy = shapely.get_coordinates(line)
     return float(np.linalg.norm(np.diff(xy, axis=0), axis=1).max()) if len(xy) > 1 else 0.0
+
+
+def arc_radius(points: FloatArray, tol: float, min_points: int = 8) -> float:
+    """The radius of the round thing a cluster is the near side of, m, or 0 when it is not
+    one: its points (at least ``min_points``) lie on a circle to within ``tol`` (m, RMS)
+    and bulge from their chord by at least ``3·tol`` toward the sensor's side (a flat or
+    cornered face, or a group of people, does not). The circle is the algebraic
+    least-squares fit (Kåsa 1976: one ``numpy.linalg.lstsq``); hand-written since
+    scipy has no circle fit, and an iterative geometric fit buys nothing at this noise.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) < min_points:
+        return 0.0
+    mid = pts.mean(axis=0)
+    q = pts - mid
+    a = np.column_stack([2.0 * q, np.ones(len(q))])
+    sol, *_ = np.linalg.lstsq(a, (q * q).sum(axis=1), rcond=None)
+    centre = sol[:2]
+    r2 = float(sol[2] + centre @ centre)
+    if not r2 > 0:
+        return 0.0
+    r = float(np.sqrt(r2))
+    off = np.hypot(q[:, 0] - centre[0], q[:, 1] - centre[1]) - r
+    if float(np.sqrt(np.mean(off * off))) > tol:
+        return 0.0
+    # How far the arc bulges from the chord of its ends (points in scan order).
+    chord = q[-1] - q[0]
+    length = float(np.hypot(*chord))
+    if length <= 0:
+        return 0.0
+    bulge = np.abs(chord[0] * (q[:, 1] - q[0, 1]) - chord[1] * (q[:, 0] - q[0, 0])) / length
+    return r if float(bulge.max()) >= 3.0 * tol else 0.0
 
 
 def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
@@ -556,6 +600,10 @@ class Tracker:
             run = straight_run(pts, prm.straight_tol)
             if run > prm.mover_size:
                 tr.wall_evidence = f"straight run {run:.2f} m > {prm.mover_size:g} m"
+            elif np.isfinite(prm.mover_radius):
+                r = arc_radius(pts, prm.straight_tol / 3)
+                if r > prm.mover_radius:
+                    tr.wall_evidence = f"round, radius {r:.2f} m > {prm.mover_radius:g} m"
         times = np.array(tr.times)
         pos = np.array(tr.positions)
         w = min(len(times), prm.velocity_window)
