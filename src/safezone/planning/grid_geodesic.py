@@ -549,12 +549,13 @@ class ViaCorner:
     its direction, so a robot that ranks its next positions by the field alone drifts
     toward the grid's directions (measured: path / exact geodesic 1.020-1.024 at the
     median on the 512 × 512 maps). The way from the robot pulled tight
-    (:meth:`GridGoalDistances.path`) bends at obstacle corners as the exact geodesic
-    does; from any point that sees its first bend ``corner`` the length on is taken as
-    ``|x − corner| + D(corner)``, the same for every such point up to the straight part,
-    so the ranking among them is that of the exact geodesic through that corner. Points
-    that do not see it keep the field's value. Never below the straight distance to the
-    goal (``D(corner) ≥ |corner − goal|``), so that stays a valid bound for a lazy search.
+    (:meth:`GridGoalDistances.path`) bends at cell centres near the corners the exact
+    geodesic bends at, and :func:`first_bend` finds the first of those corners; from any
+    point that sees it, ``corner``, the length on is taken as ``|x − corner| +
+    D(corner)``, the same for every such point up to the straight part, so the ranking
+    among them is that of the exact geodesic through that corner. Points that do not see
+    it keep the field's value. Never below the straight distance to the goal
+    (``D(corner) ≥ |corner − goal|``), so that stays a valid bound for a lazy search.
 
     Attributes
     ----------
@@ -637,9 +638,10 @@ def first_bend(
             return vertex
         if after is None:
             nxt = field.path(vertex, start_only=True)
-            if nxt is None or len(nxt) < 2:
+            far = [] if nxt is None else [v for v in nxt[1:] if np.hypot(*(v - vertex)) > 1e-3]
+            if not far:
                 return vertex
-            after = nxt[1]
+            after = far[0]
         e, f = after - start, vertex - start
         side = float(np.sign(e[0] * f[1] - e[1] * f[0]))
         if side != 0:
