@@ -179,7 +179,11 @@ class SafeZonePlanner(ZonePlannerBase):
         their way to the goal through the next corner of the way where they see it
         (:class:`~safezone.planning.grid_geodesic.ViaCorner`) rather than by the grid
         field alone, whose error depends on the direction and bends the robot's path
-        toward the grid's. On by default; no change on an exact map (see the README).
+        toward the grid's; the bend is a candidate in place of the cell centre near it.
+        On by default (measured: path / exact geodesic on the 512 × 512 maps 1.020-1.024
+        -> 1.004-1.007 at the median; under lidar, ``default`` 72 -> 76 successes of 100
+        and lak303d's paths 1.070 -> 1.038 of the shortest, for 1-5 ms more a step at the
+        median); no change on an exact map (see the README).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
