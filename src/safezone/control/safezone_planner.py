@@ -166,7 +166,10 @@ class SafeZonePlanner(ZonePlannerBase):
         episodes). 0.4 by default: the robot keeps out of where people are walking, and
         fewer walk into it (measured with ``lookahead=16``, against 0.1: ``pedestrians``
         0.93 -> 0.98 successes, UNIV 0.82 -> 0.94, in 12.71 -> 13.86 s; ``default``
-        0.85 -> 0.88; ``crowdnav-circle`` 0.988 -> 0.994).
+        0.85 -> 0.88; ``crowdnav-circle`` 0.988 -> 0.994). With ``lookahead_weight=1``,
+        ``annular`` zones and ``p=0.6``, 0.2 m is the fastest measured: ``crowdnav-circle``
+        (500) 0.996 in 10.33 s, ``crowd-20`` (100) 22.23 s (0.1 and 0.3 m: 22.47 s),
+        ``pedestrians`` 0.93, ``paper-world`` 0.78 (see the README).
     lookahead_weight
         The weight of the lookahead's delay against ``|SP(x₁, B)|`` (measured on
         ``crowdnav-circle``, 500 episodes, ``lookahead=24`` and 16: 1, the time to the
