@@ -50,6 +50,18 @@ def add_robot_option(ap: argparse.ArgumentParser) -> None:
     )
 
 
+def add_set_option(ap: argparse.ArgumentParser) -> None:
+    """``--set KEY=VALUE`` (repeatable): a planner parameter (the benchmark scripts' shared
+    option; read it with ``parse_assignments(args.set)``)."""
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a planner parameter (repeatable), e.g. --set lookahead=16",
+    )
+
+
 def _row(label: str, rows: list[dict[str, Any]]) -> str:
     """One table row of a configuration's (or a part's) episodes."""
     (agg,) = aggregate(rows)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from compare_configs import add_set_option
 
 from safezone import load_scenario, run_episode, summarize
 from safezone.cli import parse_assignments
@@ -31,7 +32,7 @@ def main() -> None:
         "--planners", default="shortest-path,paper,paper+shield,safezone-shield,safezone"
     )
     ap.add_argument("--perception", default="perfect", choices=["perfect", "lidar"])
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    add_set_option(ap)
     args = ap.parse_args()
     params = parse_assignments(args.set)
     sc = load_scenario(args.scenario)

@@ -36,6 +36,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+from compare_configs import add_set_option
 
 CELL = 0.5
 
@@ -159,13 +160,7 @@ def main() -> None:
     ap.add_argument("--room-cell", type=float, default=1.0, help="8room_000's cell, m")
     ap.add_argument("--data", type=Path, default=Path("large-maps-data"))
     ap.add_argument("--planner", default="safezone")
-    ap.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a planner parameter (repeatable), e.g. --set lookahead=16",
-    )
+    add_set_option(ap)
     ap.add_argument("--perception", default="perfect", choices=("perfect", "lidar"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="default: large-maps.jsonl")
@@ -182,9 +177,9 @@ def main() -> None:
     if args.out.exists():
         rows = [json.loads(t) for t in args.out.read_text().splitlines() if t.strip()]
     # (a row without a configuration is of the defaults; build rows have none)
-    done = {(r["map"], r["line"], r.get("config", "{}")) for r in rows}
     key = "{}" if args.build_only else config
     rows = [r for r in rows if r.get("config", "{}") == key]
+    done = {(r["map"], r["line"]) for r in rows}
     jobs = []
     for name in [m for m in args.maps.split(",") if m]:
         cell = CELL
@@ -203,7 +198,7 @@ def main() -> None:
         else:
             path = Path(str(resources.files("safezone") / "data" / "maps" / f"{name}.map"))
         for line in _problems(path, args.problems, args.max_length, cell):
-            if (name, line, key) not in done:
+            if (name, line) not in done:
                 jobs.append(
                     (
                         name,

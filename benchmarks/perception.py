@@ -17,6 +17,7 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from compare_configs import add_set_option
 
 WARMUPS = (4, 8, 12, 16, 20)
 #: "A track's first seconds" of the classification figures (issue 20), s.
@@ -80,9 +81,7 @@ def main() -> None:
     ap.add_argument("--planner", default="safezone")
     ap.add_argument("--perceptions", default="perfect,lidar")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="planner option"
-    )
+    add_set_option(ap)
     args = ap.parse_args()
     from safezone.cli import parse_assignments
 

@@ -538,7 +538,18 @@ class GridGoalDistances:
             chain.append(cur)
         pts = np.vstack([x[None], geo._centre(np.array(chain, np.int64)), self.goal[None]])
         n_far = int(start_only)
-        return _pull_tight(geo.graph, pts, first_far=1e-3 if n_far else None, far_count=n_far)
+        return _pull_tight(geo.graph, pts, first_far=_FAR if n_far else None, far_count=n_far)
+
+
+#: A way's vertex nearer than this to its start (m) is the start again (a robot just
+#: inside the grown walls leaves by a cell centre next to it).
+_FAR = 1e-3
+
+
+def _far_vertices(way: FloatArray) -> list[FloatArray]:
+    """The vertices of ``way`` after its start farther than :data:`_FAR` from it, m."""
+    start = np.asarray(way[0], dtype=float)
+    return [np.asarray(v, dtype=float) for v in way[1:] if np.hypot(*(v - start)) > _FAR]
 
 
 @dataclass(frozen=True)
@@ -580,8 +591,8 @@ class ViaCorner:
         if way is None or len(way) < 2:
             return field
         start = np.asarray(way[0], dtype=float)
-        ahead = [np.asarray(v, dtype=float) for v in way[1:] if np.hypot(*(v - start)) > 1e-3]
-        if not ahead or np.linalg.norm(ahead[0] - field.goal) <= 1e-12:
+        ahead = _far_vertices(way)
+        if not ahead:
             return cls(field, field.goal.copy(), 0.0)
         after = ahead[1] if len(ahead) > 1 else None
         if after is not None and len(ahead) == 2:
@@ -597,11 +608,6 @@ class ViaCorner:
         if not np.isfinite(d):
             return field
         return cls(field, corner, d)
-
-    @property
-    def goal(self) -> FloatArray:
-        """The goal, m."""
-        return self.field.goal
 
     def distance(self, points: ArrayLike) -> FloatArray:
         """Length of the way from each point to the goal, m (inf if none or not free)."""
@@ -638,7 +644,7 @@ def first_bend(
             return vertex
         if after is None:
             nxt = field.path(vertex, start_only=True)
-            far = [] if nxt is None else [v for v in nxt[1:] if np.hypot(*(v - vertex)) > 1e-3]
+            far = [] if nxt is None else _far_vertices(nxt)
             if not far:
                 return vertex
             after = far[0]

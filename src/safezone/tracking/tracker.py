@@ -85,6 +85,11 @@ def cluster_points(
     return labels.astype(np.int64)
 
 
+def _positive_or_inf(v: float) -> bool:
+    """A size that is a number > 0, inf allowed (none is that large)."""
+    return not isinstance(v, bool) and v > 0 and not np.isnan(v)
+
+
 @dataclass
 class TrackerParams:
     """Parameters of :class:`Tracker` (m, s, m/s).
@@ -189,15 +194,9 @@ class TrackerParams:
                 "prior_speed": (positive, "> 0 m/s"),
                 "velocity_tolerance": (non_negative, ">= 0 m"),
                 "pause_speed": (non_negative, ">= 0 m/s"),
-                "mover_size": (
-                    lambda v: not isinstance(v, bool) and v > 0 and not np.isnan(v),
-                    "> 0 m (inf: no wall at first sight)",
-                ),
+                "mover_size": (_positive_or_inf, "> 0 m (inf: no wall at first sight)"),
                 "straight_tol": (positive, "> 0 m"),
-                "mover_radius": (
-                    lambda v: not isinstance(v, bool) and v > 0 and not np.isnan(v),
-                    "> 0 m (inf: no round wall at first sight)",
-                ),
+                "mover_radius": (_positive_or_inf, "> 0 m (inf: no round wall at first sight)"),
             },
         )
 
