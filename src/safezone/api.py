@@ -259,11 +259,14 @@ class Obstacle:
 
     def shape(self, index: int) -> FloatArray:
         """Body-frame vertices (m)."""
+        r = self.radius
+        if type(r) is float and 0.0 < r <= MAX_COORDINATE and self.polygon is None:
+            return _disc(r)  # (the common case, at once)
         where = f"obstacles[{index}]"
-        if (self.radius is None) == (self.polygon is None):
+        if (r is None) == (self.polygon is None):
             raise SafezoneError(f"{where}: give exactly one of radius or polygon")
-        if self.radius is not None:
-            return _disc(_number(self.radius, f"{where}.radius", low=0.0, strict=True))
+        if r is not None:
+            return _disc(_number(r, f"{where}.radius", low=0.0, strict=True))
         try:
             return validate_vertices(self.polygon)
         except GeometryError as exc:
@@ -369,6 +372,22 @@ def static_map(
     return StaticMap(obstacles=obstacles, bounds=_bounds(bounds), version=int(version))
 
 
+def _fastest_steps(hists: Sequence[FloatArray], dt: float) -> list[float]:
+    """The largest step speed (m/s) of each ``(k, 2)`` history of positions ``dt`` (s)
+    apart, computed at once for the histories of each length."""
+    out = [0.0] * len(hists)
+    by_len: dict[int, list[int]] = {}
+    for j, h in enumerate(hists):
+        by_len.setdefault(len(h), []).append(j)
+    for idx in by_len.values():
+        stack = np.stack([hists[j] for j in idx])
+        step = stack[:, 1:] - stack[:, :-1]
+        fast = np.sqrt((step * step).sum(axis=2).max(axis=1)) / dt
+        for j, f in zip(idx, fast.tolist(), strict=True):
+            out[j] = f
+    return out
+
+
 def make_observation(
     robot_position: ArrayLike,
     robot_velocity: ArrayLike,
@@ -397,19 +416,20 @@ def make_observation(
         raise SafezoneError(f"obstacles: expected a list of Obstacle, got {_show(obstacles)}")
     if len(obstacles) > MAX_OBSTACLES:
         raise SafezoneError(f"obstacles: at most {MAX_OBSTACLES}, got {len(obstacles)}")
-    objs = []
+    rows: list[tuple[int, FloatArray, FloatArray, FloatArray]] = []
+    hists: list[FloatArray] = []
+    kinds: list[ObjectKind] = []
+    limits: list[float | None] = []
     seen = _ids(obstacles)
     for i, ob in enumerate(obstacles):
-        p = _point(ob.position, f"obstacles[{i}].position")
-        hist = (
-            None
-            if ob.history is None
-            else np.asarray(ob.history)
-            if isinstance(ob, _Tracked)
-            else _points(ob.history, f"obstacles[{i}].history")
-        )
-        if hist is not None and max(abs(hist[-1, 0] - p[0]), abs(hist[-1, 1] - p[1])) > 1e-9:
-            hist = np.vstack([hist, p])  # the history ends where the obstacle is now
+        if isinstance(ob, _Tracked):  # (checked, and ending where the obstacle is)
+            hist = np.asarray(ob.history)
+            p = hist[-1].copy()
+        else:
+            p = _point(ob.position, f"obstacles[{i}].position")
+            hist = None if ob.history is None else _points(ob.history, f"obstacles[{i}].history")
+            if hist is not None and max(abs(hist[-1, 0] - p[0]), abs(hist[-1, 1] - p[1])) > 1e-9:
+                hist = np.vstack([hist, p])  # the history ends where the obstacle is now
         if ob.velocity is not None:
             v = _point(ob.velocity, f"obstacles[{i}].velocity")
         elif hist is not None and len(hist) >= 2:
@@ -422,25 +442,31 @@ def make_observation(
             raise SafezoneError(
                 f"obstacles[{i}].kind: one of {', '.join(_KINDS)}, got {_show(ob.kind)}"
             )
-        step = hist[1:] - hist[:-1]
-        fastest = float(np.sqrt((step * step).sum(axis=1).max())) / dt
         limit = (
             _speed(ob.max_speed, f"obstacles[{i}].max_speed")
             if ob.max_speed is not None
             else table[str(_KINDS[ob.kind])]
         )
-        objs.append(
-            TrackedObject(
-                id=_free_id(i, seen) if ob.id is None else int(ob.id),
-                shape=ob.shape(i),
-                position=p,
-                velocity=v,
-                kind=_KINDS[ob.kind],
-                history=hist,
-                max_speed=max(fastest, math.hypot(v[0], v[1])),
-                speed_limit=limit,
-            )
+        rows.append((_free_id(i, seen) if ob.id is None else int(ob.id), ob.shape(i), p, v))
+        hists.append(hist)
+        kinds.append(_KINDS[ob.kind])
+        limits.append(limit)
+    fastest = _fastest_steps(hists, dt)
+    objs = [
+        TrackedObject(
+            id=ident,
+            shape=shape,
+            position=p,
+            velocity=v,
+            kind=kind,
+            history=hist,
+            max_speed=max(fast, math.hypot(v[0], v[1])),
+            speed_limit=limit,
         )
+        for (ident, shape, p, v), hist, kind, limit, fast in zip(
+            rows, hists, kinds, limits, fastest, strict=True
+        )
+    ]
     return Observation(
         time=float(time),
         robot=RobotState(
@@ -620,7 +646,7 @@ class Navigator:
         #: The grid's (origin, cell, shape) and its cells the given walls explain.
         self._explained: tuple[object, NDArray[np.bool_]] | None = None
         self._t: float | None = None
-        self._hist: dict[int, deque[tuple[float, FloatArray]]] = {}
+        self._hist: dict[int, _Sightings] = {}
         self._last_seen: dict[int, float] = {}
         self._planner.reset(g, smap, self.robot, self.dt, np.random.default_rng(seed))
         if self.freeze_gc:
@@ -909,16 +935,17 @@ class Navigator:
         if ob.id is None or ob.history is not None:
             return ob
         ident = int(ob.id)
-        h = self._hist.setdefault(ident, deque(maxlen=self.history))
-        h.append((now, _point(ob.position, f"obstacles[{i}].position")))
+        h = self._hist.get(ident)
+        if h is None:
+            h = self._hist[ident] = _Sightings(self.history)
+        h.add(now, _point(ob.position, f"obstacles[{i}].position"), self.dt)
         self._last_seen[ident] = now
-        if len(h) < 2:
+        if len(h.times) < 2:
             return ob
-        pts = np.array([x[1] for x in h])
-        tol = 1e-9 * max(1.0, self.dt)
-        if all(abs(b[0] - a[0] - self.dt) <= tol for a, b in zip(h, list(h)[1:], strict=False)):
+        pts = np.array(h.points)
+        if not any(h.odd):
             return _replace(ob, pts)
-        times = np.array([x[0] for x in h])
+        times = np.array(h.times)
         k = np.arange(int(np.floor((now - times[0]) / self.dt + 1e-9)), -1, -1)
         at = now - k * self.dt
         hist = np.column_stack([np.interp(at, times, pts[:, 0]), np.interp(at, times, pts[:, 1])])
@@ -965,7 +992,27 @@ class Navigator:
 
 class _Tracked(Obstacle):
     """An obstacle whose history the navigator built from positions it already checked
-    (not checked again)."""
+    (not checked again; it ends at the obstacle's checked position)."""
+
+
+class _Sightings:
+    """The last sightings of one obstacle id: their times (s) and checked positions (m),
+    and for each two in a row whether they are not ``dt`` apart (kept as they come, so
+    that a step does not compare every pair again)."""
+
+    __slots__ = ("odd", "points", "times")
+
+    def __init__(self, n: int):
+        self.times: deque[float] = deque(maxlen=n)
+        self.points: deque[FloatArray] = deque(maxlen=n)
+        self.odd: deque[bool] = deque(maxlen=n - 1)
+
+    def add(self, t: float, p: FloatArray, dt: float) -> None:
+        """One more sighting at time ``t`` (s) and position ``p`` (m) of steps ``dt`` (s)."""
+        if self.times:
+            self.odd.append(abs(t - self.times[-1] - dt) > 1e-9 * max(1.0, dt))
+        self.times.append(t)
+        self.points.append(p)
 
 
 def _replace(ob: Obstacle, history: FloatArray) -> Obstacle:

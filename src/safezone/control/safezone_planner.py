@@ -304,6 +304,7 @@ class SafeZonePlanner(ZonePlannerBase):
             )
         self.person_margin = float(person_margin)
         self._grown_shapes: dict[bytes, FloatArray] = {}
+        self._radii: dict[bytes, float] = {}
         self._base_horizon = self.horizon
         self._shield: PassiveSafetyShield | None = None
         #: The observation of the step and the shield's verdicts by command (its bytes).
@@ -447,15 +448,23 @@ class SafeZonePlanner(ZonePlannerBase):
             return out
         # Each object swept along its predicted straight motion over the horizon (one
         # vectorised hull per object: its vertices now and at the end of the horizon).
-        verts = []
-        for i in moving:
-            o, f = obs.objects[i], out[i]
-            assert f is not None
-            reach = f.speed[0] * self.dt * self.horizon
-            d = reach * np.array([np.cos(f.heading[0]), np.sin(f.heading[0])])
-            verts.append(np.vstack([o.shape + o.position, o.shape + o.position + d]))
-        m = max(len(v) for v in verts)
-        pad = np.array([np.vstack([v, np.repeat(v[-1:], m - len(v), axis=0)]) for v in verts])
+        fs = [out[i] for i in moving]
+        speed = np.array([f.speed[0] for f in fs])  # type: ignore[union-attr]
+        heading = np.array([f.heading[0] for f in fs])  # type: ignore[union-attr]
+        reach = speed * self.dt * self.horizon
+        d = reach[:, None] * np.column_stack([np.cos(heading), np.sin(heading)])
+        shapes = [obs.objects[i].shape for i in moving]
+        m = max(len(v) for v in shapes)
+        if all(len(v) == m for v in shapes):  # (the usual case: one shape array for all)
+            now = np.stack(shapes) + np.array([obs.objects[i].position for i in moving])[:, None]
+            pad = np.concatenate([now, now + d[:, None]], axis=1)
+        else:
+            verts = []
+            for j, i in enumerate(moving):
+                o = obs.objects[i]
+                verts.append(np.vstack([o.shape + o.position, o.shape + o.position + d[j]]))
+            m = max(len(v) for v in verts)
+            pad = np.array([np.vstack([v, np.repeat(v[-1:], m - len(v), axis=0)]) for v in verts])
         sweeps = shapely.convex_hull(shapely.multipoints(pad))
         blocked = shapely.relate_pattern(walls, sweeps, "T********")
         for i, b in zip(moving, blocked, strict=True):
@@ -478,8 +487,9 @@ class SafeZonePlanner(ZonePlannerBase):
         if not objs:
             return obs, forecasts
         pos = np.array([o.position for o in objs])
-        radius = np.array([float(np.sqrt((o.shape**2).sum(axis=1)).max()) for o in objs])
-        vmax = np.array([max(float(np.hypot(*o.velocity)), o.max_speed) for o in objs])
+        radius = np.array([self._circumradius(o.shape) for o in objs])
+        vel = np.array([o.velocity for o in objs], dtype=float).reshape(-1, 2)
+        vmax = np.maximum(np.hypot(vel[:, 0], vel[:, 1]), [o.max_speed for o in objs])
         sig = np.array([f.sigma_v if f is not None else 0.0 for f in forecasts])
         fv = np.array([float(f.speed[0]) if f is not None else 0.0 for f in forecasts])
         v_hi = np.where(sig > 0, speed_bound(np.maximum(vmax, fv), sig, self.p), vmax)
@@ -490,6 +500,18 @@ class SafeZonePlanner(ZonePlannerBase):
         idx = np.flatnonzero(keep)
         sub = Observation(obs.time, obs.robot, tuple(objs[i] for i in idx), obs.static_map)
         return sub, [forecasts[i] for i in idx]
+
+    def _circumradius(self, shape: FloatArray) -> float:
+        """The largest distance (m) of a body-frame shape's vertices from its origin
+        (cached per shape: the same few shapes come back every step)."""
+        key = np.ascontiguousarray(shape, dtype=float).tobytes()
+        r = self._radii.get(key)
+        if r is None:
+            r = float(np.sqrt((shape**2).sum(axis=1)).max())
+            if len(self._radii) > 4096:
+                self._radii.clear()
+            self._radii[key] = r
+        return r
 
     def _with_person_margin(self, obs: Observation) -> Observation:
         """``obs`` with every person's shape grown by :attr:`person_margin` (cached per

@@ -323,18 +323,21 @@ class ZonePlannerBase:
     ) -> dict[str, list[list[float]]]:
         """Predicted positions of each moving object for ``steps`` steps (for plots), m."""
         out: dict[str, list[list[float]]] = {}
-        for o, f in zip(obs.objects, forecasts, strict=True):
+        fc = [j for j, f in enumerate(forecasts) if f is not None]
+        paths: dict[int, list[list[float]]] = {}
+        if fc:  # (all at once: each is Forecast.positions of its constant speed and heading)
+            speed = np.array([forecasts[j].speed[0] for j in fc])  # type: ignore[union-attr]
+            heading = np.array([forecasts[j].heading[0] for j in fc])  # type: ignore[union-attr]
+            unit = np.stack([np.cos(heading), np.sin(heading)], axis=1)[:, None, :]
+            step = np.broadcast_to(speed[:, None, None] * unit * self.dt, (len(fc), steps, 2))
+            start = np.array([obs.objects[j].position for j in fc], dtype=float)[:, None, :]
+            pos = np.round(start + np.cumsum(step, axis=1), 4).tolist()
+            paths = dict(zip(fc, pos, strict=True))
+        k = np.arange(1, steps + 1)[:, None]
+        for j, (o, f) in enumerate(zip(obs.objects, forecasts, strict=True)):
             if f is not None:
-                fk = Forecast(
-                    np.full(steps, f.speed[0]),
-                    np.full(steps, f.heading[0]),
-                    f.sigma_v,
-                    f.sigma_d,
-                    f.stopped,
-                )
-                out[str(o.id)] = np.round(fk.positions(o.position, self.dt), 4).tolist()
+                out[str(o.id)] = paths[j]
             elif np.any(o.velocity != 0):
-                k = np.arange(1, steps + 1)[:, None]
                 out[str(o.id)] = np.round(o.position + k * o.velocity * self.dt, 4).tolist()
         return out
 

@@ -254,15 +254,16 @@ class WindowPredictor:
             rv, np.ones(rv.shape, dtype=bool), self.sigma_v_min, self.prior_weight
         )
         sigma_d = row_spreads(rd, moving, self.sigma_d_min, self.prior_weight)
+        # (each row built once for all: a planner forecasts every object at every step)
+        last_v = speed[:, -1]
+        v_rows = np.repeat(last_v[:, None], steps, axis=1)
+        d_rows = np.repeat((heading[:, -1] % (2 * np.pi))[:, None], steps, axis=1)
+        stopped = (last_v <= STOPPED_SPEED).tolist()
         return [
-            Forecast(
-                np.full(steps, float(speed[j, -1])),
-                np.full(steps, float(heading[j, -1]) % (2 * np.pi)),
-                float(sigma_v[j]),
-                float(sigma_d[j]),
-                stopped=bool(speed[j, -1] <= STOPPED_SPEED),
+            Forecast(v_rows[j], d_rows[j], sv, sd, stopped=st)
+            for j, (sv, sd, st) in enumerate(
+                zip(sigma_v.tolist(), sigma_d.tolist(), stopped, strict=True)
             )
-            for j in range(len(speed))
         ]
 
     def _forecast_last(self, speed: FloatArray, heading: FloatArray, steps: int) -> Forecast:
