@@ -198,7 +198,8 @@ class _Scene:
     movers: NDArray[np.int64]
     positions: FloatArray  # (len(movers), 2): their origins, m
     cspaces: NDArray[np.object_]  # (len(movers),): their configuration-space obstacles
-    shapes: NDArray[np.object_]  # (len(movers),): their shapes (world frame), m
+    shapes: NDArray[np.object_]  # (len(movers),): their shapes (world frame), m, for a
+    # robot with a heading (empty otherwise)
     regions: NDArray[np.object_]  # (len(movers),): where each moves (None: anywhere)
 
 
@@ -536,7 +537,12 @@ class PassiveSafetyShield:
         overlap = bool(hard.overlaps(np.array([here], dtype=object))[0])
         gaps = np.full(len(u), np.inf)
         movers = np.flatnonzero(~still)
-        shapes = _placed_polygons([local[i] for i in movers], [origins[i] for i in movers])
+        # (the placed shapes: only the test of a robot with a heading measures to them)
+        shapes = (
+            _placed_polygons([local[i] for i in movers], [origins[i] for i in movers])
+            if self.turns
+            else np.empty(0, dtype=object)
+        )
         regions = np.empty(len(movers), dtype=object)
         regions[:] = [None if i < n_obs else parts[i - n_obs][3] for i in movers]
         if self.turns and len(movers):  # from the turned body to each moving shape

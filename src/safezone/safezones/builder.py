@@ -204,7 +204,9 @@ class SafeZoneBuilder:
             stopped = np.array([f.stopped for f in fs])  # type: ignore[union-attr]
             v = np.array([float(f.speed[0]) for f in fs])  # type: ignore[union-attr]
             if self.wary_of_paused:
-                wary = stopped & np.array([self._recently_moved(objects[i]) for i in nd])
+                wary = stopped.copy()  # (only a stopped one's history is looked at)
+                for j in np.flatnonzero(stopped):
+                    wary[j] = self._recently_moved(objects[nd[j]])
                 v = np.where(wary, np.maximum(v, [objects[i].max_speed for i in nd]), v)
             half = heading_bound([f.sigma_d for f in fs], self.p, stopped)  # type: ignore[union-attr]
             sig = [f.sigma_v for f in fs]  # type: ignore[union-attr]
