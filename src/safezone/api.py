@@ -388,42 +388,35 @@ def _fastest_steps(hists: Sequence[FloatArray], dt: float) -> list[float]:
     return out
 
 
-def make_observation(
-    robot_position: ArrayLike,
-    robot_velocity: ArrayLike,
-    obstacles: Sequence[Obstacle],
-    static_map: StaticMap,
-    dt: float,
-    time: float = 0.0,
-    max_speeds: dict[str, float | None] | None = None,
-    robot_heading: float = 0.0,
-    robot_twist: ArrayLike | None = None,
-) -> Observation:
-    """An :class:`~safezone.types.Observation` from plain data (see :class:`Obstacle`).
-
-    ``robot_heading`` (rad) and ``robot_twist`` ``(v, ω)`` (m/s, rad/s): for a robot with
-    a heading (non-holonomic kinematics).
-
-    An obstacle's history is its own ``history`` if given, else ``[p − v·dt, p]`` from its
-    velocity (at rest without one). ``max_speeds``: kind → declared maximum speed (m/s)
-    for obstacles without their own ``max_speed`` (default: people 1.6 m/s after ISO
-    13855, static 0, deterministic ones their largest observed speed).
-    """
-    table = speed_table(max_speeds)
-    dt = _number(dt, "dt (s)", low=0.0, strict=True, high=MAX_DT)
-    time = _number(time, "time (s)")
+def _check_obstacle_list(obstacles: object) -> None:
+    """A list (sequence) of at most :data:`MAX_OBSTACLES` items, or a :class:`SafezoneError`."""
     if isinstance(obstacles, str | bytes) or not isinstance(obstacles, Sequence):
         raise SafezoneError(f"obstacles: expected a list of Obstacle, got {_show(obstacles)}")
     if len(obstacles) > MAX_OBSTACLES:
         raise SafezoneError(f"obstacles: at most {MAX_OBSTACLES}, got {len(obstacles)}")
+
+
+def _observed_objects(
+    obstacles: Sequence[Obstacle],
+    dt: float,
+    table: dict[str, float | None],
+    seen: dict[int, int],
+    tracked: Sequence[FloatArray | None] | None = None,
+) -> tuple[TrackedObject, ...]:
+    """The tracked objects of checked ``obstacles`` (a list of :class:`Obstacle`; ``seen``
+    their ids, :func:`_ids`) for steps ``dt`` (s), with the class speeds ``table``.
+
+    ``tracked``: for each obstacle, the history (m) a :class:`Navigator` gathered for its
+    id from positions it checked, ending at its position, or None (its own, else one from
+    its velocity)."""
     rows: list[tuple[int, FloatArray, FloatArray, FloatArray]] = []
     hists: list[FloatArray] = []
     kinds: list[ObjectKind] = []
     limits: list[float | None] = []
-    seen = _ids(obstacles)
     for i, ob in enumerate(obstacles):
-        if isinstance(ob, _Tracked):  # (checked, and ending where the obstacle is)
-            hist = np.asarray(ob.history)
+        known = None if tracked is None else tracked[i]
+        if known is not None:  # (checked, and ending where the obstacle is)
+            hist = known
             p = hist[-1].copy()
         else:
             p = _point(ob.position, f"obstacles[{i}].position")
@@ -452,7 +445,7 @@ def make_observation(
         kinds.append(_KINDS[ob.kind])
         limits.append(limit)
     fastest = _fastest_steps(hists, dt)
-    objs = [
+    return tuple(
         TrackedObject(
             id=ident,
             shape=shape,
@@ -466,7 +459,35 @@ def make_observation(
         for (ident, shape, p, v), hist, kind, limit, fast in zip(
             rows, hists, kinds, limits, fastest, strict=True
         )
-    ]
+    )
+
+
+def make_observation(
+    robot_position: ArrayLike,
+    robot_velocity: ArrayLike,
+    obstacles: Sequence[Obstacle],
+    static_map: StaticMap,
+    dt: float,
+    time: float = 0.0,
+    max_speeds: dict[str, float | None] | None = None,
+    robot_heading: float = 0.0,
+    robot_twist: ArrayLike | None = None,
+) -> Observation:
+    """An :class:`~safezone.types.Observation` from plain data (see :class:`Obstacle`).
+
+    ``robot_heading`` (rad) and ``robot_twist`` ``(v, ω)`` (m/s, rad/s): for a robot with
+    a heading (non-holonomic kinematics).
+
+    An obstacle's history is its own ``history`` if given, else ``[p − v·dt, p]`` from its
+    velocity (at rest without one). ``max_speeds``: kind → declared maximum speed (m/s)
+    for obstacles without their own ``max_speed`` (default: people 1.6 m/s after ISO
+    13855, static 0, deterministic ones their largest observed speed).
+    """
+    table = speed_table(max_speeds)
+    dt = _number(dt, "dt (s)", low=0.0, strict=True, high=MAX_DT)
+    time = _number(time, "time (s)")
+    _check_obstacle_list(obstacles)
+    objs = _observed_objects(obstacles, dt, table, _ids(obstacles))
     return Observation(
         time=float(time),
         robot=RobotState(
@@ -475,7 +496,7 @@ def make_observation(
             heading=_number(robot_heading, "robot_heading (rad)", low=-MAX_ANGLE, high=MAX_ANGLE),
             twist=None if robot_twist is None else _point(robot_twist, "robot_twist"),
         ),
-        objects=tuple(objs),
+        objects=objs,
         static_map=static_map,
     )
 
@@ -876,8 +897,7 @@ class Navigator:
         p, theta = self._pose(position, heading)
         v0 = _point(velocity, "velocity")
         w0 = self._twist(twist, v0, theta)
-        if isinstance(obstacles, str | bytes) or not isinstance(obstacles, Sequence):
-            raise SafezoneError(f"obstacles: expected a list of Obstacle, got {_show(obstacles)}")
+        _check_obstacle_list(obstacles)
         ids = _ids(obstacles)
         if self._open:
             where = [p[None]] + [
@@ -886,7 +906,7 @@ class Navigator:
             ]
             self._cover(np.vstack(where))
         self._inside(p, "position")
-        obs_list = [self._with_history(i, ob, now) for i, ob in enumerate(obstacles)]
+        tracked = [self._history(i, ob, now) for i, ob in enumerate(obstacles)]
         self._forget(now, set(ids))
         self._t = now
         if np.hypot(*(self._goal - p)) <= self.goal_tolerance:
@@ -897,7 +917,14 @@ class Navigator:
                 state = RobotState(p, v0, theta, w0)
                 return self._command(dec, state)
             return dec
-        obs = make_observation(p, v0, obs_list, self._map, self.dt, now, self.max_speeds, theta, w0)
+        obs = Observation(
+            time=float(now),
+            robot=RobotState(position=p, velocity=v0, heading=theta, twist=w0),
+            objects=_observed_objects(
+                obstacles, self.dt, speed_table(self.max_speeds), ids, tracked
+            ),
+            static_map=self._map,
+        )
         return self._command(self._timed_plan(obs), obs.robot)
 
     def _pose(self, position: ArrayLike, heading: float | None) -> tuple[FloatArray, float]:
@@ -929,11 +956,12 @@ class Navigator:
             return np.array([float(v0[0] * np.cos(theta) + v0[1] * np.sin(theta)), 0.0])
         return _point(twist, "twist")
 
-    def _with_history(self, i: int, ob: Obstacle, now: float) -> Obstacle:
-        """``ob`` with the history its id has gathered, resampled every ``dt`` back from
-        ``now`` (s) from the times it was seen (as given when steps are ``dt`` apart)."""
+    def _history(self, i: int, ob: Obstacle, now: float) -> FloatArray | None:
+        """The history (m) the id of ``ob`` has gathered, resampled every ``dt`` back from
+        ``now`` (s) from the times it was seen (as given when steps are ``dt`` apart);
+        None for an obstacle without an id, with its own history, or first seen now."""
         if ob.id is None or ob.history is not None:
-            return ob
+            return None
         ident = int(ob.id)
         h = self._hist.get(ident)
         if h is None:
@@ -941,15 +969,15 @@ class Navigator:
         h.add(now, _point(ob.position, f"obstacles[{i}].position"), self.dt)
         self._last_seen[ident] = now
         if len(h.times) < 2:
-            return ob
+            return None
         pts = np.array(h.points)
         if not any(h.odd):
-            return _replace(ob, pts)
+            return pts
         times = np.array(h.times)
         k = np.arange(int(np.floor((now - times[0]) / self.dt + 1e-9)), -1, -1)
         at = now - k * self.dt
         hist = np.column_stack([np.interp(at, times, pts[:, 0]), np.interp(at, times, pts[:, 1])])
-        return _replace(ob, hist if len(hist) >= 2 else pts[-2:])
+        return hist if len(hist) >= 2 else pts[-2:]
 
     def _forget(self, now: float, present: set[int]) -> None:
         """Drop the histories of ids unseen for longer than ``forget_after``."""
@@ -990,11 +1018,6 @@ class Navigator:
         return dec
 
 
-class _Tracked(Obstacle):
-    """An obstacle whose history the navigator built from positions it already checked
-    (not checked again; it ends at the obstacle's checked position)."""
-
-
 class _Sightings:
     """The last sightings of one obstacle id: their times (s) and checked positions (m),
     and for each two in a row whether they are not ``dt`` apart (kept as they come, so
@@ -1013,16 +1036,3 @@ class _Sightings:
             self.odd.append(abs(t - self.times[-1] - dt) > 1e-9 * max(1.0, dt))
         self.times.append(t)
         self.points.append(p)
-
-
-def _replace(ob: Obstacle, history: FloatArray) -> Obstacle:
-    return _Tracked(
-        position=ob.position,
-        velocity=ob.velocity,
-        radius=ob.radius,
-        polygon=ob.polygon,
-        history=history,
-        id=ob.id,
-        kind=ob.kind,
-        max_speed=ob.max_speed,
-    )
