@@ -6,6 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from safezone.control.base import unique_points
 from safezone.control.candidates import (
     _MANY_EDGES,
     _ray_segment_lengths,
@@ -91,3 +92,20 @@ def test_rays_among_many_edges_meet_the_same_first_edge(seed: int, length: float
         ray_segment_lengths(origin, dirs, edges[: n // 8], length),
         _ray_segment_lengths(origin, dirs, edges[: n // 8], length),
     )
+
+
+@settings(max_examples=100, deadline=None)
+@given(n=st.integers(1, 400), seed=st.integers(0, 2**32 - 1), grid=st.sampled_from([0.5, 0.1]))
+def test_unique_points_are_numpys_unique_rows(n: int, seed: int, grid: float) -> None:
+    """:func:`~safezone.control.base.unique_points`: the rows and groups of
+    ``np.unique(axis=0)``, repeats (many) and signed zeros included."""
+    rng = np.random.default_rng(seed)
+    v = np.round(rng.normal(0.0, 1.0, (n, 2)) / grid) * grid
+    v[rng.random(n) < 0.1] *= -1.0  # (some -0.0 beside 0.0)
+    rows, groups = unique_points(v[:, :])
+    want_rows, want_groups = np.unique(v, axis=0, return_inverse=True)
+    assert np.array_equal(rows, want_rows)
+    assert np.array_equal(groups, want_groups.reshape(-1))
+    assert np.array_equal(rows[groups], v)
+    strided = np.hstack([v, v])[:, ::2]  # (a view with strides, as a trajectory's column)
+    assert np.array_equal(unique_points(strided)[0], np.unique(strided, axis=0))

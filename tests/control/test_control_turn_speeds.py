@@ -98,3 +98,49 @@ def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_
     assert abs(d.twist[0]) < 1e-9 and "creep" not in d.info
     assert make_planner("safezone").config()["creep"] is True  # the default
     assert make_planner("safezone", creep=False).config()["creep"] is False
+
+
+# A differential-drive robot at rest facing a person who stands 0.5 m ahead (between
+# their discs), its goal behind it: it must turn around beside them.
+FACING = """
+name: facing-a-standing-person
+dt: 0.25
+time_limit: 8
+bounds: [-5, -3, 3, 3]
+robot:
+  shape: {type: disc, radius: 0.3}
+  start: [0.0, 0.0]
+  goal: [-3.0, 0.3]
+  v_max: 1.0
+  a_max: 1.0
+  heading: 0.0
+  kinematics: {model: diff-drive, omega_max: 2.0, alpha_max: 3.0}
+  goal_tolerance: 0.1
+objects:
+  - name: person
+    shape: {type: disc, radius: 0.3}
+    position: [1.1, 0.0]
+    motion: {type: random, speed: 0.0, heading: 0.0, sigma_v: 0.0, sigma_d: 0.0}
+"""
+
+
+def test_gentle_turns_let_a_robot_turn_around_beside_a_person_where_faster_turns_fail():
+    """``gentle_turns``: a turn counts as motion for the shield (people 1.6 m/s), and beside
+    a person this near only a turn the robot can stop within one step passes; offered the
+    gentle turn it faces about and drives off toward its goal, without it it turns one way
+    and then the other and gets nowhere."""
+    runs = {}
+    for gentle in (True, False):
+        e = Simulator(
+            load_scenario_text(FACING),
+            make_planner("safezone", gentle_turns=gentle),
+            seed=0,
+            perception="perfect",
+        ).run()
+        assert e.twist_commands is not None and e.contact is None
+        w = e.twist_commands[:, 1]
+        flips = int((np.sign(w[1:]) * np.sign(w[:-1]) < 0).sum())
+        runs[gentle] = (float(e.robot_positions[-1, 0]), flips)
+    assert runs[True][0] < -2.5 and runs[True][1] <= 3
+    assert runs[False][0] > -0.5 and runs[False][1] >= 10
+    assert make_planner("safezone").config()["gentle_turns"] is True  # the default

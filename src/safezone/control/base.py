@@ -286,6 +286,16 @@ def row_norms(v: FloatArray) -> FloatArray:
     return np.sqrt(x * x + y * y)
 
 
+def unique_points(v: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
+    """The distinct rows of ``(m, 2)`` ``v`` in lexicographic order, and each row's index
+    among them: what ``np.unique(v, axis=0, return_inverse=True)`` gives, from one flat
+    sort of the rows taken as complex numbers (about ten times faster for a step's
+    candidates; finite values)."""
+    flat = np.ascontiguousarray(v, dtype=float).view(np.complex128).reshape(-1)
+    _, first, inverse = np.unique(flat, return_index=True, return_inverse=True)
+    return np.asarray(v, dtype=float)[first], inverse.reshape(-1)
+
+
 def limit_velocities(
     desired: FloatArray, current: FloatArray, v_max: float, a_max: float, dt: float
 ) -> FloatArray:

@@ -26,7 +26,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from safezone.control.base import limit_velocities, register, row_norms
+from safezone.control.base import limit_velocities, register, row_norms, unique_points
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
 from safezone.control.lookahead import CELLS_PER_STEP, TerminalTiles, TimeToGoal
 from safezone.control.shield import PassiveSafetyShield, braking_plans
@@ -143,6 +143,18 @@ class SafeZonePlanner(ZonePlannerBase):
         the same, past a standing person the same times in 10 of 12 placements; see the
         README's kinematics section). A holonomic robot never turns on the spot: no
         change.
+    gentle_turns
+        For a robot that turns on the spot with a finite ``alpha_max``: every target tried
+        turned to first is also tried turning *gently*, no faster than it can stop turning
+        within one step (``alpha_max·dt``). A turn counts as motion for the shield, so
+        beside a person nearer than a faster turn's braking allows, the gentle turn is the
+        only way to face a way out; without it the robot stood, or turned to and fro from
+        step to step, among people standing at their goals. On by default (measured with
+        differential drive, ``a_max`` 1 m/s², perfect perception: ``crowdnav-circle`` (500)
+        0.900 -> 0.916 successes, timeouts 23 -> 16, in 14.19 -> 14.38 s; ``crowd-20``
+        (100) 0.87 -> 0.88; ``maps`` (20) all reached, path / geodesic 0.995 -> 0.993;
+        past a standing person the same times in 11 of 12 placements; see the README's
+        kinematics section). A holonomic robot never turns on the spot: no change.
     lookahead
         Steps ``T`` of the time-aware value (:mod:`safezone.control.lookahead`); 0 (the
         default): off. When on, each admissible motion is scored by ``|SP(x₁, B)|`` plus
@@ -217,9 +229,11 @@ class SafeZonePlanner(ZonePlannerBase):
         lookahead_margin: float = 0.4,
         lookahead_weight: float = 0.5,
         corner_guided: bool = True,
+        gentle_turns: bool = True,
         **kwargs: Any,
     ):
         self.annular = bool(annular)
+        self.gentle_turns = bool(gentle_turns)
         self.corner_guided = bool(corner_guided)
         self.creep = bool(creep)
         if isinstance(lookahead, bool) or not isinstance(lookahead, int) or lookahead < 0:
@@ -415,6 +429,8 @@ class SafeZonePlanner(ZonePlannerBase):
             "creep": self.creep,
             # (the same: it changes what any robot does on a grid map)
             "corner_guided": self.corner_guided,
+            # (the same as creep's)
+            "gentle_turns": self.gentle_turns,
             # (only when on, so that configurations without it keep their identity)
             **(
                 {"calibrate": True, "calibration_gamma": self.calibration_gamma}
@@ -466,7 +482,11 @@ class SafeZonePlanner(ZonePlannerBase):
             m = max(len(v) for v in verts)
             pad = np.array([np.vstack([v, np.repeat(v[-1:], m - len(v), axis=0)]) for v in verts])
         sweeps = shapely.convex_hull(shapely.multipoints(pad))
-        blocked = shapely.relate_pattern(walls, sweeps, "T********")
+        # Interiors that meet meet at all: the prepared walls' cheap test first, the
+        # pattern only for the sweeps that touch them (the same verdicts).
+        blocked = shapely.intersects(walls, sweeps)
+        if blocked.any():
+            blocked[blocked] = shapely.relate_pattern(walls, sweeps[blocked], "T********")
         for i, b in zip(moving, blocked, strict=True):
             f = out[i]
             if b and f is not None:
@@ -578,6 +598,7 @@ class SafeZonePlanner(ZonePlannerBase):
         targets: FloatArray,
         speeds: FloatArray,
         align: FloatArray | None = None,
+        turn_cap: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
         """Positions ``(m, H + 1, 2)`` of the robot driving to each target at each speed
         cap (:meth:`trajectories`), the first command of each (the velocity of its first
@@ -585,7 +606,7 @@ class SafeZonePlanner(ZonePlannerBase):
         headings at the step ends (rad; :meth:`arc_trajectories`), else None."""
         act = np.asarray(obs.robot.position, dtype=float)
         if self._turns:
-            return self.arc_trajectories(obs, targets, speeds, align)
+            return self.arc_trajectories(obs, targets, speeds, align, turn_cap=turn_cap)
         traj = self.trajectories(act, np.asarray(obs.robot.velocity, float), targets, speeds)
         return traj, (traj[:, 1] - act) / self.dt, None
 
@@ -596,12 +617,14 @@ class SafeZonePlanner(ZonePlannerBase):
         speeds: FloatArray,
         align: FloatArray | None = None,
         steps: int | None = None,
+        turn_cap: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`trajectories` for a robot with a heading: each step the velocity
         toward the target (as there) is tracked (:func:`safezone.kinematics.track`) within
         the robot's limits and driven along its exact arc. Returns the arcs' step ends
         ``(m, H + 1, 2)`` (m), the twists of the first step ``(m, 2)`` and the headings at
-        the step ends ``(m, H + 1)`` (rad). ``align``: see :func:`~safezone.kinematics.track`.
+        the step ends ``(m, H + 1)`` (rad). ``align``, ``turn_cap``: see
+        :func:`~safezone.kinematics.track`.
         ``steps``: drive only this many steps (``H``, the horizon, by default; 1 when only
         the first twist is wanted)."""
         r = self.robot
@@ -628,7 +651,7 @@ class SafeZonePlanner(ZonePlannerBase):
             sp = np.minimum(speeds, d / self.dt)
             if np.isfinite(a):
                 sp = np.minimum(sp, np.sqrt(2 * a * d))
-            tw = track(kin, u * sp[:, None], pose[:, 2], tw, r.v_max, a, self.dt, align)
+            tw = track(kin, u * sp[:, None], pose[:, 2], tw, r.v_max, a, self.dt, align, turn_cap)
             if k == 1:
                 first[:] = tw
             pose = integrate(pose, tw, self.dt)
@@ -638,18 +661,33 @@ class SafeZonePlanner(ZonePlannerBase):
 
     def _turn_first(
         self, q: FloatArray, s: FloatArray, only: int | None = None
-    ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
-        """The targets and speed caps to try, and how each is driven (``align`` of
-        :func:`~safezone.kinematics.track`): a robot that turns on the spot tries each
-        target pursued (moving while it turns), and the first ``only`` of them (all if
-        None) also turned to first (the way out of a corner where moving while turning
-        would cut into the wall)."""
+    ) -> tuple[FloatArray, FloatArray, FloatArray | None, FloatArray | None]:
+        """The targets and speed caps to try, and how each is driven (``align`` and
+        ``turn_cap`` of :func:`~safezone.kinematics.track`): a robot that turns on the spot
+        tries each target pursued (moving while it turns), and the first ``only`` of them
+        (all if None) also turned to first (the way out of a corner where moving while
+        turning would cut into the wall), at its fastest turn and, with a finite
+        ``alpha_max``, *gently*: no faster than it can stop turning within one step
+        (``alpha_max·dt``). A turn counts as motion for the shield, so beside a person
+        nearer than a faster turn's braking allows only the gentle turn passes; without
+        it the robot, offered turns it may not make, stood or turned to and fro among
+        people who stood at their goals (measured: the ``gentle_turns`` option)."""
         if not (self._turns and self.robot.kinematics.turns_in_place):
-            return q, s, None
+            return q, s, None, None
         n = len(q)
         k = n if only is None else min(int(only), n)
-        align = np.concatenate([np.full(n, np.inf), np.full(k, TURN_FIRST)])
-        return np.vstack([q, q[:k]]), np.concatenate([s, s[:k]]), align
+        alpha = self.robot.kinematics.alpha_max
+        copies = 2 if self.gentle_turns and np.isfinite(alpha) else 1
+        align = np.concatenate([np.full(n, np.inf), np.full(copies * k, TURN_FIRST)])
+        cap = None
+        if copies == 2:
+            cap = np.concatenate([np.full(n + k, np.inf), np.full(k, alpha * self.dt)])
+        return (
+            np.vstack([q] + [q[:k]] * copies),
+            np.concatenate([s] + [s[:k]] * copies),
+            align,
+            cap,
+        )
 
     def _turn_cost(self, way: FloatArray, at: FloatArray, heading: FloatArray) -> FloatArray:
         """For a robot with a heading: the turn still needed at ``at`` (m) with ``heading``
@@ -762,8 +800,8 @@ class SafeZonePlanner(ZonePlannerBase):
         # every target when evading (measured with diff-drive: the same successes on
         # crowdnav-circle episodes 40-69, 28 of 30, in 14.9 s against 15.2 s, and maps
         # problem 5 in 1.7 s of planning against 17.6 s).
-        q, s, align = self._turn_first(q, s, len(fixed) * n_s)
-        traj, first, headings = self.motions(obs, q, s, align)
+        q, s, align, cap = self._turn_first(q, s, len(fixed) * n_s)
+        traj, first, headings = self.motions(obs, q, s, align, cap)
         # Score: the shortest-path length left after this step, |SP(x1, B)| (the robot
         # replans every step). Ties go to the farther target, which need not be braked for.
         # A robot with a heading is scored where its motion toward Q has taken it after
@@ -774,8 +812,7 @@ class SafeZonePlanner(ZonePlannerBase):
         tie = 1e-9 * np.linalg.norm(q - act, axis=1)
         # Many candidates share their first step (targets beyond one step's reach along the
         # same ray, at the same speed): compute |SP(x1, B)| once per distinct x1.
-        ux1, group = np.unique(x1, axis=0, return_inverse=True)
-        group = group.reshape(-1)
+        ux1, group = unique_points(x1)
         known = np.full(len(ux1), np.nan)
 
         def sp_x1(idx: NDArray[np.int64]) -> FloatArray:
@@ -1055,8 +1092,8 @@ class SafeZonePlanner(ZonePlannerBase):
         keep[order[first]] = True
         q_all = np.vstack([q[keep], act[None]])
         s_all = np.append(s[keep], 0.0)
-        q_all, s_all, align = self._turn_first(q_all, s_all)
-        traj, first_cmd, _ = self.motions(obs, q_all, s_all, align)
+        q_all, s_all, align, cap = self._turn_first(q_all, s_all)
+        traj, first_cmd, _ = self.motions(obs, q_all, s_all, align, cap)
         walls = self._walls_met(traj)
         first_nominal = self._first_contact_nominal(traj, obs, walls)
         first = self._first_violation(traj, zs, segments=False, walls=walls)

@@ -48,7 +48,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from safezone.control.base import Planner, limit_velocities, limit_velocity
+from safezone.control.base import Planner, limit_velocities, limit_velocity, unique_points
 from safezone.errors import SafezoneError
 from safezone.geometry.minkowski import (
     configuration_space,
@@ -609,7 +609,7 @@ class PassiveSafetyShield:
         desired = np.vstack(parts)
         cur = np.broadcast_to(v0, desired.shape).copy()
         v = limit_velocities(desired, cur, r.v_max, r.a_max, self.dt)
-        v = np.unique(np.round(v, 12), axis=0)
+        v = unique_points(np.round(v, 12))[0]
         v = v[np.linalg.norm(v, axis=1) > 1e-9]
         order = np.lexsort((np.linalg.norm(v, axis=1), np.linalg.norm(v - first, axis=1)))
         return v[order]
@@ -634,7 +634,7 @@ class PassiveSafetyShield:
         slower = first[None] * np.array([0.75, 0.5, 0.25])[:, None]
         desired = np.vstack([slower, grid])
         tw = limit_twists(kin, desired, current, r.v_max, r.a_max, self.dt)
-        tw = np.unique(np.round(tw, 12), axis=0)
+        tw = unique_points(np.round(tw, 12))[0]
         tw = tw[np.abs(tw).sum(axis=1) > 1e-9]
         scale = np.array([1.0, self._radius])
         gap = np.linalg.norm((tw - first) * scale, axis=1)

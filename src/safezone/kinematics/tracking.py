@@ -48,13 +48,16 @@ def track(
     a_max: float,
     dt: float,
     align: FloatArray | None = None,
+    turn_cap: FloatArray | None = None,
 ) -> FloatArray:
     """Executable twists ``(N, 2)`` (m/s, rad/s) tracking world velocities ``(N, 2)``
     (m/s) from headings ``(N,)`` (rad) and current twists ``(N, 2)`` (see the module).
 
     ``align`` ``(N,)`` (rad, optional): a robot that turns on the spot does not move
     forward (nor back) until its heading error is within this (turn first, then go: the
-    way out of a corner where moving while turning would cut into a wall)."""
+    way out of a corner where moving while turning would cut into a wall).
+    ``turn_cap`` ``(N,)`` (rad/s, optional): the fastest turn wanted (a turn the robot
+    can stop within one step: ``alpha_max·dt``)."""
     u = np.asarray(velocity, dtype=float).reshape(-1, 2)
     theta = np.broadcast_to(np.asarray(heading, dtype=float).reshape(-1), len(u))
     speed = np.hypot(u[:, 0], u[:, 1])
@@ -72,6 +75,8 @@ def track(
     rate = np.abs(err) / dt
     if np.isfinite(kin.alpha_max):
         rate = np.minimum(rate, np.sqrt(2 * kin.alpha_max * np.abs(err)))
+    if turn_cap is not None:
+        rate = np.minimum(rate, turn_cap)
     w = np.where(speed > 0, np.sign(err) * rate, 0.0)
     return limit_twists(kin, np.column_stack([v, w]), current, v_max, a_max, dt)
 
