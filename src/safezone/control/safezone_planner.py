@@ -32,7 +32,7 @@ from safezone.control.lookahead import CELLS_PER_STEP, TerminalTiles, TimeToGoal
 from safezone.control.shield import PassiveSafetyShield, braking_plans
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
-from safezone.geometry.shapes import point_segment_distance
+from safezone.geometry.shapes import max_radius, point_segment_distance
 from safezone.geometry.visibility import VisibilityGraph
 from safezone.kinematics import braking_twists, integrate, track, world_velocity, wrap
 from safezone.planning.grid_geodesic import GridGoalDistances, ViaCorner
@@ -527,7 +527,7 @@ class SafeZonePlanner(ZonePlannerBase):
         key = np.ascontiguousarray(shape, dtype=float).tobytes()
         r = self._radii.get(key)
         if r is None:
-            r = float(np.sqrt((shape**2).sum(axis=1)).max())
+            r = max_radius(shape)
             if len(self._radii) > 4096:
                 self._radii.clear()
             self._radii[key] = r
@@ -666,12 +666,9 @@ class SafeZonePlanner(ZonePlannerBase):
         ``turn_cap`` of :func:`~safezone.kinematics.track`): a robot that turns on the spot
         tries each target pursued (moving while it turns), and the first ``only`` of them
         (all if None) also turned to first (the way out of a corner where moving while
-        turning would cut into the wall), at its fastest turn and, with a finite
-        ``alpha_max``, *gently*: no faster than it can stop turning within one step
-        (``alpha_max·dt``). A turn counts as motion for the shield, so beside a person
-        nearer than a faster turn's braking allows only the gentle turn passes; without
-        it the robot, offered turns it may not make, stood or turned to and fro among
-        people who stood at their goals (measured: the ``gentle_turns`` option)."""
+        turning would cut into the wall), at its fastest turn and, with ``gentle_turns``
+        and a finite ``alpha_max``, no faster than it can stop turning within one step
+        (``alpha_max·dt``; why: the option's docstring)."""
         if not (self._turns and self.robot.kinematics.turns_in_place):
             return q, s, None, None
         n = len(q)
