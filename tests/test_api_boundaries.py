@@ -131,19 +131,26 @@ def test_goal_tolerance_ends_the_run():
     assert d.mode != DecisionMode.AT_GOAL
 
 
+def _first_object_seen(nav: Navigator) -> dict:  # type: ignore[type-arg]
+    """``{"obj": ...}``: the first tracked object the navigator's planner was given at its
+    last step (None without any), kept as the planner saw it."""
+    seen: dict = {}  # type: ignore[type-arg]
+    real = nav._planner.plan
+
+    def spy(obs):  # type: ignore[no-untyped-def]
+        seen["obj"] = obs.objects[0] if obs.objects else None
+        return real(obs)
+
+    nav._planner.plan = spy  # type: ignore[method-assign]
+    return seen
+
+
 def test_a_missed_period_stops_counting_once_it_leaves_the_history():
     # history=4: a person at x = t (1 m/s), a period (t = 0.5) missed; the planner's
     # history is resampled every dt while the gap is among the last four sightings, and
     # is the sightings themselves once it has left them.
     nav = _nav(history=4)
-    seen = {}
-
-    def spy(obs):  # type: ignore[no-untyped-def]
-        seen["h"] = obs.objects[0].history.copy() if obs.objects else None
-        return real(obs)
-
-    real = nav._planner.plan
-    nav._planner.plan = spy  # type: ignore[method-assign]
+    seen = _first_object_seen(nav)
     wanted = {
         1.25: [0.25, 0.5, 0.75, 1.0, 1.25],  # the gap inside: 0.5 interpolated
         1.5: [0.75, 1.0, 1.25, 1.5],  # four sightings dt apart
@@ -152,23 +159,17 @@ def test_a_missed_period_stops_counting_once_it_leaves_the_history():
     for t in (0.0, 0.25, 0.75, 1.0, 1.25, 1.5, 1.75):
         nav.step((0, -3), (0, 0), [Obstacle((t, 2.0), radius=0.3, id=1)], t=t)
         if t in wanted:
-            assert np.allclose(seen["h"][:, 0], wanted[t]) and np.allclose(seen["h"][:, 1], 2.0)
+            h = seen["obj"].history
+            assert np.allclose(h[:, 0], wanted[t]) and np.allclose(h[:, 1], 2.0)
 
 
 def test_timestamps_keep_velocity_estimates_right_when_a_period_is_missed():
     nav = _nav()
-    seen = {}
-
-    def spy(obs):  # type: ignore[no-untyped-def]
-        seen["v"] = obs.objects[0].velocity.copy() if obs.objects else None
-        return real(obs)
-
-    real = nav._planner.plan
-    nav._planner.plan = spy  # type: ignore[method-assign]
+    seen = _first_object_seen(nav)
     # A person walking at 1 m/s along x, seen at t = 0, 0.25 and then (a period missed) 0.75.
     for t in (0.0, 0.25, 0.75):
         nav.step((0, -3), (0, 0), [Obstacle((-2.0 + t, 2.0), radius=0.3, id=1)], t=t)
-    assert np.allclose(seen["v"], [1.0, 0.0])
+    assert np.allclose(seen["obj"].velocity, [1.0, 0.0])
     with pytest.raises(SafezoneError, match="t: must increase"):
         nav.step((0, -3), (0, 0), t=0.5)
 

@@ -102,26 +102,14 @@ def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_
 
 # A differential-drive robot at rest facing a person who stands 0.5 m ahead (between
 # their discs), its goal behind it: it must turn around beside them.
-FACING = """
-name: facing-a-standing-person
-dt: 0.25
-time_limit: 8
-bounds: [-5, -3, 3, 3]
-robot:
-  shape: {type: disc, radius: 0.3}
-  start: [0.0, 0.0]
-  goal: [-3.0, 0.3]
-  v_max: 1.0
-  a_max: 1.0
-  heading: 0.0
-  kinematics: {model: diff-drive, omega_max: 2.0, alpha_max: 3.0}
-  goal_tolerance: 0.1
-objects:
-  - name: person
-    shape: {type: disc, radius: 0.3}
-    position: [1.1, 0.0]
-    motion: {type: random, speed: 0.0, heading: 0.0, sigma_v: 0.0, sigma_d: 0.0}
-"""
+FACING = (
+    SCENE.replace("name: beside-a-standing-person", "name: facing-a-standing-person")
+    .replace("time_limit: 3", "time_limit: 8")
+    .replace("bounds: [-2, -3, 6, 3]", "bounds: [-5, -3, 3, 3]")
+    .replace("goal: [4.0, 0.0]", "goal: [-3.0, 0.3]")
+    .replace("position: [0.3, 1.05]", "position: [1.1, 0.0]")
+)
+assert FACING.count("facing") == 1 and "[1.1, 0.0]" in FACING and "[-3.0, 0.3]" in FACING
 
 
 def test_gentle_turns_let_a_robot_turn_around_beside_a_person_where_faster_turns_fail():
