@@ -409,10 +409,8 @@ def _observed_objects(
     ``tracked``: for each obstacle, the history (m) a :class:`Navigator` gathered for its
     id from positions it checked, ending at its position, or None (its own, else one from
     its velocity)."""
-    rows: list[tuple[int, FloatArray, FloatArray, FloatArray]] = []
+    rows: list[tuple[int, FloatArray, FloatArray, FloatArray, ObjectKind, float | None]] = []
     hists: list[FloatArray] = []
-    kinds: list[ObjectKind] = []
-    limits: list[float | None] = []
     for i, ob in enumerate(obstacles):
         known = None if tracked is None else tracked[i]
         if known is not None:  # (checked, and ending where the obstacle is)
@@ -440,10 +438,9 @@ def _observed_objects(
             if ob.max_speed is not None
             else table[str(_KINDS[ob.kind])]
         )
-        rows.append((_free_id(i, seen) if ob.id is None else int(ob.id), ob.shape(i), p, v))
+        ident = _free_id(i, seen) if ob.id is None else int(ob.id)
+        rows.append((ident, ob.shape(i), p, v, _KINDS[ob.kind], limit))
         hists.append(hist)
-        kinds.append(_KINDS[ob.kind])
-        limits.append(limit)
     fastest = _fastest_steps(hists, dt)
     return tuple(
         TrackedObject(
@@ -456,9 +453,7 @@ def _observed_objects(
             max_speed=max(fast, math.hypot(v[0], v[1])),
             speed_limit=limit,
         )
-        for (ident, shape, p, v), hist, kind, limit, fast in zip(
-            rows, hists, kinds, limits, fastest, strict=True
-        )
+        for (ident, shape, p, v, kind, limit), hist, fast in zip(rows, hists, fastest, strict=True)
     )
 
 

@@ -469,18 +469,17 @@ class SafeZonePlanner(ZonePlannerBase):
         heading = np.array([f.heading[0] for f in fs])  # type: ignore[union-attr]
         reach = speed * self.dt * self.horizon
         d = reach[:, None] * np.column_stack([np.cos(heading), np.sin(heading)])
+        # (shapes of fewer vertices padded with their last one: one array for all)
         shapes = [obs.objects[i].shape for i in moving]
         m = max(len(v) for v in shapes)
-        if all(len(v) == m for v in shapes):  # (the usual case: one shape array for all)
-            now = np.stack(shapes) + np.array([obs.objects[i].position for i in moving])[:, None]
-            pad = np.concatenate([now, now + d[:, None]], axis=1)
-        else:
-            verts = []
-            for j, i in enumerate(moving):
-                o = obs.objects[i]
-                verts.append(np.vstack([o.shape + o.position, o.shape + o.position + d[j]]))
-            m = max(len(v) for v in verts)
-            pad = np.array([np.vstack([v, np.repeat(v[-1:], m - len(v), axis=0)]) for v in verts])
+        body = np.stack(
+            [
+                v if len(v) == m else np.vstack([v, np.repeat(v[-1:], m - len(v), axis=0)])
+                for v in shapes
+            ]
+        )
+        now = body + np.array([obs.objects[i].position for i in moving])[:, None]
+        pad = np.concatenate([now, now + d[:, None]], axis=1)
         sweeps = shapely.convex_hull(shapely.multipoints(pad))
         # Interiors that meet meet at all: the prepared walls' cheap test first, the
         # pattern only for the sweeps that touch them (the same verdicts).
@@ -523,15 +522,8 @@ class SafeZonePlanner(ZonePlannerBase):
 
     def _circumradius(self, shape: FloatArray) -> float:
         """The largest distance (m) of a body-frame shape's vertices from its origin
-        (cached per shape: the same few shapes come back every step)."""
-        key = np.ascontiguousarray(shape, dtype=float).tobytes()
-        r = self._radii.get(key)
-        if r is None:
-            r = max_radius(shape)
-            if len(self._radii) > 4096:
-                self._radii.clear()
-            self._radii[key] = r
-        return r
+        (cached per shape)."""
+        return _per_shape(self._radii, shape, max_radius)  # type: ignore[no-any-return]
 
     def _with_person_margin(self, obs: Observation) -> Observation:
         """``obs`` with every person's shape grown by :attr:`person_margin` (cached per
@@ -544,16 +536,14 @@ class SafeZonePlanner(ZonePlannerBase):
             if o.kind != ObjectKind.NONDETERMINISTIC:
                 out.append(o)
                 continue
-            key = np.ascontiguousarray(o.shape, dtype=float).tobytes()
-            grown = self._grown_shapes.get(key)
-            if grown is None:
-                poly = shapely.buffer(shapely.Polygon(o.shape), self.person_margin, quad_segs=4)
-                grown = shapely.get_coordinates(shapely.orient_polygons(poly))[:-1]
-                if len(self._grown_shapes) > 4096:
-                    self._grown_shapes.clear()
-                self._grown_shapes[key] = grown
+            grown = _per_shape(self._grown_shapes, o.shape, self._grown)
             out.append(replace(o, shape=grown))
         return Observation(obs.time, obs.robot, tuple(out), obs.static_map)
+
+    def _grown(self, shape: FloatArray) -> FloatArray:
+        """``shape`` grown by :attr:`person_margin` (m), counter-clockwise vertices."""
+        poly = shapely.buffer(shapely.Polygon(shape), self.person_margin, quad_segs=4)
+        return shapely.get_coordinates(shapely.orient_polygons(poly))[:-1]  # type: ignore[no-any-return]
 
     def _walls(self, m: StaticMap) -> shapely.Geometry:
         """The map's walls and edge as one prepared geometry (m), built once per map: at
@@ -1152,6 +1142,19 @@ class SafeZonePlanner(ZonePlannerBase):
         if len(rest):
             passes[rest] = self._passes_shield(obs, commands[rest])
         return same[passes[same]]
+
+
+def _per_shape(store: dict[bytes, Any], shape: FloatArray, make: Any) -> Any:
+    """``make(shape)``, kept in ``store`` by the shape's vertices: the same few shapes
+    (people's discs) come back every step. At most 4096 kept (then it starts again)."""
+    key = np.ascontiguousarray(shape, dtype=float).tobytes()
+    hit = store.get(key)
+    if hit is None:
+        hit = make(shape)
+        if len(store) > 4096:
+            store.clear()
+        store[key] = hit
+    return hit
 
 
 def _blocked_by_walls(graph: VisibilityGraph, a: FloatArray, b: FloatArray) -> BoolArray:

@@ -19,7 +19,12 @@ from safezone.control.candidates import BudgetExceeded
 from safezone.errors import SafezoneError
 from safezone.planning.geodesic import GeodesicMap, geodesic_map
 from safezone.planning.grid_geodesic import GridGeodesicMap
-from safezone.prediction.predictors import Forecast, make_predictor, predictor_names
+from safezone.prediction.predictors import (
+    Forecast,
+    forecast_paths,
+    make_predictor,
+    predictor_names,
+)
 from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
 from safezone.types import Decision, DecisionMode, ObjectKind, Observation, RobotSpec, StaticMap
 
@@ -325,14 +330,17 @@ class ZonePlannerBase:
         out: dict[str, list[list[float]]] = {}
         fc = [j for j, f in enumerate(forecasts) if f is not None]
         paths: dict[int, list[list[float]]] = {}
-        if fc:  # (all at once: each is Forecast.positions of its constant speed and heading)
+        if fc:  # (all at once, each at its first step's speed and heading)
             speed = np.array([forecasts[j].speed[0] for j in fc])  # type: ignore[union-attr]
             heading = np.array([forecasts[j].heading[0] for j in fc])  # type: ignore[union-attr]
-            unit = np.stack([np.cos(heading), np.sin(heading)], axis=1)[:, None, :]
-            step = np.broadcast_to(speed[:, None, None] * unit * self.dt, (len(fc), steps, 2))
-            start = np.array([obs.objects[j].position for j in fc], dtype=float)[:, None, :]
-            pos = np.round(start + np.cumsum(step, axis=1), 4).tolist()
-            paths = dict(zip(fc, pos, strict=True))
+            start = np.array([obs.objects[j].position for j in fc], dtype=float)
+            pos = forecast_paths(
+                start,
+                np.repeat(speed[:, None], steps, axis=1),
+                np.repeat(heading[:, None], steps, axis=1),
+                self.dt,
+            )
+            paths = dict(zip(fc, np.round(pos, 4).tolist(), strict=True))
         k = np.arange(1, steps + 1)[:, None]
         for j, (o, f) in enumerate(zip(obs.objects, forecasts, strict=True)):
             if f is not None:

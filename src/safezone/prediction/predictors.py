@@ -76,10 +76,18 @@ class Forecast:
 
     def positions(self, start: ArrayLike, dt: float) -> FloatArray:
         """Predicted positions ``(k, 2)`` after each step from ``start`` (m)."""
-        step = (
-            self.speed[:, None] * np.column_stack([np.cos(self.heading), np.sin(self.heading)]) * dt
-        )
-        return np.asarray(start, dtype=float) + np.cumsum(step, axis=0)
+        start = np.asarray(start, dtype=float).reshape(1, 2)
+        return forecast_paths(start, self.speed[None], self.heading[None], dt)[0]
+
+
+def forecast_paths(
+    starts: FloatArray, speeds: FloatArray, headings: FloatArray, dt: float
+) -> FloatArray:
+    """Predicted positions ``(n, k, 2)`` (m) of ``n`` objects from ``starts`` ``(n, 2)``
+    (m) at the speeds ``(n, k)`` (m/s) and headings ``(n, k)`` (rad) of each of ``k``
+    steps ``dt`` (s): :meth:`Forecast.positions` of many at once."""
+    unit = np.stack([np.cos(headings), np.sin(headings)], axis=-1)
+    return starts[:, None, :] + np.cumsum(speeds[..., None] * unit * dt, axis=1)
 
 
 WeightFn = Callable[[int, np.random.Generator | None], tuple[FloatArray, FloatArray]]
