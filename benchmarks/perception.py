@@ -6,8 +6,8 @@ per-step planning and perception times. For lidar: classification accuracy over 
 (step, track) pairs, over those of a track's first 3 s, and over those of tracks seen at
 least W scans, for several W, and the confusions.
 
-Run:  python benchmarks/perception.py [--scenario default] [--seeds 100] [--planner safezone]
-      [--set KEY=VALUE ...] [--workers 2]
+Run:  python benchmarks/perception.py [--scenario default] [--seeds 100] [--first-seed 0]
+      [--planner safezone] [--set KEY=VALUE ...] [--workers 2]
 """
 
 from __future__ import annotations
@@ -78,6 +78,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="default")
     ap.add_argument("--seeds", type=int, default=100)
+    ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--planner", default="safezone")
     ap.add_argument("--perceptions", default="perfect,lidar")
     ap.add_argument("--workers", type=int, default=2)
@@ -87,7 +88,8 @@ def main() -> None:
 
     options = parse_assignments(args.set)
     shown = "".join(f", {k}={v}" for k, v in options.items())
-    print(f"{args.scenario}, {args.planner}{shown}, seeds 0..{args.seeds - 1}\n")
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    print(f"{args.scenario}, {args.planner}{shown}, seeds {seeds[0]}..{seeds[-1]}\n")
     print(
         "| perception | success | collision | at fault | timeout | mean time of successes (s) "
         "| plan ms median / p99 | perception ms median / p99 |"
@@ -95,7 +97,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     confusions: Counter[tuple[object, ...]] = Counter()
     for perception in args.perceptions.split(","):
-        jobs = [(args.scenario, args.planner, s, perception, options) for s in range(args.seeds)]
+        jobs = [(args.scenario, args.planner, s, perception, options) for s in seeds]
         with ProcessPoolExecutor(args.workers) as ex:
             rows = list(ex.map(_one, jobs))
         out = Counter(str(r["outcome"]) for r in rows)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from safezone.errors import ParameterError
 from safezone.sensing.lidar import Lidar, geometry_edges
@@ -347,7 +349,8 @@ def test_arc_radius_tells_a_pillar_from_people_faces_and_corners() -> None:
 def test_a_pillar_is_static_at_first_sight_and_people_and_a_robot_are_not(distance: float) -> None:
     """The `default` scene's round pillar (radius 0.4 m) is a wall at first sight, from near
     and far; people (0.25 and 0.3 m) and the patrolling robot (0.6 m × 0.4 m, seen at its
-    corner) start as movers."""
+    corner) start as movers: the people non-deterministic, the robot, whose straight faces
+    no person shows, deterministic."""
     room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
     o = np.array([1.0, 5.0])
     pillar = shapely.Point(o[0] + distance, 5.0).buffer(0.4, quad_segs=32)
@@ -366,6 +369,114 @@ def test_a_pillar_is_static_at_first_sight_and_people_and_a_robot_are_not(distan
     p = nearest(o[0] + distance, 5.0)
     assert tracks[p].wall_at_first_sight and tracks[p].kind == ObjectKind.STATIC
     assert tracks[p].wall_evidence.startswith("round, radius 0.4")
-    for x, y in [(o[0] + distance, 7.5), (o[0] + distance, 2.5), (o[0] + distance + 1.5, 6.2)]:
+    for x, y, kind in [
+        (o[0] + distance, 7.5, ObjectKind.NONDETERMINISTIC),
+        (o[0] + distance, 2.5, ObjectKind.NONDETERMINISTIC),
+        (o[0] + distance + 1.5, 6.2, ObjectKind.DETERMINISTIC),
+    ]:
         t = nearest(x, y)
-        assert tracks[t].wall_evidence is None and tracks[t].kind == ObjectKind.NONDETERMINISTIC
+        assert tracks[t].wall_evidence is None and tracks[t].kind == kind
+        assert {ob.id: ob for ob in objs}[t].max_speed > 0  # a mover, for the shield too
+
+
+def test_a_cluster_across_the_scans_seam_reads_as_one_outline() -> None:
+    """A person straddling the scan's first beam comes as two runs of beams (those from
+    beam 0 on, then those up to the last): the straight run and the arc are those of the
+    outline in order, not of a chord jumping across the person."""
+    from safezone.tracking.tracker import arc_radius, scan_order, straight_run
+
+    a = np.linspace(np.pi / 2, 3 * np.pi / 2, 31)  # the near half, seen from the left
+    ordered = np.column_stack([3 + 0.25 * np.cos(a), 0.25 * np.sin(a)])[::-1]
+    seam = np.roll(ordered, 12, axis=0)  # beams from 0 on first, then the last ones
+    assert straight_run(seam, 0.03) == pytest.approx(straight_run(ordered, 0.03))
+    assert straight_run(seam, 0.03) < TrackerParams().rigid_face()
+    assert arc_radius(seam, 0.01) == pytest.approx(0.25)
+    np.testing.assert_array_equal(scan_order(seam), ordered)
+    np.testing.assert_array_equal(scan_order(ordered), ordered)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    radius=st.floats(0.1, 0.35),
+    distance=st.floats(1.0, 9.0),
+    bearing=st.floats(-np.pi, np.pi),
+    polygon=st.booleans(),
+)
+# The longest run found over a grid of views: the chord of a 0.35 m circle within 3 cm.
+@example(radius=0.35, distance=8.0, bearing=2.0944, polygon=False)
+def test_no_round_mover_shows_a_rigid_face(
+    radius: float, distance: float, bearing: float, polygon: bool
+) -> None:
+    """A disc no larger than ``mover_radius`` (the simulator's 16-gon or a fine circle),
+    seen from anywhere, the scan's seam included, never has a straight run that makes a
+    track rigid."""
+    from safezone.geometry.shapes import disc_vertices
+    from safezone.tracking.tracker import straight_run
+
+    centre = distance * np.array([np.cos(bearing), np.sin(bearing)])
+    shape = (
+        shapely.Polygon(disc_vertices(radius) + centre)
+        if polygon
+        else shapely.Point(*centre).buffer(radius, quad_segs=64)
+    )
+    _, _, _, pts = _scan(np.zeros(2), [shape])
+    assert len(pts) > 0
+    assert straight_run(pts, TrackerParams().straight_tol) < TrackerParams().rigid_face()
+
+
+def test_a_moving_robot_is_deterministic_from_its_first_scan_and_a_person_is_not() -> None:
+    """The `default` scene's patrolling robot (0.6 m × 0.4 m) driving toward the sensor at
+    0.6 m/s and a person walking away beside it: the robot's straight faces make its track
+    deterministic at every scan, from the first; the person stays non-deterministic
+    (neither is static, so the shield takes both as movers)."""
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+
+    def things(k: int) -> list[shapely.Polygon]:
+        s = 0.6 * 0.25 * k
+        return [
+            room,
+            shapely.box(6.7 - s, 3.8, 7.3 - s, 4.2),
+            shapely.Point(7.0 + s, 6.5).buffer(0.25, quad_segs=32),
+        ]
+
+    poses = np.tile([3.0, 5.0], (8, 1))
+    for k, est in _scene_run(things, poses):
+        objs = est.objects(0.25 * k)
+        s = 0.6 * 0.25 * k
+        robot = min(objs, key=lambda o: float(np.linalg.norm(o.position - [7.0 - s, 4.0])))
+        person = min(objs, key=lambda o: float(np.linalg.norm(o.position - [7.0 + s, 6.5])))
+        assert robot.kind == ObjectKind.DETERMINISTIC, k
+        assert person.kind == ObjectKind.NONDETERMINISTIC, k
+
+
+@pytest.mark.parametrize(
+    ("static", "by_wall", "kind"),
+    [
+        (True, True, ObjectKind.STATIC),  # where returns fell, against a mapped wall
+        (True, False, ObjectKind.NONDETERMINISTIC),  # in the open: anything
+        (False, True, ObjectKind.NONDETERMINISTIC),  # unseen space by a wall: anything
+    ],
+)
+def test_a_new_piece_of_a_mapped_wall_is_static_from_its_first_scan(
+    static: bool, by_wall: bool, kind: ObjectKind
+) -> None:
+    """A new track whose returns all fell where earlier returns fell, against a mapped wall
+    (a wall's end the map has not confirmed yet) is static from its first scan, handed over
+    standing; anything else that young is taken to be anything; once it is seen in known
+    free space, it is a mover in that scan."""
+    from safezone.tracking.tracker import Tracker
+
+    tracker = Tracker()
+    prm = tracker.params
+    pts = np.column_stack([np.full(3, 8.0), [5.0, 5.04, 5.08]])  # a few returns
+    (tid,) = set(tracker.update(0.0, pts, sensor=np.array([3.0, 5.0])))
+    tr = tracker.tracks[tid]
+    tr.note_evidence(static=static, dynamic=False, params=prm, by_wall=by_wall)
+    (obj,) = tracker.objects(0.0)
+    assert obj.kind == kind
+    if kind == ObjectKind.STATIC:
+        assert obj.max_speed == 0.0  # handed over standing: the shield takes it as static
+    tracker.update(0.25, pts + [0.1, 0.0], sensor=np.array([3.0, 5.0]))
+    tr.note_evidence(static=False, dynamic=True, params=prm, by_wall=by_wall)
+    (obj,) = tracker.objects(0.25)
+    assert obj.kind != ObjectKind.STATIC and obj.max_speed > 0

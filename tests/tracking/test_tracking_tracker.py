@@ -59,6 +59,30 @@ def test_clusters_join_points_closer_than_eps() -> None:
     assert lab[0] == lab[1] and lab[2] != lab[1]
 
 
+def test_stray_returns_join_the_nearest_larger_cluster_within_reach() -> None:
+    """Crumbs (clusters of at most ``crumbs`` returns) join the larger cluster with the
+    nearest point within ``reach``; farther ones, and larger clusters, stay apart."""
+    face = np.column_stack([np.full(6, 3.0), np.linspace(0.0, 0.5, 6)])
+    other = face + [0.0, 2.0]
+    crumb = np.array([[3.05, 0.7], [3.1, 0.72]])  # 0.2 m beyond the face's end
+    far = np.array([[3.4, 1.0]])  # 0.4 m and more from everything
+    pair = np.array([[3.0, 1.45], [3.0, 1.5], [3.0, 1.55]])  # three: a thing of its own
+    pts = np.vstack([face, other, crumb, far, pair])
+    eps = np.full(len(pts), 0.12)
+    apart = cluster_points(pts, eps)
+    assert len(set(apart)) == 5
+    lab = cluster_points(pts, eps, crumbs=2, reach=0.3)
+    assert set(lab[12:14]) == {lab[0]}  # the crumb joined the nearer face
+    assert lab[14] not in set(lab[:14]) | set(lab[15:])  # too far from anything larger
+    assert len(set(lab[15:])) == 1 and lab[15] not in set(lab[:15])
+    assert len(set(lab[6:12])) == 1 and lab[6] != lab[0]
+    assert sorted(set(lab)) == list(range(len(set(lab))))  # labels stay 0..k-1
+    np.testing.assert_array_equal(cluster_points(pts, eps, crumbs=0, reach=0.3), apart)
+    # The tracker's defaults: the face and its crumb are one track.
+    ids = Tracker().update(0.0, np.vstack([face, crumb]), np.full(8, 0.12))
+    assert len(set(ids)) == 1
+
+
 def test_constant_velocity_objects_are_estimated_within_5_percent() -> None:
     _sc, per, log = _watch()
     truth = {0: np.array([0.8, 0.0]), 1: np.array([-0.6, 0.15])}

@@ -61,14 +61,21 @@ IntArray = NDArray[np.int64]
 
 
 def cluster_points(
-    points: FloatArray, eps: float | FloatArray, links: IntArray | None = None
+    points: FloatArray,
+    eps: float | FloatArray,
+    links: IntArray | None = None,
+    crumbs: int = 0,
+    reach: float | None = None,
 ) -> IntArray:
     """Cluster label of each point: points closer than ``eps`` (m) share a cluster.
 
     ``eps`` may be given per point (e.g. from the beam spacing at its range); a pair is then
     joined when it is closer than the smaller of its two values. ``links`` ``(k, 2)`` are
     index pairs joined whatever their distance (neighbouring returns on one surface, see
-    :func:`~safezone.tracking.estimator.surface_links`).
+    :func:`~safezone.tracking.estimator.surface_links`). A cluster of at most ``crumbs``
+    points joins the larger cluster with the nearest point, if that is within ``reach``
+    (m; the largest ``eps`` when ``None``): the stray returns of a face seen at a grazing
+    angle, beside the rest of it.
     """
     n = len(points)
     if n == 0:
@@ -82,7 +89,22 @@ def cluster_points(
         pairs = np.vstack([pairs.reshape(-1, 2), np.asarray(links, dtype=np.int64)])
     mat = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, labels = connected_components(mat, directed=False)
-    return labels.astype(np.int64)
+    labels = labels.astype(np.int64)
+    if crumbs > 0:
+        small = np.bincount(labels)[labels] <= crumbs
+        if small.any() and not small.all():
+            big = np.flatnonzero(~small)
+            far = float(e.max() if reach is None else reach)
+            d, j = cKDTree(points[big]).query(points[small], distance_upper_bound=far)
+            # Each crumb cluster goes to the cluster of its point nearest to a larger one.
+            lab, near = labels[small], np.isfinite(d)
+            order = np.lexsort((d[near], lab[near]))
+            crumb, first = np.unique(lab[near][order], return_index=True)
+            to = labels[big[j[near][order][first]]]
+            relabel = np.arange(labels.max() + 1)
+            relabel[crumb] = to
+            labels = np.unique(relabel[labels], return_inverse=True)[1].astype(np.int64)
+    return labels
 
 
 def _positive_or_inf(v: float) -> bool:
@@ -141,7 +163,8 @@ class TrackerParams:
         with a longer one is a wall at first sight (``inf``: none is, and every track
         starts non-deterministic). 1.5 m by default (people, carts, small robots); a
         door or anything else longer is taken for a wall until it is seen to move, one
-        scan later. A scene with cars or trucks needs its own.
+        scan later. A scene with cars or trucks needs its own. ``inf`` also turns off
+        the rigid faces of ``mover_radius``.
     straight_tol
         Largest distance of a straight run's points from their chord, m (a few times the
         range noise); a third of it, the RMS a round thing's points keep from their circle.
@@ -151,7 +174,15 @@ class TrackerParams:
         round table) is a wall at first sight, as one with a long straight face is
         (``inf``: none is). 0.35 m by default: people are 0.25-0.3 m in every scene here;
         a round robot or cart larger than that is taken for a pillar until it is seen to
-        move, one scan later.
+        move, one scan later. It also bounds a round mover's straight faces: a track
+        whose clusters mostly have a straight run longer than the longest chord of a
+        circle of this radius within ``straight_tol`` (:meth:`rigid_face`; 0.28 m at the
+        defaults), by a quarter for the noise, is a machine or a piece of a wall, not a
+        person (see :func:`classify`).
+    crumbs
+        A cluster of at most this many returns joins the larger cluster nearest to it
+        within ``eps`` (:func:`cluster_points`; 0: none does; 2 by default): the stray
+        returns of a face seen at a grazing angle are no thing of their own.
     """
 
     eps: float = 0.3
@@ -173,6 +204,7 @@ class TrackerParams:
     mover_size: float = 1.5
     straight_tol: float = 0.03
     mover_radius: float = 0.35
+    crumbs: int = 2
 
     def __post_init__(self) -> None:
         check_fields(
@@ -197,8 +229,19 @@ class TrackerParams:
                 "mover_size": (_positive_or_inf, "> 0 m (inf: no wall at first sight)"),
                 "straight_tol": (positive, "> 0 m"),
                 "mover_radius": (_positive_or_inf, "> 0 m (inf: no round wall at first sight)"),
+                "crumbs": (integer_at_least(0), "an integer >= 0"),
             },
         )
+
+    def rigid_face(self) -> float:
+        """The shortest straight run that no round mover shows, m: the longest chord of a
+        circle of radius ``mover_radius`` whose sagitta is within ``straight_tol``, by a
+        quarter (``inf``, no track is rigid, when ``mover_radius`` or ``mover_size`` is:
+        then movers may be of any shape)."""
+        r, tol = self.mover_radius, self.straight_tol
+        if not (np.isfinite(r) and np.isfinite(self.mover_size)):
+            return float("inf")
+        return 1.25 * 2.0 * float(np.sqrt(max(r * r - (r - tol) ** 2, 0.0)))
 
 
 @dataclass
@@ -235,6 +278,14 @@ class Track:
     wall_evidence: str | None = None
     #: When the track was seen to move having been classed static (s), or None.
     moved_at: float | None = None
+    #: The longest straight run of each of the last clusters (:func:`straight_run`), m.
+    faces: deque[float] = field(default_factory=lambda: deque(maxlen=8))
+
+    def is_rigid(self, params: TrackerParams) -> bool:
+        """Most of its last clusters have a straight face that no round mover shows
+        (:meth:`TrackerParams.rigid_face`): a door, a robot, a cart or a piece of a wall."""
+        face = params.rigid_face()
+        return 2 * sum(f > face for f in self.faces) > len(self.faces)
 
     @property
     def is_moving(self) -> bool:
@@ -341,12 +392,31 @@ def contain_points(
     return np.where(a <= b, np.clip(centre, a, b), 0.5 * (lo + hi))
 
 
+def scan_order(points: FloatArray) -> FloatArray:
+    """A cluster's returns (m, in beam order) from one end of the seen outline to the other.
+
+    A cluster that straddles the scan's first beam comes in two runs of beams, from the
+    first beam on and up to the last: the order starts after the widest gap between
+    consecutive points (cyclically), the scan's seam, so that the outline never jumps
+    across the object. A cluster that does not straddle it keeps its order (its widest
+    cyclic gap is from its last point back to its first).
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(pts) < 3:
+        return pts
+    gaps = np.linalg.norm(pts - np.roll(pts, 1, axis=0), axis=1)  # gaps[i]: point i−1 to i
+    return np.roll(pts, -int(np.argmax(gaps)), axis=0)
+
+
 def straight_run(points: FloatArray, tol: float) -> float:
     """The longest straight run of a cluster, m: its points in scan order as a polyline,
     simplified by Douglas–Peucker (``shapely.simplify``) to within ``tol`` (m), and the
     longest segment left. A wall seen face-on or askew gives its visible length; a person,
-    a round thing or a group of them only short pieces."""
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    a round thing or a group of them only short pieces.
+
+    The points are taken in scan order (:func:`scan_order`).
+    """
+    pts = scan_order(points)
     if len(pts) < 3:
         return 0.0
     line = shapely.simplify(shapely.linestrings(pts), tol, preserve_topology=False)
@@ -361,8 +431,9 @@ def arc_radius(points: FloatArray, tol: float, min_points: int = 8) -> float:
     cornered face, or a group of people, does not). The circle is the algebraic
     least-squares fit (Kåsa 1976: one ``numpy.linalg.lstsq``); hand-written since
     scipy has no circle fit, and an iterative geometric fit buys nothing at this noise.
+    The points are taken in scan order (:func:`scan_order`).
     """
-    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    pts = scan_order(points)
     if len(pts) < min_points:
         return 0.0
     mid = pts.mean(axis=0)
@@ -377,7 +448,7 @@ def arc_radius(points: FloatArray, tol: float, min_points: int = 8) -> float:
     off = np.hypot(q[:, 0] - centre[0], q[:, 1] - centre[1]) - r
     if float(np.sqrt(np.mean(off * off))) > tol:
         return 0.0
-    # How far the arc bulges from the chord of its ends (points in scan order).
+    # How far the arc bulges from the chord of its ends.
     chord = q[-1] - q[0]
     length = float(np.hypot(*chord))
     if length <= 0:
@@ -390,14 +461,23 @@ def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
     """The class of a track from its history (see the module docstring)."""
     if tr.wall_at_first_sight:
         return ObjectKind.STATIC
-    if tr.observations < prm.min_observations:
-        return ObjectKind.NONDETERMINISTIC
     ev = tr.evidence
+    # Straight faces that no round mover shows: a machine (or a piece of a wall, which
+    # may be taken for a deterministic thing): never a person.
+    rigid = tr.is_rigid(prm)
+    if tr.observations < prm.min_observations:
+        if tr.moved_at is None and tr.by_wall and len(ev) > 0 and ev.count("S") == len(ev):
+            # Every scan of it fell where earlier returns fell, against a mapped wall: the
+            # wall's own surface, which the map has not confirmed yet (its end or edge).
+            return ObjectKind.STATIC
+        return ObjectKind.DETERMINISTIC if rigid else ObjectKind.NONDETERMINISTIC
     if tr.moved_at is None:  # a static track that moved is a mover for good
         if "D" not in ev and 2 * ev.count("S") >= len(ev) > 0:
             return ObjectKind.STATIC  # seen again and again where it was: a wall, parked thing
         if tr.max_speed < prm.v_static:
             return ObjectKind.STATIC
+    if rigid:
+        return ObjectKind.DETERMINISTIC
     if (
         len(tr.residuals) >= prm.min_windows
         # "At least a fraction of the fits": counted, not interpolated (with three fits,
@@ -515,7 +595,7 @@ class Tracker:
         """
         prm = self.params
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        labels = cluster_points(pts, prm.eps if eps is None else eps, links)
+        labels = cluster_points(pts, prm.eps if eps is None else eps, links, prm.crumbs, prm.eps)
         n_cl = int(labels.max()) + 1 if len(labels) else 0
         groups = [pts[labels == k] for k in range(n_cl)]
         lo = np.array([g.min(axis=0) for g in groups]).reshape(-1, 2)
@@ -595,8 +675,9 @@ class Tracker:
             for a, b, o, h in tr.boxes
         )
         tr.observations += 1
+        run = straight_run(pts, prm.straight_tol)
+        tr.faces.append(run)
         if tr.wall_evidence is None and tr.moved_at is None and not tr.is_moving:
-            run = straight_run(pts, prm.straight_tol)
             if run > prm.mover_size:
                 tr.wall_evidence = f"straight run {run:.2f} m > {prm.mover_size:g} m"
             elif np.isfinite(prm.mover_radius):
