@@ -349,8 +349,9 @@ def test_arc_radius_tells_a_pillar_from_people_faces_and_corners() -> None:
 def test_a_pillar_is_static_at_first_sight_and_people_and_a_robot_are_not(distance: float) -> None:
     """The `default` scene's round pillar (radius 0.4 m) is a wall at first sight, from near
     and far; people (0.25 and 0.3 m) and the patrolling robot (0.6 m × 0.4 m, seen at its
-    corner) start as movers: the people non-deterministic, the robot, whose straight faces
-    no person shows, deterministic."""
+    corner) start as movers: the people non-deterministic newcomers, the robot, whose
+    straight faces no person shows, deterministic, and no newcomer: its motion, if any,
+    shows in the next scan."""
     room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
     o = np.array([1.0, 5.0])
     pillar = shapely.Point(o[0] + distance, 5.0).buffer(0.4, quad_segs=32)
@@ -376,7 +377,11 @@ def test_a_pillar_is_static_at_first_sight_and_people_and_a_robot_are_not(distan
     ]:
         t = nearest(x, y)
         assert tracks[t].wall_evidence is None and tracks[t].kind == kind
-        assert {ob.id: ob for ob in objs}[t].max_speed > 0  # a mover, for the shield too
+        # People are newcomers that may walk any way; the robot is not static, so the
+        # shield takes it as a mover whatever its speed so far.
+        assert ({ob.id: ob for ob in objs}[t].max_speed > 0) == (
+            kind == ObjectKind.NONDETERMINISTIC
+        )
 
 
 def test_a_cluster_across_the_scans_seam_reads_as_one_outline() -> None:

@@ -1,23 +1,29 @@
 """Tracking of the things the static map does not explain (MODEL.md §9).
 
 Each scan's unexplained returns are clustered (points closer than ``eps`` are joined, via
-``scipy.spatial.cKDTree`` and connected components), clusters are associated with tracks by
+``scipy.spatial.cKDTree`` and connected components; a cluster of one or two returns joins
+the larger one beside it), clusters are associated with tracks by
 the Hungarian method (``scipy.optimize.linear_sum_assignment``) on the distance between a
 track's predicted position and where the cluster puts the centre of an object of the
 track's size, within a gate; velocities are least-squares slopes over the last
-observations; each track is classified from its history:
+observations; each track is classified from its history and its shape (MODEL.md §9 asks
+for the history; the shape rules are an extension, each measured in the README):
 
 * **static**: it has not been seen in space known to be free in its last scans, and its
   returns keep falling where earlier returns fell (a wall, whose visible part changes as the
   robot moves so that its centre seems to move), or it has never moved faster than
   ``v_static``; and from its first scan on, a *wall at first sight*: a cluster with a
   straight run longer than any mover (``mover_size``), which no person or small mover
-  makes (:func:`straight_run`), the evidence recorded in :attr:`Track.wall_evidence`. A
+  makes (:func:`straight_run`), the evidence recorded in :attr:`Track.wall_evidence`, or a
+  new track whose returns all fell where earlier returns fell against a mapped wall (a
+  piece of that wall the map has not confirmed yet). A
   static track that is then seen to move (its returns in space known to be free, or the
   place of its earlier returns seen through by a scan: :meth:`Track.mark_moved`) is a mover
   from that scan on, for good, and is handed over with the prior speed while its velocity
   fit catches up;
-* **deterministic**: a good part of its fits by two constant-velocity pieces over sliding
+* **deterministic**: from its first scan, a track whose clusters mostly show a straight
+  face that no round mover shows (:meth:`Track.is_rigid`: a door, a robot, a cart, never a
+  person); or a good part of its fits by two constant-velocity pieces over sliding
   windows have tiny residuals (straight runs at steady speed, with turns between them, or
   standing still: doors, patrolling robots);
 * **non-deterministic**: otherwise (people, the paper's random movers), and also while a
@@ -176,9 +182,9 @@ class TrackerParams:
         a round robot or cart larger than that is taken for a pillar until it is seen to
         move, one scan later. It also bounds a round mover's straight faces: a track
         whose clusters mostly have a straight run longer than the longest chord of a
-        circle of this radius within ``straight_tol`` (:meth:`rigid_face`; 0.28 m at the
-        defaults), by a quarter for the noise, is a machine or a piece of a wall, not a
-        person (see :func:`classify`).
+        circle of this radius within ``straight_tol`` (0.28 m at the defaults), by a
+        quarter for the noise (:meth:`rigid_face`: 0.35 m), is a machine or a piece of a
+        wall, not a person (see :func:`classify`).
     crumbs
         A cluster of at most this many returns joins the larger cluster nearest to it
         within ``eps`` (:func:`cluster_points`; 0: none does; 2 by default): the stray
@@ -327,13 +333,16 @@ class Track:
         self.kind = classify(self, params)
 
     def unexplained_newcomer(self, params: TrackerParams) -> bool:
-        """Too young for a velocity, never seen where returns were before, and not touching
-        a mapped wall (so not a newly seen face of one): it may be anything moving."""
+        """Too young for a velocity, never seen where returns were before, not touching a
+        mapped wall (so not a newly seen face of one), and with no straight face that no
+        person shows (:meth:`is_rigid`: a machine or a piece of a wall, whose motion the
+        next scan shows, :attr:`is_moving`): it may be anyone walking any way."""
         return (
             self.observations < params.min_observations
             and "S" not in self.evidence
             and not self.by_wall
             and not self.wall_at_first_sight
+            and not self.is_rigid(params)
         )
 
     @property
@@ -458,7 +467,7 @@ def arc_radius(points: FloatArray, tol: float, min_points: int = 8) -> float:
 
 
 def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
-    """The class of a track from its history (see the module docstring)."""
+    """The class of a track from its history and its shape (see the module docstring)."""
     if tr.wall_at_first_sight:
         return ObjectKind.STATIC
     ev = tr.evidence
