@@ -145,10 +145,10 @@ def _points(value: object, name: str, n: int | None = None, most: int = MAX_HIST
     return a
 
 
-def _point(value: ArrayLike, name: str) -> FloatArray:
-    # The common case (a pair of plain numbers) checked without numpy's per-call overhead
-    # (a navigator checks a few points per obstacle per step); anything else goes the
-    # general way, which names what is wrong.
+def _plain_pair(value: object) -> FloatArray | None:
+    """``value`` as a point (m) if it is the common case, a tuple or list of two plain
+    finite numbers within :data:`MAX_COORDINATE`, checked without numpy's per-call overhead
+    (a navigator checks a few points per obstacle per step); None otherwise."""
     if type(value) in (tuple, list) and len(value) == 2:  # type: ignore[arg-type]
         x, y = value  # type: ignore[misc]
         if (
@@ -159,7 +159,21 @@ def _point(value: ArrayLike, name: str) -> FloatArray:
             if math.isfinite(x) and math.isfinite(y):
                 if abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE:
                     return np.array((float(x), float(y)))
-    return _points(value, name, n=1)[0]
+    return None
+
+
+def _point(value: ArrayLike, name: str) -> FloatArray:
+    # The common case at once; anything else goes the general way, which names what is
+    # wrong.
+    p = _plain_pair(value)
+    return p if p is not None else _points(value, name, n=1)[0]
+
+
+def _obstacle_point(value: ArrayLike, i: int, field: str) -> FloatArray:
+    """:func:`_point` of ``obstacles[i].<field>``, the name written only for an error (a
+    navigator checks a few points per obstacle per step)."""
+    p = _plain_pair(value)
+    return p if p is not None else _points(value, f"obstacles[{i}].{field}", n=1)[0]
 
 
 def _identifier(value: object, name: str) -> int:
@@ -417,12 +431,12 @@ def _observed_objects(
             hist = known
             p = hist[-1].copy()
         else:
-            p = _point(ob.position, f"obstacles[{i}].position")
+            p = _obstacle_point(ob.position, i, "position")
             hist = None if ob.history is None else _points(ob.history, f"obstacles[{i}].history")
             if hist is not None and max(abs(hist[-1, 0] - p[0]), abs(hist[-1, 1] - p[1])) > 1e-9:
                 hist = np.vstack([hist, p])  # the history ends where the obstacle is now
         if ob.velocity is not None:
-            v = _point(ob.velocity, f"obstacles[{i}].velocity")
+            v = _obstacle_point(ob.velocity, i, "velocity")
         elif hist is not None and len(hist) >= 2:
             v = (hist[-1] - hist[-2]) / dt
         else:
@@ -896,8 +910,7 @@ class Navigator:
         ids = _ids(obstacles)
         if self._open:
             where = [p[None]] + [
-                _point(ob.position, f"obstacles[{i}].position")[None]
-                for i, ob in enumerate(obstacles)
+                _obstacle_point(ob.position, i, "position")[None] for i, ob in enumerate(obstacles)
             ]
             self._cover(np.vstack(where))
         self._inside(p, "position")
@@ -961,11 +974,11 @@ class Navigator:
         h = self._hist.get(ident)
         if h is None:
             h = self._hist[ident] = _Sightings(self.history)
-        h.add(now, _point(ob.position, f"obstacles[{i}].position"), self.dt)
+        h.add(now, _obstacle_point(ob.position, i, "position"), self.dt)
         self._last_seen[ident] = now
         if len(h.times) < 2:
             return None
-        pts = np.array(h.points)
+        pts = h.points
         if not any(h.odd):
             return pts
         times = np.array(h.times)
@@ -1018,16 +1031,28 @@ class _Sightings:
     and for each two in a row whether they are not ``dt`` apart (kept as they come, so
     that a step does not compare every pair again)."""
 
-    __slots__ = ("odd", "points", "times")
+    __slots__ = ("_buffer", "odd", "times")
 
     def __init__(self, n: int):
         self.times: deque[float] = deque(maxlen=n)
-        self.points: deque[FloatArray] = deque(maxlen=n)
         self.odd: deque[bool] = deque(maxlen=n - 1)
+        # The positions, the last ``len(times)`` rows (kept in an array: a step reads every
+        # id's as one, which from a deque of points cost a conversion per point).
+        self._buffer = np.zeros((n, 2))
 
     def add(self, t: float, p: FloatArray, dt: float) -> None:
         """One more sighting at time ``t`` (s) and position ``p`` (m) of steps ``dt`` (s)."""
         if self.times:
             self.odd.append(abs(t - self.times[-1] - dt) > 1e-9 * max(1.0, dt))
+        buf = self._buffer
+        if len(self.times) == len(buf):
+            buf[:-1] = buf[1:]
+            buf[-1] = p
+        else:
+            buf[len(self.times)] = p
         self.times.append(t)
-        self.points.append(p)
+
+    @property
+    def points(self) -> FloatArray:
+        """The positions (m) of :attr:`times`, oldest first, ``(len(times), 2)`` (a copy)."""
+        return self._buffer[: len(self.times)].copy()

@@ -4,8 +4,15 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from safezone.geometry.minkowski import configuration_space, convex_pieces, minkowski_sum
+from safezone.geometry.minkowski import (
+    ConvexSumBatch,
+    configuration_space,
+    convex_pieces,
+    minkowski_sum,
+    prepare_piece,
+)
 from safezone.geometry.shapes import disc_vertices
+from safezone.safezones.sector import sector_pieces
 
 L_SHAPE = np.array([[0, 0], [3, 0], [3, 1], [1, 1], [1, 3], [0, 3]], dtype=float)
 
@@ -55,3 +62,20 @@ def test_convex_obstacles_taken_as_they_are_give_the_same_configuration_space() 
     slow = configuration_space(boxes, robot)
     assert shapely.equals(fast, slow)
     assert fast.area == pytest.approx(slow.area, rel=1e-12)
+
+
+def test_sums_at_many_scales_are_the_polygons_of_each_scale() -> None:
+    """``ConvexSumBatch.polygons_at`` (one call for a whole horizon) builds the same
+    polygons, vertex for vertex, as ``polygons`` at each scale."""
+    rng = np.random.default_rng(3)
+    a = [prepare_piece(disc_vertices(0.6) + rng.uniform(-5, 5, 2)) for _ in range(30)]
+    b = [sector_pieces(rng.uniform(-4, 4), rng.uniform(0, 3), rng.uniform(0, 1))[0] for _ in a]
+    b[0] = np.zeros((1, 2))  # a point: the shape itself at every scale
+    sums = ConvexSumBatch(a, b, a_prepared=True, b_ccw=True)
+    scales = [1.0, 2.0, 2.5, 8.0]
+    at = sums.polygons_at(scales)
+    assert at.shape == (4, 30)
+    for i, k in enumerate(scales):
+        one = sums.polygons(k)
+        assert all(shapely.to_wkb(x) == shapely.to_wkb(y) for x, y in zip(at[i], one, strict=True))
+    assert ConvexSumBatch([], [], a_prepared=True, b_ccw=True).polygons_at(scales).shape == (4, 0)

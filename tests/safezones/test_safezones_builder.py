@@ -7,7 +7,7 @@ import shapely
 from safezone.geometry.minkowski import minkowski_sum
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
 from safezone.safezones.builder import SafeZoneBuilder
-from safezone.safezones.sector import sector_pieces
+from safezone.safezones.sector import sector_pieces, sector_pieces_many
 from safezone.types import ObjectKind, TrackedObject
 
 L_SHAPE = np.array([[0, 0], [1.2, 0], [1.2, 0.4], [0.4, 0.4], [0.4, 1.0], [0, 1.0]]) - [0.4, 0.35]
@@ -196,3 +196,55 @@ def test_annular_zones_of_a_known_motion_are_its_step():
         step = np.array([[2.0 * 0.25 * (k - 1), 0.0], [2.0 * 0.25 * k, 0.0]])
         ref = minkowski_sum(minkowski_sum(box, step), -robot)
         assert cart.union(k).symmetric_difference(ref).area < 1e-9
+
+
+def test_sectors_built_at_once_are_the_same_arrays_as_one_by_one():
+    """``sector_pieces_many`` (the builder's, vectorised) against ``sector_pieces``, byte for
+    byte, over every kind of sector: whole turns, zero widths, openings over π (several
+    pieces), annular ones, zero and negative radii and inner radii beyond the outer."""
+    rng = np.random.default_rng(2)
+    n = 4000
+    heading = rng.uniform(-7, 7, n)
+    half = rng.choice([0.0, 1e-13, np.pi, 4.0, -0.1, np.pi / 2], n)
+    drawn = rng.random(n) < 0.8
+    half[drawn] = rng.uniform(0, np.pi, drawn.sum())
+    radius = rng.uniform(-0.1, 2, n)
+    radius[rng.random(n) < 0.05] = 0.0
+    inner = np.where(rng.random(n) < 0.5, 0.0, rng.uniform(-0.1, 2.5, n))
+    many = sector_pieces_many(heading, half, radius, inner)
+    for i in range(n):
+        one = sector_pieces(float(heading[i]), float(half[i]), float(radius[i]), float(inner[i]))
+        assert len(many[i]) == len(one)
+        for a, b in zip(many[i], one, strict=True):
+            assert a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def test_zone_segment_tests_agree_with_geos_pair_by_pair():
+    """``ZoneSet.meets_segments`` (boxes from the tree, prepared hulls) against a plain
+    GEOS ``intersects`` of every segment with every hull, touching ones included."""
+    rng = np.random.default_rng(5)
+    b = SafeZoneBuilder(disc_vertices(0.3), p=0.9)
+    objs = [
+        TrackedObject(
+            id=i,
+            shape=disc_vertices(0.3),
+            position=rng.uniform(-3, 3, 2),
+            velocity=rng.uniform(-1, 1, 2),
+            kind=ObjectKind.DETERMINISTIC,
+            history=np.zeros((2, 2)),
+        )
+        for i in range(6)
+    ]
+    zs = b.build(objs, [None] * len(objs), 0.4, horizon=3)
+    a = rng.uniform(-4, 4, (400, 2))
+    e = a + rng.uniform(-0.5, 0.5, (400, 2))
+    # segments that end exactly on a hull's vertex (touching counts)
+    corner = shapely.get_coordinates(zs.hulls[1][0])[:5]
+    a[:5], e[:5] = corner + 1.0, corner
+    for k in (1, 2, 3):
+        lines = shapely.linestrings(np.stack([a, e], axis=1))
+        want = shapely.intersects(lines[:, None], zs.hulls[k - 1][None, :]).any(axis=1)
+        got = zs.meets_segments(a, e, k)
+        assert (got == want).all()
+        assert 0 < got.sum() < len(got)
+    assert zs.meets_segments(a, e, 2)[:5].all()

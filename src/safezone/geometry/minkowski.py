@@ -266,6 +266,16 @@ class ConvexSumBatch:
             return np.empty(0, dtype=object)
         return shapely.polygons(self.vertices(k))
 
+    def polygons_at(self, scales: Sequence[float]) -> NDArray[np.object_]:
+        """``(len(scales), n)``: :meth:`polygons` at each scale, built in one call (the
+        same vertices; a planner's horizon asks for 8 scales every step)."""
+        k = np.asarray(scales, dtype=float)[:, None, None, None]
+        if self.n == 0 or len(k) == 0:
+            return np.empty((len(k), self.n), dtype=object)
+        v = (self._start_a + k[..., 0] * self._start_b)[:, :, None, :] + self._cum_a
+        v = v + k * self._cum_b
+        return shapely.polygons(v.reshape(-1, *v.shape[2:])).reshape(len(k), self.n)
+
 
 def prepare_piece(piece: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``(start, edges)`` of a convex piece, reusable by :class:`ConvexSumBatch`."""

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from safezone.geometry.minkowski import ConvexSumBatch, convex_pieces, prepare_piece
 from safezone.prediction.errors import heading_bound, speed_bound, speed_lower_bound
 from safezone.prediction.predictors import Forecast
-from safezone.safezones.sector import sector_pieces
+from safezone.safezones.sector import sector_pieces, sector_pieces_many
 from safezone.types import ObjectKind, TrackedObject
 
 FloatArray = NDArray[np.float64]
@@ -61,15 +61,20 @@ class ZoneSet:
 
     def _tree(self, k: int) -> shapely.STRtree:
         if k not in self._trees:
+            shapely.prepare(self.hulls[k - 1])
             self._trees[k] = shapely.STRtree(self.hulls[k - 1])
         return self._trees[k]
 
     def meets(self, geoms: NDArray[np.object_], k: int = 1) -> NDArray[np.bool_]:
-        """Whether each geometry meets ``SZ_{t+k}`` (closed sets: touching counts)."""
+        """Whether each geometry meets ``SZ_{t+k}`` (closed sets: touching counts).
+
+        The tree gives the pairs whose boxes meet; the hulls, prepared, test them (what
+        the tree's own ``intersects`` predicate answers, at about half the cost: it
+        prepares every query geometry instead)."""
         out = np.zeros(len(geoms), dtype=bool)
         if len(self.hulls[k - 1]) and len(geoms):
-            hit = self._tree(k).query(geoms, predicate="intersects")
-            out[hit[0]] = True
+            i, j = self._tree(k).query(geoms)
+            out[i[shapely.intersects(self.hulls[k - 1][j], geoms[i])]] = True
         return out
 
     def meets_segments(self, a: FloatArray, b: FloatArray, k: int = 1) -> NDArray[np.bool_]:
@@ -216,13 +221,10 @@ class SafeZoneBuilder:
                 if self.annular
                 else np.zeros(len(fs))
             )
+            heading = np.array([float(f.heading[0]) for f in fs])  # type: ignore[union-attr]
+            sectors = sector_pieces_many(heading, half, v_hi * dt, v_lo * dt)
             for j, i in enumerate(nd):
-                f = fs[j]
-                assert f is not None
-                pieces = sector_pieces(
-                    float(f.heading[0]), float(half[j]), float(v_hi[j]) * dt, float(v_lo[j]) * dt
-                )
-                out[i] = (pieces, bool(stopped[j]))
+                out[i] = (sectors[j], bool(stopped[j]))
         for i, o in enumerate(objects):
             if out[i] is None:
                 out[i] = (self._fixed_displacement(o, dt), False)
@@ -299,13 +301,16 @@ class SafeZoneBuilder:
         cap = self.standing_growth
         hulls: list[NDArray[np.object_]] = []
         owners: list[NDArray[np.int64]] = []
-        for k in range(1, horizon + 1):
+        steps = range(1, horizon + 1)
+        still_at = sums_still.polygons_at([float(k if cap is None else min(k, cap)) for k in steps])
+        moving_at = None if self.annular else sums_moving.polygons_at([float(k) for k in steps])
+        for k in steps:
             h = np.empty(len(own), dtype=object)
-            if self.annular:
+            if moving_at is None:
                 h[~is_still] = self._during_step(sums_moving, k)
             else:
-                h[~is_still] = sums_moving.polygons(float(k))
-            h[is_still] = sums_still.polygons(float(k if cap is None else min(k, cap)))
+                h[~is_still] = moving_at[k - 1]
+            h[is_still] = still_at[k - 1]
             if calibrated:
                 extra, extra_own = self._calibrated_pieces(objects, calibrated, k)
                 h = np.concatenate([h, extra])

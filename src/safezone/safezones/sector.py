@@ -78,3 +78,59 @@ def sector_pieces(
             pts.append([r_in * np.cos(a1), r_in * np.sin(a1)])
         out.append(np.array(pts))
     return out
+
+
+def sector_pieces_many(
+    headings: FloatArray, half_angles: FloatArray, radii: FloatArray, inners: FloatArray
+) -> list[list[FloatArray]]:
+    """:func:`sector_pieces` of many sectors, the same arrays value for value: the sectors
+    of one convex piece (opening at most π, not a whole turn, radius > 0) are computed at
+    once for each number of arc segments, the others one by one (a step builds a sector
+    for every person near the robot; one by one, that was most of building its zones).
+
+    Parameters
+    ----------
+    headings, half_angles, radii, inners
+        ``(n,)`` each: :func:`sector_pieces`'s arguments, rad and m.
+    """
+    headings = np.asarray(headings, dtype=float)
+    n_all = len(headings)
+    half = np.clip(np.asarray(half_angles, dtype=float), 0.0, np.pi)
+    radii = np.asarray(radii, dtype=float)
+    r_in = np.clip(np.asarray(inners, dtype=float), 0.0, np.maximum(radii, 0.0))
+    width = 2 * half
+    out: list[list[FloatArray]] = [[] for _ in range(n_all)]
+    simple = (radii > 0) & (half > 1e-12) & (half < np.pi - 1e-12)
+    simple &= np.ceil(width / (np.pi - 1e-9)) == 1
+    for i in np.flatnonzero(~simple):
+        out[i] = sector_pieces(
+            float(headings[i]), float(half_angles[i]), float(radii[i]), float(inners[i])
+        )
+    idx = np.flatnonzero(simple)
+    if len(idx) == 0:
+        return out
+    # (the scalar code's operations in its order: edges = heading − half + width·[0, 1]/1)
+    base = headings[idx] - half[idx]
+    a0 = base + width[idx] * 0.0 / 1
+    a1 = base + width[idx] * 1.0 / 1
+    arcs = np.maximum(1, np.ceil((a1 - a0) / MAX_ARC_STEP)).astype(int)
+    for n in np.unique(arcs):
+        g = arcs == n
+        sel, g0, g1 = idx[g], a0[g], a1[g]
+        rad, rin = radii[sel], r_in[sel]
+        step = (g1 - g0) / n
+        mids = g0[:, None] + (np.arange(n) + 0.5)[None, :] * step[:, None]
+        r_mid = rad / np.cos(step / 2)
+        holed = rin > 0
+        pts = np.empty((len(sel), n + 3 + 1, 2))
+        pts[:, 0] = 0.0
+        pts[holed, 0, 0] = rin[holed] * np.cos(g0[holed])
+        pts[holed, 0, 1] = rin[holed] * np.sin(g0[holed])
+        pts[:, 1, 0], pts[:, 1, 1] = rad * np.cos(g0), rad * np.sin(g0)
+        pts[:, 2 : n + 2, 0] = r_mid[:, None] * np.cos(mids)
+        pts[:, 2 : n + 2, 1] = r_mid[:, None] * np.sin(mids)
+        pts[:, n + 2, 0], pts[:, n + 2, 1] = rad * np.cos(g1), rad * np.sin(g1)
+        pts[:, n + 3, 0], pts[:, n + 3, 1] = rin * np.cos(g1), rin * np.sin(g1)
+        for j, i in enumerate(sel):
+            out[i] = [pts[j] if holed[j] else pts[j, : n + 3]]
+    return out
