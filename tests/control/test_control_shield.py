@@ -24,6 +24,7 @@ from safezone.control.shield import (
     PassiveSafetyShield,
     ShieldedPlanner,
     _placed_polygons,
+    braking_plans,
     stopping,
 )
 from safezone.errors import SafezoneError
@@ -356,26 +357,34 @@ def test_the_planner_asks_its_shield_once_per_command_with_the_same_verdicts(sce
     robot, dt, obs, _ = scene
     planner = make_planner("safezone")
     planner.reset(np.array([5.0, 0.0]), obs.static_map, robot, dt)
-    inner = planner.planner
+    inner, shield = planner.planner, planner.shield
     rng = np.random.default_rng(len(picks))
     distinct = rng.uniform(-0.7, 0.7, (6, 2))
     cmds = distinct[picks]
-    want = inner._shield_verdicts(obs, cmds)  # each row asked of the shield itself
+    # each row asked of the shield's own test
+    want = shield.admissible(obs, braking_plans(cmds, robot.a_max, dt, robot.v_max))
     asked: list[int] = []
-    raw = inner._shield_verdicts
+    raw = shield.admissible
 
-    def counting(o, first):  # type: ignore[no-untyped-def]
-        asked.append(len(first))
-        return raw(o, first)
+    def counting(o, plans):  # type: ignore[no-untyped-def]
+        asked.append(len(plans))
+        return raw(o, plans)
 
-    inner._shield_verdicts = counting
+    shield.admissible = counting
     assert np.array_equal(inner._passes_shield(obs, cmds), want)
     assert asked == [len(set(picks))]
     assert np.array_equal(inner._passes_shield(obs, cmds[::-1]), want[::-1])
     assert asked == [len(set(picks))]  # the same step: nothing asked again
+    # the shield over the planner does not ask again about a command the planner asked
+    executable = shield.executed(distinct[picks[0]], np.asarray(obs.robot.velocity, float))
+    inner._passes_shield(obs, executable[None])
+    n = len(asked)
+    verdict = shield.filter(obs, executable)
+    if not verdict.overridden:
+        assert len(asked) == n
     later = Observation(obs.time + dt, obs.robot, obs.objects, obs.static_map)
     inner._passes_shield(later, cmds)
-    assert asked == [len(set(picks))] * 2  # a new step asks afresh
+    assert asked[-1] == len(set(picks))  # a new step asks afresh
 
 
 def test_the_planners_kept_verdicts_belong_to_their_commands() -> None:

@@ -158,3 +158,24 @@ def test_the_rejection_raster_is_sound():
     assert shapely.covers(free, shapely.intersection(grown, shapely.box(*bounds))).all()
     # Not merely sound: most of the open space is clear, and a wall's inside is solid.
     assert r.clear.mean() > 0.5 and r.solid.sum() > 0
+
+
+def test_the_clearance_grid_accepts_only_segments_in_the_free_region():
+    """A map small enough to go without a raster answers many short segments from its
+    clearance grid: every one it accepts lies in the free region (GEOS ``covers``), the
+    answers of ``visible`` are GEOS's, and the grid does accept most of the open ones."""
+    walls = shapely.union_all(
+        [shapely.box(3, 0, 3.3, 4), shapely.Point(6, 6).buffer(1.0), shapely.box(7, 1, 9, 1.4)]
+    )
+    g = VisibilityGraph.from_obstacles(walls, (0.0, 0.0, 10.0, 8.0))
+    assert g.raster is None
+    rng = np.random.default_rng(0)
+    a = rng.uniform([-0.5, -0.5], [10.5, 8.5], (4000, 2))
+    b = a + rng.uniform(-0.6, 0.6, (4000, 2))
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    want = shapely.covers(g.free, lines)
+    assert np.array_equal(g.visible(a, b), want)
+    assert g._clearance is not None
+    sure = g._clearance.surely_free(a, b)
+    assert not (sure & ~want).any()
+    assert sure.sum() > 0.5 * want.sum()

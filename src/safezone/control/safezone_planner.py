@@ -26,15 +26,16 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from safezone.control.base import limit_velocities, register, row_norms, unique_points
+from safezone.control.base import register, unique_points
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
+from safezone.control.kernels import drive_to_targets
 from safezone.control.lookahead import CELLS_PER_STEP, TerminalTiles, TimeToGoal
-from safezone.control.shield import PassiveSafetyShield, braking_plans
+from safezone.control.shield import PassiveSafetyShield
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import max_radius, point_segment_distance
 from safezone.geometry.visibility import VisibilityGraph
-from safezone.kinematics import braking_twists, integrate, track, world_velocity, wrap
+from safezone.kinematics import integrate, track, world_velocity, wrap
 from safezone.planning.grid_geodesic import GridGoalDistances, ViaCorner
 from safezone.prediction.conformal import ConformalCalibrator, motion_class
 from safezone.prediction.errors import speed_bound
@@ -321,8 +322,6 @@ class SafeZonePlanner(ZonePlannerBase):
         self._radii: dict[bytes, float] = {}
         self._base_horizon = self.horizon
         self._shield: PassiveSafetyShield | None = None
-        #: The observation of the step and the shield's verdicts by command (its bytes).
-        self._shield_memo: tuple[Observation, dict[bytes, bool]] | None = None
         #: The map's obstacles, (bounds, version) and its walls (see :meth:`_walls`).
         self._walls_of: tuple[shapely.Geometry, object, shapely.Geometry] | None = None
         self._keep_out_of: tuple[StaticMap, shapely.Geometry | None] | None = None
@@ -345,9 +344,10 @@ class SafeZonePlanner(ZonePlannerBase):
         # The robot's reach about its reference point, m; the keep-out regions of a goal.
         self._reach = float(np.hypot(*np.asarray(robot.shape, dtype=float).T).max())
         self._keep_out_of = None
-        self._shield_memo = None
         self._walls_of = None
         self._walls(static_map)
+        if not turns:  # the compiled kernel loaded (or compiled) in the setup, not a step
+            self.trajectories(np.zeros(2), np.zeros(2), np.zeros((1, 2)), np.zeros(1))
         self._score_step = min(self.turn_score_step, self.horizon)
         self._tiles = None
         self._calib = (
@@ -364,37 +364,12 @@ class SafeZonePlanner(ZonePlannerBase):
 
     def _passes_shield(self, obs: Observation, first: FloatArray) -> BoolArray:
         """Whether the shield passes the first commands ``first`` (velocities, or twists
-        for a robot with a heading; all True without a shield).
-
-        The verdicts are kept for the step's observation and each command asked once: the
-        shield's verdict on a command depends on it and the observation alone, and many
-        candidates share their first command (targets along one ray at one speed; the
-        evasion's motions are the search's): 38 % of the commands asked with 20 people are
-        distinct (``planner_latency.py``'s episodes)."""
+        for a robot with a heading; all True without a shield): :meth:`PassiveSafetyShield.
+        passes`, which asks each distinct command once per observation (and answers the
+        shield over this planner from the same verdicts)."""
         if self._shield is None or len(first) == 0:
             return np.ones(len(first), dtype=bool)
-        if self._shield_memo is None or self._shield_memo[0] is not obs:
-            self._shield_memo = (obs, {})
-        verdicts = self._shield_memo[1]
-        rows = np.ascontiguousarray(first, dtype=float)
-        keys = [row.tobytes() for row in rows]
-        ask: dict[bytes, int] = {}
-        for i, k in enumerate(keys):
-            if k not in verdicts and k not in ask:
-                ask[k] = i
-        if ask:
-            ok = self._shield_verdicts(obs, rows[list(ask.values())])
-            verdicts.update(zip(ask, ok.tolist(), strict=True))
-        return np.array([verdicts[k] for k in keys], dtype=bool)
-
-    def _shield_verdicts(self, obs: Observation, first: FloatArray) -> BoolArray:
-        """The shield's verdict on each first command (see :meth:`_passes_shield`)."""
-        assert self._shield is not None
-        r = self.robot
-        if self._turns:
-            plans = braking_twists(r.kinematics, first, r.v_max, r.a_max, self.dt)
-            return self._shield.admissible_twists(obs, plans)
-        return self._shield.admissible(obs, braking_plans(first, r.a_max, self.dt, r.v_max))
+        return self._shield.passes(obs, first)
 
     def config(self) -> dict[str, Any]:
         """See :class:`~safezone.control.base.Planner`."""
@@ -564,23 +539,20 @@ class SafeZonePlanner(ZonePlannerBase):
 
         Each step the desired velocity points at the target with speed
         ``min(cap, remaining/dt, sqrt(2·a_max·remaining))`` (so it can stop there), and the
-        velocity actually reached is limited by ``v_max`` and ``a_max`` from the last one.
+        velocity actually reached is limited by ``v_max`` and ``a_max`` from the last one
+        (:func:`~safezone.control.base.limit_velocities`), in a compiled loop
+        (:func:`~safezone.control.kernels.drive_to_targets`, the same numbers).
         """
-        m = len(targets)
-        pos = np.empty((m, self.horizon + 1, 2))
-        pos[:, 0] = act
-        v = np.broadcast_to(v0, (m, 2)).copy()
-        a = self.robot.a_max
-        for k in range(1, self.horizon + 1):
-            rem = targets - pos[:, k - 1]
-            d = row_norms(rem)
-            u = np.where(d[:, None] > 1e-12, rem / np.maximum(d, 1e-12)[:, None], 0.0)
-            s = np.minimum(speeds, d / self.dt)
-            if np.isfinite(a):
-                s = np.minimum(s, np.sqrt(2 * a * d))
-            v = limit_velocities(u * s[:, None], v, self.robot.v_max, a, self.dt)
-            pos[:, k] = pos[:, k - 1] + v * self.dt
-        return pos
+        return drive_to_targets(  # type: ignore[no-any-return]
+            np.asarray(act, dtype=float).reshape(2),
+            np.asarray(v0, dtype=float).reshape(2),
+            np.ascontiguousarray(targets, dtype=float).reshape(-1, 2),
+            np.ascontiguousarray(speeds, dtype=float).reshape(-1),
+            int(self.horizon),
+            float(self.dt),
+            float(self.robot.v_max),
+            float(self.robot.a_max),
+        )
 
     def motions(
         self,

@@ -298,8 +298,43 @@ class PassiveSafetyShield:
         self._parts_of: tuple[StaticMap, list[Any]] | None = None
         self._cspace_of: dict[bytes, shapely.Geometry] = {}
         self._scene_of: tuple[Observation, _Scene] | None = None
+        self._verdicts_of: tuple[Observation, dict[bytes, bool]] | None = None
 
     # ------------------------------------------------------------------ the test
+
+    def passes(self, obs: Observation, first: FloatArray) -> BoolArray:
+        """Whether each first command of ``first`` ``(M, 2)`` passes: followed by the
+        hardest braking (:func:`braking_plans`; for a robot with a heading, ``first``
+        are twists and :func:`~safezone.kinematics.braking_twists`), the robot keeps clear
+        (:meth:`admissible`, :meth:`admissible_twists`).
+
+        The verdicts are kept for the step's observation and each command asked once: a
+        verdict depends on the command and the observation alone, a planner that searches
+        among the shield's commands asks about the same command many times (38 % of the
+        commands ``safezone`` asks with 20 people are distinct, ``planner_latency.py``'s
+        episodes), and :meth:`filter` then asks again about the one it chose."""
+        if self._verdicts_of is None or self._verdicts_of[0] is not obs:
+            self._verdicts_of = (obs, {})
+        verdicts = self._verdicts_of[1]
+        rows = np.ascontiguousarray(first, dtype=float).reshape(-1, 2)
+        keys = [row.tobytes() for row in rows]
+        ask: dict[bytes, int] = {}
+        for i, k in enumerate(keys):
+            if k not in verdicts and k not in ask:
+                ask[k] = i
+        if ask:
+            new = rows[list(ask.values())]
+            r = self.robot
+            if self.turns:
+                from safezone.kinematics import braking_twists
+
+                ok = self.admissible_twists(
+                    obs, braking_twists(r.kinematics, new, r.v_max, r.a_max, self.dt)
+                )
+            else:
+                ok = self.admissible(obs, braking_plans(new, r.a_max, self.dt, r.v_max))
+            verdicts.update(zip(ask, ok.tolist(), strict=True))
+        return np.array([verdicts[k] for k in keys], dtype=bool)
 
     def speed_bounds(self, obs: Observation) -> FloatArray:
         """The speed bound ``u_i`` (m/s) assumed for each object of ``obs``."""
@@ -651,8 +686,7 @@ class PassiveSafetyShield:
         kin = r.kinematics
         current = np.zeros(2) if obs.robot.twist is None else np.asarray(obs.robot.twist, float)
         first = np.asarray(twist, dtype=float).reshape(2)
-        plans = braking_twists(kin, first[None], r.v_max, r.a_max, self.dt)
-        if self.admissible_twists(obs, plans)[0]:
+        if self.passes(obs, first[None])[0]:
             return ShieldVerdict(first, False, True)
         found = _first_passing(
             self.twist_candidates(first, current),
@@ -671,7 +705,7 @@ class PassiveSafetyShield:
         r = self.robot
         v0 = np.asarray(obs.robot.velocity, dtype=float)
         first = self.executed(command, v0)
-        if self.admissible(obs, braking_plans(first[None], r.a_max, self.dt, r.v_max))[0]:
+        if self.passes(obs, first[None])[0]:
             return ShieldVerdict(first, False, True)
         found = _first_passing(
             self.candidates(first, v0),

@@ -58,6 +58,10 @@ _HUB_GRID = 0.5
 _GROUP_SPREAD = 2.0
 #: Hubs whose hidden nodes are kept (see :meth:`GoalDistances._not_blocked_near`).
 _HUB_CACHE = 256
+#: The cells of :class:`_Clearance`: this size (m), or coarser so that the longer side of
+#: the map has at most ``_CLEARANCE_CELLS`` of them.
+_CLEARANCE_CELL = 0.25
+_CLEARANCE_CELLS = 200
 
 
 def _side(a: FloatArray, b: FloatArray, p: FloatArray) -> FloatArray:
@@ -185,6 +189,47 @@ class _Raster:
 
 
 @dataclass
+class _Clearance:
+    """Lower bounds of every point's room in the free region, per grid cell: a segment
+    shorter than the room of its start's cell lies in the region (for maps small enough to
+    go without a :class:`_Raster`, where every visibility test would otherwise ask GEOS)."""
+
+    origin: FloatArray
+    cell: float
+    room: FloatArray  # (ny, nx), m
+
+    @classmethod
+    def of(cls, free: shapely.Geometry) -> _Clearance:
+        """The cells' rooms: each centre's distance to the region's boundary (0 outside
+        the region) less the cell's half diagonal, the farthest a point of the cell can be
+        from its centre."""
+        xmin, ymin, xmax, ymax = free.bounds
+        extent = max(xmax - xmin, ymax - ymin, 1e-9)
+        cell = max(_CLEARANCE_CELL, extent / _CLEARANCE_CELLS)
+        nx, ny = int(np.ceil((xmax - xmin) / cell)), int(np.ceil((ymax - ymin) / cell))
+        gx, gy = np.meshgrid(
+            xmin + (np.arange(nx) + 0.5) * cell, ymin + (np.arange(ny) + 0.5) * cell
+        )
+        x, y = gx.ravel(), gy.ravel()
+        inside = shapely.intersects_xy(free, x, y)
+        d = np.zeros(len(x))
+        d[inside] = shapely.distance(shapely.boundary(free), shapely.points(x[inside], y[inside]))
+        room = np.maximum(d - cell * np.sqrt(0.5), 0.0).reshape(ny, nx)
+        return cls(origin=np.array([xmin, ymin]), cell=cell, room=room)
+
+    def surely_free(self, p: FloatArray, q: FloatArray) -> BoolArray:
+        """Whether each segment ``p[i] → q[i]`` is shorter than the room of ``p[i]``'s cell
+        (so lies in the free region: exact acceptance)."""
+        ny, nx = self.room.shape
+        ix = np.floor((p[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
+        iy = np.floor((p[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
+        inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        room = np.zeros(len(p))
+        room[inside] = self.room[iy[inside], ix[inside]]
+        return np.hypot(q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]) < room
+
+
+@dataclass
 class VisibilityGraph:
     """Reduced visibility graph of a free region, goal-independent.
 
@@ -211,6 +256,7 @@ class VisibilityGraph:
     _clipped: dict[tuple[int, ...], shapely.Geometry] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
+    _clearance: _Clearance | None = field(default=None, init=False, repr=False, compare=False)
 
     @classmethod
     def region(
@@ -273,6 +319,12 @@ class VisibilityGraph:
         pa, qa = np.broadcast_arrays(pa, qa)
         out = np.zeros(len(pa), dtype=bool)
         todo = np.ones(len(pa), dtype=bool)
+        if self.raster is None and len(pa) > 1:
+            if self._clearance is None:
+                self._clearance = _Clearance.of(self.free)
+            sure = self._clearance.surely_free(pa, qa)
+            out[sure] = True
+            todo[sure] = False
         if self.raster is not None:
             todo &= ~self.raster.blocked(pa, qa)
             idx = np.flatnonzero(todo)
@@ -725,7 +777,9 @@ class GoalDistances:
         order = np.argsort(total, axis=1, kind="stable")
         ranked = np.take_along_axis(total, order, axis=1)
         open_ = np.arange(len(which))
-        r, block, n_rank = 0, 4, order.shape[1]
+        # (the first rank alone first: it is the answer for most points, 85 % of the
+        # candidates of planner_latency.py's hall; then blocks of 4, 16, ...)
+        r, block, n_rank = 0, 1, order.shape[1]
         while len(open_) and r < n_rank:
             cols = np.arange(r, min(r + block, n_rank))
             vals = ranked[open_][:, cols]

@@ -1,0 +1,53 @@
+"""The compiled kernels against the numpy code they replace, bit for bit."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from safezone.control.base import limit_velocities, row_norms
+from safezone.control.kernels import drive_to_targets
+
+
+def _numpy_drive(act, v0, targets, speeds, steps, dt, v_max, a):  # type: ignore[no-untyped-def]
+    """The planner's trajectories as numpy computed them before the kernel."""
+    m = len(targets)
+    pos = np.empty((m, steps + 1, 2))
+    pos[:, 0] = act
+    v = np.broadcast_to(v0, (m, 2)).copy()
+    for k in range(1, steps + 1):
+        rem = targets - pos[:, k - 1]
+        d = row_norms(rem)
+        u = np.where(d[:, None] > 1e-12, rem / np.maximum(d, 1e-12)[:, None], 0.0)
+        s = np.minimum(speeds, d / dt)
+        if np.isfinite(a):
+            s = np.minimum(s, np.sqrt(2 * a * d))
+        v = limit_velocities(u * s[:, None], v, v_max, a, dt)
+        pos[:, k] = pos[:, k - 1] + v * dt
+    return pos
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    m=st.integers(1, 40),
+    steps=st.integers(1, 12),
+    dt=st.sampled_from([0.1, 0.25, 0.4]),
+    v_max=st.sampled_from([0.5, 1.0, 2.0]),
+    a_max=st.sampled_from([np.inf, 1e-9, 0.5, 1.0, 2.0]),
+    reach=st.sampled_from([1e-13, 0.1, 1.0, 5.0]),
+    v0_scale=st.sampled_from([0.0, 1.0, 3.0]),
+)
+def test_the_compiled_motions_are_the_numpy_ones_bit_for_bit(  # type: ignore[no-untyped-def]
+    seed, m, steps, dt, v_max, a_max, reach, v0_scale
+):
+    rng = np.random.default_rng(seed)
+    act = rng.uniform(-5, 5, 2)
+    v0 = rng.uniform(-1.5, 1.5, 2) * v0_scale  # up to 3 × v_max: braking from too fast
+    targets = act + rng.uniform(-3, 3, (m, 2)) * reach
+    targets[0] = act  # a target where the robot stands
+    speeds = rng.uniform(0, 1.2, m) * v_max
+    speeds[rng.random(m) < 0.2] = 0.0
+    want = _numpy_drive(act, v0, targets, speeds, steps, dt, v_max, a_max)
+    got = drive_to_targets(act, v0, targets, speeds, steps, dt, v_max, a_max)
+    assert got.shape == want.shape
+    assert got.tobytes() == want.tobytes()
