@@ -796,13 +796,15 @@ class SafeZonePlanner(ZonePlannerBase):
         # admissible, so go straight to evasion.
         inside_now = bool(zs.contains_points(act[None], 1)[0])
         bound = np.linalg.norm(x1 - self.goal, axis=1)
-        if headings is not None and obs.static_map.grid is None:
-            # Points reached after several steps spread wide: the exact geodesic's own
-            # bound |SP(x, B)| >= |SP(act, B)| - |x - act| (it is 1-Lipschitz) is far
-            # tighter than the straight distance on a map, so far fewer are evaluated.
+        if obs.static_map.grid is None:
+            # Behind a wall the straight distance is a loose bound, and the search then
+            # evaluates the exact geodesic of candidate after candidate; its own bound
+            # |SP(x, B)| >= |SP(act, B)| - |x - act| (it is 1-Lipschitz) is far tighter.
             # The same argmin (the search returns the least exact cost whatever valid
-            # bound orders it; measured: the same trajectories on 9 episodes, planning
-            # CPU 26.8 -> 20.1 s). Grid distance fields are left to the straight bound.
+            # bound orders it; measured: the same trajectories on 9 episodes with a
+            # heading, planning CPU 26.8 -> 20.1 s, and the same decisions_hash.py of
+            # holonomic robots, the exact distances of planner_latency.py's slowest 4 % of
+            # steps with 20 people 7.3 -> 2.0 ms). Grid fields keep the straight bound.
             here = float(dist.distance(act[None])[0])
             if np.isfinite(here):
                 bound = np.maximum(bound, here - np.linalg.norm(x1 - act, axis=1))
