@@ -6,6 +6,7 @@ from hypothesis import strategies as st
 
 from safezone.control.base import limit_velocities, row_norms
 from safezone.control.kernels import drive_to_targets
+from safezone.control.shield import braking_plans
 
 
 def _numpy_drive(act, v0, targets, speeds, steps, dt, v_max, a):  # type: ignore[no-untyped-def]
@@ -49,5 +50,35 @@ def test_the_compiled_motions_are_the_numpy_ones_bit_for_bit(  # type: ignore[no
     speeds[rng.random(m) < 0.2] = 0.0
     want = _numpy_drive(act, v0, targets, speeds, steps, dt, v_max, a_max)
     got = drive_to_targets(act, v0, targets, speeds, steps, dt, v_max, a_max)
+    assert got.shape == want.shape
+    assert got.tobytes() == want.tobytes()
+
+
+def _numpy_braking(first, a_max, dt, v_max):  # type: ignore[no-untyped-def]
+    """The shield's braking plans as numpy computed them before the kernel."""
+    n_brake = 0 if not np.isfinite(a_max) else int(np.ceil(v_max / (a_max * dt) - 1e-12)) + 1
+    out = np.zeros((len(first), 1 + n_brake, 2))
+    out[:, 0] = first
+    zero = np.zeros_like(first)
+    for j in range(1, 1 + n_brake):
+        out[:, j] = limit_velocities(zero, out[:, j - 1], np.inf, a_max, dt)
+    return out
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    m=st.integers(1, 40),
+    scale=st.sampled_from([0.0, 1e-12, 1.0, 3.0]),
+    a_max=st.sampled_from([np.inf, 0.3, 1.0, 2.0, 5.0]),
+    dt=st.sampled_from([0.1, 0.25, 0.4]),
+    v_max=st.sampled_from([0.5, 1.0, 2.0]),
+)
+def test_the_compiled_braking_plans_are_the_numpy_ones_bit_for_bit(  # type: ignore[no-untyped-def]
+    seed, m, scale, a_max, dt, v_max
+):
+    first = np.random.default_rng(seed).uniform(-2, 2, (m, 2)) * scale
+    want = _numpy_braking(first, a_max, dt, v_max)
+    got = braking_plans(first, a_max, dt, v_max)
     assert got.shape == want.shape
     assert got.tobytes() == want.tobytes()

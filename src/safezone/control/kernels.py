@@ -89,3 +89,20 @@ def drive_to_targets(
             px, py = px + vx * dt, py + vy * dt
             pos[i, k, 0], pos[i, k, 1] = px, py
     return pos
+
+
+@njit(cache=True)
+def brake_from(first: FloatArray, n_brake: int, a_max: float, dt: float) -> FloatArray:
+    """Step velocities ``(M, 1 + n_brake, 2)`` (m/s): each ``first`` ``(M, 2)`` (m/s), then
+    ``n_brake`` steps of braking as hard as ``a_max`` (m/s²) allows over steps ``dt`` (s):
+    see :func:`~safezone.control.shield.braking_plans` (the limit of a zero command from
+    the step before, as :func:`~safezone.control.base.limit_velocities` takes it)."""
+    m = first.shape[0]
+    out = np.zeros((m, 1 + n_brake, 2))
+    for i in range(m):
+        vx, vy = first[i, 0], first[i, 1]
+        out[i, 0, 0], out[i, 0, 1] = vx, vy
+        for j in range(1, 1 + n_brake):
+            vx, vy = _limit(0.0, 0.0, vx, vy, np.inf, a_max, dt)
+            out[i, j, 0], out[i, j, 1] = vx, vy
+    return out

@@ -49,6 +49,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from safezone.control.base import Planner, limit_velocities, limit_velocity, unique_points
+from safezone.control.kernels import brake_from
 from safezone.errors import SafezoneError
 from safezone.geometry.minkowski import (
     configuration_space,
@@ -74,14 +75,10 @@ def braking_plans(first: FloatArray, a_max: float, dt: float, v_max: float) -> F
 
     ``n`` is ``1 + ceil(v_max / (a_max·dt))`` (1 with unlimited acceleration).
     """
-    first = np.asarray(first, dtype=float).reshape(-1, 2)
+    first = np.ascontiguousarray(first, dtype=float).reshape(-1, 2)
     n_brake = 0 if not np.isfinite(a_max) else int(np.ceil(v_max / (a_max * dt) - 1e-12)) + 1
-    out = np.zeros((len(first), 1 + n_brake, 2))
-    out[:, 0] = first
-    zero = np.zeros_like(first)
-    for j in range(1, 1 + n_brake):
-        out[:, j] = limit_velocities(zero, out[:, j - 1], np.inf, a_max, dt)
-    return out
+    # (a compiled loop: a step's shield asks for a few hundred plans; the same numbers)
+    return brake_from(first, n_brake, float(a_max), float(dt))  # type: ignore[no-any-return]
 
 
 def stopping(speed: float, a_max: float, dt: float) -> tuple[float, float]:
@@ -299,6 +296,8 @@ class PassiveSafetyShield:
         self._cspace_of: dict[bytes, shapely.Geometry] = {}
         self._scene_of: tuple[Observation, _Scene] | None = None
         self._verdicts_of: tuple[Observation, dict[bytes, bool]] | None = None
+        # (the compiled braking loop loaded in the setup, not in a step)
+        braking_plans(np.zeros((1, 2)), robot.a_max, self.dt, robot.v_max)
 
     # ------------------------------------------------------------------ the test
 
