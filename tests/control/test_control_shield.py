@@ -376,12 +376,14 @@ def test_the_planner_asks_its_shield_once_per_command_with_the_same_verdicts(sce
     assert np.array_equal(inner._passes_shield(obs, cmds[::-1]), want[::-1])
     assert asked == [len(set(picks))]  # the same step: nothing asked again
     # the shield over the planner does not ask again about a command the planner asked
-    executable = shield.executed(distinct[picks[0]], np.asarray(obs.robot.velocity, float))
+    # (a command the filter executes as it is: limiting it again leaves it bit for bit)
+    v0 = np.asarray(obs.robot.velocity, float)
+    executable = shield.executed(distinct[picks[0]], v0)
     inner._passes_shield(obs, executable[None])
     n = len(asked)
     verdict = shield.filter(obs, executable)
-    if not verdict.overridden:
-        assert len(asked) == n
+    if shield.executed(executable, v0).tobytes() == executable.tobytes():
+        assert len(asked) == n or verdict.overridden
     later = Observation(obs.time + dt, obs.robot, obs.objects, obs.static_map)
     inner._passes_shield(later, cmds)
     assert asked[-1] == len(set(picks))  # a new step asks afresh

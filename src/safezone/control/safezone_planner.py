@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 
 from safezone.control.base import register, unique_points
 from safezone.control.candidates import BudgetExceeded, lazy_argmin, ray_candidates
-from safezone.control.kernels import drive_to_targets
 from safezone.control.lookahead import CELLS_PER_STEP, TerminalTiles, TimeToGoal
 from safezone.control.shield import PassiveSafetyShield
 from safezone.control.zone_planner import ZonePlannerBase
@@ -543,6 +542,10 @@ class SafeZonePlanner(ZonePlannerBase):
         (:func:`~safezone.control.base.limit_velocities`), in a compiled loop
         (:func:`~safezone.control.kernels.drive_to_targets`, the same numbers).
         """
+        # (numba loaded with the first planner, not with the package: a run that fails on
+        # its input never needs it)
+        from safezone.control.kernels import drive_to_targets
+
         return drive_to_targets(  # type: ignore[no-any-return]
             np.asarray(act, dtype=float).reshape(2),
             np.asarray(v0, dtype=float).reshape(2),

@@ -49,7 +49,6 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from safezone.control.base import Planner, limit_velocities, limit_velocity, unique_points
-from safezone.control.kernels import brake_from
 from safezone.errors import SafezoneError
 from safezone.geometry.minkowski import (
     configuration_space,
@@ -77,7 +76,10 @@ def braking_plans(first: FloatArray, a_max: float, dt: float, v_max: float) -> F
     """
     first = np.ascontiguousarray(first, dtype=float).reshape(-1, 2)
     n_brake = 0 if not np.isfinite(a_max) else int(np.ceil(v_max / (a_max * dt) - 1e-12)) + 1
-    # (a compiled loop: a step's shield asks for a few hundred plans; the same numbers)
+    # (a compiled loop: a step's shield asks for a few hundred plans; the same numbers;
+    # numba loaded with the first shield, not with the package)
+    from safezone.control.kernels import brake_from
+
     return brake_from(first, n_brake, float(a_max), float(dt))  # type: ignore[no-any-return]
 
 
