@@ -179,3 +179,20 @@ def test_the_clearance_grid_accepts_only_segments_in_the_free_region():
     sure = g._clearance.surely_free(a, b)
     assert not (sure & ~want).any()
     assert sure.sum() > 0.5 * want.sum()
+
+
+def test_the_last_path_knows_its_length_from_its_start_only():
+    """``last_path_length``: the geodesic distance of the last path's start (what a
+    planner's search bound takes from the robot's path of the step), None elsewhere."""
+    walls = shapely.union_all([shapely.box(4, -1, 6, 1), shapely.box(7, 1.5, 8, 4)])
+    gd = VisibilityGraph.from_obstacles(walls, (0, -5, 10, 5)).to_goal([10, 0])
+    rng = np.random.default_rng(1)
+    for x in rng.uniform([0, -5], [10, 5], (40, 2)):
+        if not gd.graph.contains(x)[0]:
+            continue
+        assert gd.last_path_length(x) is None or gd._last_path[0] != x.tobytes()
+        gd.path(x)
+        assert gd.last_path_length(x) == pytest.approx(gd.distance(x)[0], abs=1e-12)
+        assert gd.last_path_length(x + 1e-9) is None
+    gd.path([5.0, 0.0])  # inside a wall: no path, an infinite length
+    assert gd.last_path_length([5.0, 0.0]) == np.inf

@@ -808,7 +808,10 @@ class SafeZonePlanner(ZonePlannerBase):
             # heading, planning CPU 26.8 -> 20.1 s, and the same decisions_hash.py of
             # holonomic robots, the exact distances of planner_latency.py's slowest 4 % of
             # steps with 20 people 7.3 -> 2.0 ms). Grid fields keep the straight bound.
-            here = float(dist.distance(act[None])[0])
+            walked = getattr(dist, "last_path_length", lambda _: None)(act)
+            # (the robot's path of this step, if asked, knows it: less a hair, as that
+            # length and the exact scores are summed in different orders)
+            here = float(dist.distance(act[None])[0]) if walked is None else walked - 1e-9
             if np.isfinite(here):
                 bound = np.maximum(bound, here - np.linalg.norm(x1 - act, axis=1))
         exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx]  # noqa: E731

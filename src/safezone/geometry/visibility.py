@@ -652,6 +652,10 @@ class GoalDistances:
     _hidden: dict[tuple[float, float, float], BoolArray] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
+    #: The start of the last :meth:`path` (its bytes) and the path's length, m.
+    _last_path: tuple[bytes, float] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     def _first_vertex(self, x: FloatArray) -> tuple[float, int]:
         """Length of the shortest path from x and its first node (-1: straight to goal)."""
@@ -807,10 +811,20 @@ class GoalDistances:
         scale = max(float(np.abs(g.nodes).max(initial=1.0)), 1.0) ** 2
         return s1 * s2 >= -1e-18 * scale
 
+    def last_path_length(self, start: ArrayLike) -> float | None:
+        """The length (m, inf if none) of the last :meth:`path` asked, if it was from
+        ``start`` (the same point, bit for bit); None otherwise. A planner that asked for
+        the robot's path this step has its geodesic distance without asking again."""
+        x = np.asarray(start, dtype=float).reshape(2)
+        if self._last_path is not None and self._last_path[0] == x.tobytes():
+            return self._last_path[1]
+        return None
+
     def path(self, start: ArrayLike) -> FloatArray | None:
         """The shortest path from ``start`` to the goal as a ``(k, 2)`` polyline, or None."""
         x = np.asarray(start, dtype=float).reshape(2)
         length, v = self._first_vertex(x)
+        self._last_path = (x.tobytes(), length)
         if not np.isfinite(length):
             return None
         pts = [x]
