@@ -196,3 +196,11 @@ def test_the_last_path_knows_its_length_from_its_start_only():
         assert gd.last_path_length(x + 1e-9) is None
     gd.path([5.0, 0.0])  # inside a wall: no path, an infinite length
     assert gd.last_path_length([5.0, 0.0]) == np.inf
+
+
+def test_a_region_with_no_free_space_sees_nothing():
+    """A map whose walls cover it all: every segment is blocked (the clearance grid of an
+    empty region has no room anywhere)."""
+    g = VisibilityGraph.region(shapely.box(-1, -1, 11, 11), (0.0, 0.0, 10.0, 10.0))
+    a = np.array([[1.0, 1.0], [5.0, 5.0], [2.0, 8.0]])
+    assert not g.visible(a, a + 0.1).any()

@@ -202,7 +202,9 @@ class _Clearance:
     def of(cls, free: shapely.Geometry) -> _Clearance:
         """The cells' rooms: each centre's distance to the region's boundary (0 outside
         the region) less the cell's half diagonal, the farthest a point of the cell can be
-        from its centre."""
+        from its centre (no room anywhere for an empty region)."""
+        if free.is_empty:
+            return cls(origin=np.zeros(2), cell=1.0, room=np.zeros((1, 1)))
         xmin, ymin, xmax, ymax = free.bounds
         extent = max(xmax - xmin, ymax - ymin, 1e-9)
         cell = max(_CLEARANCE_CELL, extent / _CLEARANCE_CELLS)
