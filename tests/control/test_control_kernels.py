@@ -1,5 +1,9 @@
 """The compiled kernels against the numpy code they replace, bit for bit."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -82,3 +86,22 @@ def test_the_compiled_braking_plans_are_the_numpy_ones_bit_for_bit(  # type: ign
     got = braking_plans(first, a_max, dt, v_max)
     assert got.shape == want.shape
     assert got.tobytes() == want.tobytes()
+
+
+def test_the_kernels_work_where_numba_has_nowhere_to_cache():
+    """Where numba finds no place for its on-disk cache (here: only the zip-file locator
+    allowed, which serves no regular file), the kernels are compiled anew instead of
+    failing at import."""
+    code = (
+        "import numpy as np\n"
+        "from safezone.control.kernels import drive_to_targets\n"
+        "p = drive_to_targets(np.zeros(2), np.zeros(2), np.ones((2, 2)), np.ones(2), 3,"
+        " 0.25, 1.0, 2.0)\n"
+        "print(p.shape)\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_LOCATOR_CLASSES": "ZipCacheLocator"}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "(2, 4, 2)"

@@ -16,6 +16,8 @@ for bit (tested against the numpy formulation).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -24,7 +26,17 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 
 
-@njit(cache=True)
+def _compiled(f: Callable[..., Any]) -> Any:
+    """``f`` compiled, with numba's on-disk cache where numba finds a place to write it
+    (beside this module, or the user's cache directory); where it finds none (a read-only
+    install and home), compiled anew in each process rather than failing at import."""
+    try:
+        return njit(cache=True)(f)
+    except RuntimeError:
+        return njit(f)
+
+
+@_compiled
 def _limit(
     vx: float, vy: float, cx: float, cy: float, v_max: float, a_max: float, dt: float
 ) -> tuple[float, float]:
@@ -51,7 +63,7 @@ def _limit(
     return vx, vy
 
 
-@njit(cache=True)
+@_compiled
 def drive_to_targets(
     act: FloatArray,
     v0: FloatArray,
@@ -91,7 +103,7 @@ def drive_to_targets(
     return pos
 
 
-@njit(cache=True)
+@_compiled
 def brake_from(first: FloatArray, n_brake: int, a_max: float, dt: float) -> FloatArray:
     """Step velocities ``(M, 1 + n_brake, 2)`` (m/s): each ``first`` ``(M, 2)`` (m/s), then
     ``n_brake`` steps of braking as hard as ``a_max`` (m/s²) allows over steps ``dt`` (s):
