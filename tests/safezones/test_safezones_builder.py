@@ -7,7 +7,7 @@ import shapely
 from safezone.geometry.minkowski import minkowski_sum
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
 from safezone.safezones.builder import SafeZoneBuilder
-from safezone.safezones.sector import sector_pieces, sector_pieces_many
+from safezone.safezones.sector import MAX_ARC_STEP, sector_pieces, sector_pieces_many
 from safezone.types import ObjectKind, TrackedObject
 
 L_SHAPE = np.array([[0, 0], [1.2, 0], [1.2, 0.4], [0.4, 0.4], [0.4, 1.0], [0, 1.0]]) - [0.4, 0.35]
@@ -198,10 +198,49 @@ def test_annular_zones_of_a_known_motion_are_its_step():
         assert cart.union(k).symmetric_difference(ref).area < 1e-9
 
 
+def _sector_by_loop(heading, half_angle, radius, inner):  # type: ignore[no-untyped-def]
+    """``sector_pieces`` as it was written before the vectorised pieces: one sub-sector,
+    one point, at a time (the reference)."""
+    if radius <= 0:
+        return [np.zeros((1, 2))]
+    half = float(np.clip(half_angle, 0.0, np.pi))
+    r_in = float(np.clip(inner, 0.0, radius))
+    if half <= 1e-12:
+        tip = [radius * np.cos(heading), radius * np.sin(heading)]
+        if r_in <= 0:
+            return [np.array([[0.0, 0.0], tip])]
+        if r_in >= radius:
+            return [np.array([tip])]
+        return [np.array([[r_in * np.cos(heading), r_in * np.sin(heading)], tip])]
+    if half >= np.pi - 1e-12:
+        n = int(np.ceil(2 * np.pi / MAX_ARC_STEP))
+        ang = heading + (np.arange(n) + 0.5) * (2 * np.pi / n)
+        r = radius / np.cos(np.pi / n)
+        return [np.column_stack([r * np.cos(ang), r * np.sin(ang)])]
+    width = 2 * half
+    parts = int(np.ceil(width / (np.pi - 1e-9)))
+    out = []
+    edges = heading - half + width * np.arange(parts + 1) / parts
+    for a0, a1 in itertools.pairwise(edges):
+        n = max(1, int(np.ceil((a1 - a0) / MAX_ARC_STEP)))
+        step = (a1 - a0) / n
+        mids = a0 + (np.arange(n) + 0.5) * step
+        r_mid = radius / np.cos(step / 2)
+        pts = [[0.0, 0.0]] if r_in <= 0 else [[r_in * np.cos(a0), r_in * np.sin(a0)]]
+        pts.append([radius * np.cos(a0), radius * np.sin(a0)])
+        pts += [[r_mid * np.cos(m), r_mid * np.sin(m)] for m in mids]
+        pts.append([radius * np.cos(a1), radius * np.sin(a1)])
+        if r_in > 0:
+            pts.append([r_in * np.cos(a1), r_in * np.sin(a1)])
+        out.append(np.array(pts))
+    return out
+
+
 def test_sectors_built_at_once_are_the_same_arrays_as_one_by_one():
-    """``sector_pieces_many`` (the builder's, vectorised) against ``sector_pieces``, byte for
-    byte, over every kind of sector: whole turns, zero widths, openings over π (several
-    pieces), annular ones, zero and negative radii and inner radii beyond the outer."""
+    """``sector_pieces`` and ``sector_pieces_many`` (the builder's, vectorised) against the
+    point-by-point loop, byte for byte, over every kind of sector: whole turns, zero
+    widths, openings over π (several pieces), annular ones, zero and negative radii and
+    inner radii beyond the outer."""
     rng = np.random.default_rng(2)
     n = 4000
     heading = rng.uniform(-7, 7, n)
@@ -213,10 +252,12 @@ def test_sectors_built_at_once_are_the_same_arrays_as_one_by_one():
     inner = np.where(rng.random(n) < 0.5, 0.0, rng.uniform(-0.1, 2.5, n))
     many = sector_pieces_many(heading, half, radius, inner)
     for i in range(n):
-        one = sector_pieces(float(heading[i]), float(half[i]), float(radius[i]), float(inner[i]))
-        assert len(many[i]) == len(one)
-        for a, b in zip(many[i], one, strict=True):
-            assert a.shape == b.shape and a.tobytes() == b.tobytes()
+        args = (float(heading[i]), float(half[i]), float(radius[i]), float(inner[i]))
+        want = _sector_by_loop(*args)
+        for got in (many[i], sector_pieces(*args)):
+            assert len(got) == len(want)
+            for a, b in zip(got, want, strict=True):
+                assert a.shape == b.shape and a.tobytes() == b.tobytes()
 
 
 def test_zone_segment_tests_agree_with_geos_pair_by_pair():

@@ -33,7 +33,7 @@ from safezone.control.shield import PassiveSafetyShield
 from safezone.control.zone_planner import ZonePlannerBase
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import max_radius, point_segment_distance
-from safezone.geometry.visibility import VisibilityGraph
+from safezone.geometry.visibility import GoalDistances, VisibilityGraph
 from safezone.kinematics import integrate, track, world_velocity, wrap
 from safezone.planning.grid_geodesic import GridGoalDistances, ViaCorner
 from safezone.prediction.conformal import ConformalCalibrator, motion_class
@@ -808,7 +808,7 @@ class SafeZonePlanner(ZonePlannerBase):
             # heading, planning CPU 26.8 -> 20.1 s, and the same decisions_hash.py of
             # holonomic robots, the exact distances of planner_latency.py's slowest 4 % of
             # steps with 20 people 7.3 -> 2.0 ms). Grid fields keep the straight bound.
-            walked = getattr(dist, "last_path_length", lambda _: None)(act)
+            walked = dist.last_path_length(act) if isinstance(dist, GoalDistances) else None
             # (the robot's path of this step, if asked, knows it: less a hair, as that
             # length and the exact scores are summed in different orders)
             here = float(dist.distance(act[None])[0]) if walked is None else walked - 1e-9

@@ -56,6 +56,7 @@ from safezone.geometry.minkowski import (
     hull_sums,
     stacked_pieces,
 )
+from safezone.kinematics import braking_twists
 from safezone.kinematics.arcs import round_radius
 from safezone.types import Decision, DecisionMode, Observation, RobotSpec, StaticMap
 from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
@@ -327,8 +328,6 @@ class PassiveSafetyShield:
             new = rows[list(ask.values())]
             r = self.robot
             if self.turns:
-                from safezone.kinematics import braking_twists
-
                 ok = self.admissible_twists(
                     obs, braking_twists(r.kinematics, new, r.v_max, r.a_max, self.dt)
                 )
@@ -681,7 +680,7 @@ class PassiveSafetyShield:
         """:meth:`filter` for a robot with a heading: ``twist`` (executable, from
         :func:`~safezone.control.base.executable_twist`) or the nearest admissible twist,
         else the hardest brake; the verdict's ``velocity`` is the twist."""
-        from safezone.kinematics import braking_twists, limit_twists
+        from safezone.kinematics import limit_twists
 
         r = self.robot
         kin = r.kinematics

@@ -269,12 +269,10 @@ class ConvexSumBatch:
     def polygons_at(self, scales: Sequence[float]) -> NDArray[np.object_]:
         """``(len(scales), n)``: :meth:`polygons` at each scale, built in one call (the
         same vertices; a planner's horizon asks for 8 scales every step)."""
-        k = np.asarray(scales, dtype=float)[:, None, None, None]
-        if self.n == 0 or len(k) == 0:
-            return np.empty((len(k), self.n), dtype=object)
-        v = (self._start_a + k[..., 0] * self._start_b)[:, :, None, :] + self._cum_a
-        v = v + k * self._cum_b
-        return shapely.polygons(v.reshape(-1, *v.shape[2:])).reshape(len(k), self.n)
+        if self.n == 0 or len(scales) == 0:
+            return np.empty((len(scales), self.n), dtype=object)
+        v = np.stack([self.vertices(float(k)) for k in scales])
+        return shapely.polygons(v.reshape(-1, *v.shape[2:])).reshape(len(scales), self.n)
 
 
 def prepare_piece(piece: FloatArray) -> tuple[FloatArray, FloatArray]:

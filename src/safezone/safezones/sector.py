@@ -9,8 +9,6 @@ a full turn is one circumscribing disc.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -63,20 +61,37 @@ def sector_pieces(
         return [np.column_stack([r * np.cos(ang), r * np.sin(ang)])]
     width = 2 * half
     parts = int(np.ceil(width / (np.pi - 1e-9)))  # each sub-sector at most π: convex
-    out = []
     edges = heading - half + width * np.arange(parts + 1) / parts
-    for a0, a1 in itertools.pairwise(edges):
-        n = max(1, int(np.ceil((a1 - a0) / MAX_ARC_STEP)))
-        step = (a1 - a0) / n
-        mids = a0 + (np.arange(n) + 0.5) * step
-        r_mid = radius / np.cos(step / 2)
-        pts = [[0.0, 0.0]] if r_in <= 0 else [[r_in * np.cos(a0), r_in * np.sin(a0)]]
-        pts.append([radius * np.cos(a0), radius * np.sin(a0)])
-        pts += [[r_mid * np.cos(m), r_mid * np.sin(m)] for m in mids]
-        pts.append([radius * np.cos(a1), radius * np.sin(a1)])
-        if r_in > 0:
-            pts.append([r_in * np.cos(a1), r_in * np.sin(a1)])
-        out.append(np.array(pts))
+    return _arc_pieces(edges[:-1], edges[1:], np.full(parts, radius), np.full(parts, r_in))
+
+
+def _arc_pieces(
+    a0: FloatArray, a1: FloatArray, radius: FloatArray, r_in: FloatArray
+) -> list[FloatArray]:
+    """The convex piece of each sub-sector from angle ``a0[i]`` to ``a1[i]`` (rad, at most
+    π apart) of ``radius[i]`` (m, > 0) and inner radius ``r_in[i]`` (m, 0: from the
+    origin), counter-clockwise: the arc by tangent segments of at most
+    :data:`MAX_ARC_STEP`, computed at once for the pieces of each number of segments."""
+    out: list[FloatArray] = [np.zeros((0, 2))] * len(a0)
+    arcs = np.maximum(1, np.ceil((a1 - a0) / MAX_ARC_STEP)).astype(int)
+    for n in np.unique(arcs):
+        sel = np.flatnonzero(arcs == n)
+        g0, g1, rad, rin = a0[sel], a1[sel], radius[sel], r_in[sel]
+        step = (g1 - g0) / n
+        mids = g0[:, None] + (np.arange(n) + 0.5)[None, :] * step[:, None]
+        r_mid = rad / np.cos(step / 2)
+        holed = rin > 0
+        pts = np.empty((len(sel), n + 3 + 1, 2))
+        pts[:, 0] = 0.0
+        pts[holed, 0, 0] = rin[holed] * np.cos(g0[holed])
+        pts[holed, 0, 1] = rin[holed] * np.sin(g0[holed])
+        pts[:, 1, 0], pts[:, 1, 1] = rad * np.cos(g0), rad * np.sin(g0)
+        pts[:, 2 : n + 2, 0] = r_mid[:, None] * np.cos(mids)
+        pts[:, 2 : n + 2, 1] = r_mid[:, None] * np.sin(mids)
+        pts[:, n + 2, 0], pts[:, n + 2, 1] = rad * np.cos(g1), rad * np.sin(g1)
+        pts[:, n + 3, 0], pts[:, n + 3, 1] = rin * np.cos(g1), rin * np.sin(g1)
+        for j, i in enumerate(sel):
+            out[i] = pts[j] if holed[j] else pts[j, : n + 3]
     return out
 
 
@@ -85,8 +100,9 @@ def sector_pieces_many(
 ) -> list[list[FloatArray]]:
     """:func:`sector_pieces` of many sectors, the same arrays value for value: the sectors
     of one convex piece (opening at most π, not a whole turn, radius > 0) are computed at
-    once for each number of arc segments, the others one by one (a step builds a sector
-    for every person near the robot; one by one, that was most of building its zones).
+    once (:func:`_arc_pieces`, which :func:`sector_pieces` uses for its pieces), the others
+    one by one (a step builds a sector for every person near the robot; one by one, that
+    was most of building its zones).
 
     Parameters
     ----------
@@ -111,26 +127,9 @@ def sector_pieces_many(
         return out
     # (the scalar code's operations in its order: edges = heading − half + width·[0, 1]/1)
     base = headings[idx] - half[idx]
-    a0 = base + width[idx] * 0.0 / 1
-    a1 = base + width[idx] * 1.0 / 1
-    arcs = np.maximum(1, np.ceil((a1 - a0) / MAX_ARC_STEP)).astype(int)
-    for n in np.unique(arcs):
-        g = arcs == n
-        sel, g0, g1 = idx[g], a0[g], a1[g]
-        rad, rin = radii[sel], r_in[sel]
-        step = (g1 - g0) / n
-        mids = g0[:, None] + (np.arange(n) + 0.5)[None, :] * step[:, None]
-        r_mid = rad / np.cos(step / 2)
-        holed = rin > 0
-        pts = np.empty((len(sel), n + 3 + 1, 2))
-        pts[:, 0] = 0.0
-        pts[holed, 0, 0] = rin[holed] * np.cos(g0[holed])
-        pts[holed, 0, 1] = rin[holed] * np.sin(g0[holed])
-        pts[:, 1, 0], pts[:, 1, 1] = rad * np.cos(g0), rad * np.sin(g0)
-        pts[:, 2 : n + 2, 0] = r_mid[:, None] * np.cos(mids)
-        pts[:, 2 : n + 2, 1] = r_mid[:, None] * np.sin(mids)
-        pts[:, n + 2, 0], pts[:, n + 2, 1] = rad * np.cos(g1), rad * np.sin(g1)
-        pts[:, n + 3, 0], pts[:, n + 3, 1] = rin * np.cos(g1), rin * np.sin(g1)
-        for j, i in enumerate(sel):
-            out[i] = [pts[j] if holed[j] else pts[j, : n + 3]]
+    pieces = _arc_pieces(
+        base + width[idx] * 0.0 / 1, base + width[idx] * 1.0 / 1, radii[idx], r_in[idx]
+    )
+    for i, piece in zip(idx, pieces, strict=True):
+        out[i] = [piece]
     return out
