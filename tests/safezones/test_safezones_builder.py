@@ -199,24 +199,14 @@ def test_annular_zones_of_a_known_motion_are_its_step():
 
 
 def _sector_by_loop(heading, half_angle, radius, inner):  # type: ignore[no-untyped-def]
-    """``sector_pieces`` as it was written before the vectorised pieces: one sub-sector,
-    one point, at a time (the reference)."""
-    if radius <= 0:
-        return [np.zeros((1, 2))]
+    """The pieces of a sector with an opening and a radius, as ``sector_pieces`` computed
+    them before the vectorised pieces: one sub-sector, one point, at a time (the
+    reference); None for the degenerate ones (no radius, no opening, a whole turn), whose
+    code did not change."""
     half = float(np.clip(half_angle, 0.0, np.pi))
+    if radius <= 0 or half <= 1e-12 or half >= np.pi - 1e-12:
+        return None
     r_in = float(np.clip(inner, 0.0, radius))
-    if half <= 1e-12:
-        tip = [radius * np.cos(heading), radius * np.sin(heading)]
-        if r_in <= 0:
-            return [np.array([[0.0, 0.0], tip])]
-        if r_in >= radius:
-            return [np.array([tip])]
-        return [np.array([[r_in * np.cos(heading), r_in * np.sin(heading)], tip])]
-    if half >= np.pi - 1e-12:
-        n = int(np.ceil(2 * np.pi / MAX_ARC_STEP))
-        ang = heading + (np.arange(n) + 0.5) * (2 * np.pi / n)
-        r = radius / np.cos(np.pi / n)
-        return [np.column_stack([r * np.cos(ang), r * np.sin(ang)])]
     width = 2 * half
     parts = int(np.ceil(width / (np.pi - 1e-9)))
     out = []
@@ -254,6 +244,8 @@ def test_sectors_built_at_once_are_the_same_arrays_as_one_by_one():
     for i in range(n):
         args = (float(heading[i]), float(half[i]), float(radius[i]), float(inner[i]))
         want = _sector_by_loop(*args)
+        if want is None:
+            want = sector_pieces(*args)
         for got in (many[i], sector_pieces(*args)):
             assert len(got) == len(want)
             for a, b in zip(got, want, strict=True):
