@@ -10,6 +10,7 @@ from scipy import ndimage
 
 from safezone.control.lookahead import (
     CELLS_PER_STEP,
+    GOAL_PASSAGE,
     TerminalTiles,
     TimeToGoal,
     _min_footprint,
@@ -185,3 +186,51 @@ def test_the_margin_is_for_people_walking_not_for_those_who_stand():
 
     assert blocked_at(0.5)
     assert not blocked_at(0.0)
+
+
+def _standing_occupancy(at, standing_margin: float, here=(0.0, 0.0)):
+    """The lookahead and step 0's cells ruled out by one person standing at ``at`` (m),
+    the robot at ``here``, the margin for walkers 0.4 m."""
+    here = np.asarray(here, float)
+    ob = _person(0, at, (0.0, 0.0))
+    tt = TimeToGoal(
+        here,
+        GOAL,
+        [ob],
+        0.3,
+        V,
+        DT,
+        6,
+        0.4,
+        TerminalTiles(_euclid, CELL),
+        standing_margin=standing_margin,
+    )
+    return tt, tt._occupancy([ob], 0.3, 0.4, 1.0, *tt.window_of(here, CELL, 6)[:2])[0]
+
+
+def _blocked(tt: TimeToGoal, occ: np.ndarray, point) -> bool:
+    j, i = np.round((np.asarray(point, float) - tt.origin) / tt.cell).astype(int)
+    return bool(occ[i, j])
+
+
+def test_a_wider_berth_of_one_who_stands_is_kept_where_the_goal_is_far():
+    """With ``standing_margin`` 0.6 m a standing person's disc is grown by the robot's
+    radius and 0.6 m (not the floor's 0.1 m); 0, the default, keeps the floor alone."""
+    wide = _standing_occupancy((1.3, 0.0), 0.6)
+    floor = _standing_occupancy((1.3, 0.0), 0.0)
+    assert _blocked(*wide, (0.25, 0.0))  # 1.05 m off: within 0.3 + 0.3 + 0.6
+    assert not _blocked(*floor, (0.25, 0.0))  # beyond 0.3 + 0.3 + 0.1
+    assert _blocked(*floor, (0.65, 0.0))  # 0.65 m off: within 0.3 + 0.3 + 0.1
+    assert not _blocked(*wide, (0.0, 0.0))  # 1.3 m off: beyond 1.2 m
+
+
+def test_a_wider_berth_leaves_a_way_to_the_goal():
+    """Someone standing 1.2 m from the goal: a berth of 0.6 m would reach the robot's
+    disc at the goal (0.3 + 0.3 + 0.6); the berth kept leaves GOAL_PASSAGE of a way
+    between them, so the goal and the way toward the person stay open."""
+    person = GOAL + np.array([1.2, 0.0])
+    tt, occ = _standing_occupancy(person, 0.6, here=GOAL - np.array([0.5, 0.0]))
+    way = GOAL_PASSAGE - 0.1  # (less a hair under a cell's rounding)
+    for d in np.linspace(0.0, way, 5):
+        assert not _blocked(tt, occ, GOAL + np.array([d, 0.0]))
+    assert _blocked(tt, occ, person - np.array([0.6, 0.0]))  # the floor's part still

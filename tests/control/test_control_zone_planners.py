@@ -1,3 +1,4 @@
+import dataclasses
 import itertools
 import types
 
@@ -369,6 +370,7 @@ def test_the_lookahead_only_ranks_and_with_nobody_about_changes_nothing() -> Non
         {"lookahead": 4},  # (not beyond turn_score_step)
         {"lookahead": 16, "lookahead_margin": -0.1},
         {"lookahead": 16, "lookahead_weight": float("inf")},
+        {"lookahead": 16, "lookahead_standing_margin": -0.5},
     ],
 )
 def test_lookahead_parameters_are_checked(bad: dict[str, object]) -> None:
@@ -377,6 +379,25 @@ def test_lookahead_parameters_are_checked(bad: dict[str, object]) -> None:
     field = list(bad)[-1]  # (the one that is wrong)
     with pytest.raises(SafezoneError, match=field):
         make_planner("safezone", **bad)
+
+
+def test_the_crowd_planner_is_safezone_with_its_own_defaults_and_overrides() -> None:
+    from safezone.control.base import shielded_by_default
+    from safezone.control.safezone_planner import CROWD_DEFAULTS
+
+    crowd = make_planner("safezone-crowd", shield=False)
+    assert crowd.name == "safezone-crowd" and shielded_by_default("safezone-crowd")
+    cfg = crowd.config()
+    assert {k: cfg[k] for k in CROWD_DEFAULTS} == CROWD_DEFAULTS
+    # Every option stays the user's: the same episode as safezone told the same options.
+    sc = dataclasses.replace(load_scenario("default"), time_limit=4.0)
+    same = make_planner("safezone", **{**CROWD_DEFAULTS, "lookahead": 8})
+    eps = [
+        run_episode(sc, pl, seed=3, perception="perfect")
+        for pl in (make_planner("safezone-crowd", lookahead=8), same)
+    ]
+    assert make_planner("safezone-crowd", lookahead=8).planner.config()["lookahead"] == 8
+    assert np.array_equal(eps[0].commands, eps[1].commands)
 
 
 def _grid_map(occupied: np.ndarray) -> StaticMap:

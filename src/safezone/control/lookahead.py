@@ -10,7 +10,8 @@ step aside or a wait would have been quicker.
 programming backwards over ``T`` steps of ``dt``, the least time to the goal of a robot
 that moves at most ``v_max`` per step (or waits) and stays out of every object's nominal
 future (its shape's circumscribed disc, grown by the robot's and a margin, moving at its
-observed velocity; the margin at most :data:`STANDING_MARGIN` for one that stands); after ``T``
+observed velocity; the margin at most :data:`STANDING_MARGIN` for one that stands, unless a
+wider ``standing_margin`` is asked); after ``T``
 steps, ``|SP(x, B)| / v_max``. The planner adds the *delay* it finds (the value less the
 same sweep with nobody about, which cancels the grid's own error) to ``|SP(x₁, B)|``. It
 is a value, not a constraint: the safe zones and the shield still decide what is
@@ -48,6 +49,10 @@ STANDS = 0.1
 #: ... and is kept at most this far from (m): a wide berth of someone who stands by the
 #: goal would keep the robot from it.
 STANDING_MARGIN = 0.1
+#: A wider berth of one who stands (``standing_margin``) leaves this much of a way (m)
+#: between them and the goal: people standing at their own goals beside the robot's
+#: (``crowd-20``) would otherwise close it.
+GOAL_PASSAGE = 0.5
 #: Terminal values are computed in square tiles of this many cells a side, kept per goal
 #: field (the robot's window moves about two cells a step; most of it was computed before).
 TILE = 16
@@ -131,6 +136,10 @@ class TimeToGoal:
     robot_radius, v_max, dt, steps, margin
         The robot's circumscribed radius (m), top speed (m/s), the step (s), the steps
         ``T`` looked ahead, and the clearance kept from each object's disc (m).
+    standing_margin
+        The clearance kept from one that stands (m), where it leaves
+        :data:`GOAL_PASSAGE` of a way to the goal (less near the goal, never below
+        ``min(margin, STANDING_MARGIN)``, which is all it gets with 0, the default).
     terminal
         ``|SP(x, B)|`` on the grid's cells (:class:`TerminalTiles` of cell
         ``v_max·dt / CELLS_PER_STEP``).
@@ -151,8 +160,11 @@ class TimeToGoal:
         terminal: TerminalTiles,
         max_object_radius: float = 1.0,
         keep_steps: Sequence[int] = (1,),
+        standing_margin: float = 0.0,
     ):
         self.dt, self.steps = float(dt), int(steps)
+        self.goal = np.asarray(goal, dtype=float)
+        self.standing_margin = float(standing_margin)
         cell = self.cell = terminal.cell
         # Cells the robot can reach by step t lie within _REACH·t of the centre's cell.
         i0, j0, n = self.window_of(centre, cell, steps)
@@ -208,8 +220,9 @@ class TimeToGoal:
         j0: int,
     ) -> BoolArray:
         """``occ[t]``: the cells (row, column) within each object's disc, grown by the
-        robot's radius and ``margin`` (m; at most :data:`STANDING_MARGIN` for an object that
-        stands), where its nominal motion has it at step ``t`` (0..T)."""
+        robot's radius and ``margin`` (m; for an object that stands at most
+        :data:`STANDING_MARGIN`, or ``standing_margin`` where the way to the goal allows),
+        where its nominal motion has it at step ``t`` (0..T)."""
         n, cell, steps = self.n, self.cell, self.steps
         occ = np.zeros((steps + 1, n, n), dtype=bool)
         if not objects:
@@ -222,7 +235,11 @@ class TimeToGoal:
         rad = np.array([max_radius(o.shape) for o in objects])
         keep = rad <= max_object_radius
         moving = np.hypot(vel[:, 0], vel[:, 1]) > STANDS
-        grow = robot_radius + np.where(moving, margin, min(margin, STANDING_MARGIN))
+        # One who stands: the floor, or the wider berth where it leaves a way to the goal
+        # (its disc, grown so, and the robot's at the goal GOAL_PASSAGE apart, and a cell).
+        room = np.hypot(*(pos - self.goal).T) - rad - robot_radius - cell - GOAL_PASSAGE
+        standing = np.maximum(min(margin, STANDING_MARGIN), np.minimum(self.standing_margin, room))
+        grow = robot_radius + np.where(moving, margin, standing)
         t = np.arange(steps + 1)
         # Radii to the cell (a stamp per distinct radius: people share theirs).
         r_cells = np.round((rad[keep] + grow[keep]) / cell * 4) / 4

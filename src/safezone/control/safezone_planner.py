@@ -182,6 +182,14 @@ class SafeZonePlanner(ZonePlannerBase):
         ``annular`` zones and ``p=0.6``, 0.2 m is the fastest measured: ``crowdnav-circle``
         (500) 0.996 in 10.33 s, ``crowd-20`` (100) 22.23 s (0.1 and 0.3 m: 22.47 s),
         ``pedestrians`` 0.93, ``paper-world`` 0.78 (see the README).
+    lookahead_standing_margin
+        Clearance the lookahead keeps from one that stands (m) where it leaves
+        :data:`~safezone.control.lookahead.GOAL_PASSAGE` of a way to the goal (less
+        nearer the goal; never below the floor above). 0, the default: the floor alone.
+        Among real people, who stand in groups, the robot that passes them at the floor
+        is boxed in when someone walks up: the shield holds it still beside people who
+        may start at their scene's speed bound, and the walker walks into it (see the
+        README for what 0.6 m gains).
     lookahead_weight
         The weight of the lookahead's delay against ``|SP(x₁, B)|`` (measured on
         ``crowdnav-circle``, 500 episodes, ``lookahead=24`` and 16: 1, the time to the
@@ -228,6 +236,7 @@ class SafeZonePlanner(ZonePlannerBase):
         lookahead: int = 0,
         lookahead_margin: float = 0.4,
         lookahead_weight: float = 0.5,
+        lookahead_standing_margin: float = 0.0,
         corner_guided: bool = True,
         gentle_turns: bool = True,
         **kwargs: Any,
@@ -243,6 +252,7 @@ class SafeZonePlanner(ZonePlannerBase):
         for name, value in (
             ("lookahead_margin", lookahead_margin),
             ("lookahead_weight", lookahead_weight),
+            ("lookahead_standing_margin", lookahead_standing_margin),
         ):
             if (
                 isinstance(value, bool)
@@ -253,6 +263,7 @@ class SafeZonePlanner(ZonePlannerBase):
         self.lookahead = int(lookahead)
         self.lookahead_margin = float(lookahead_margin)
         self.lookahead_weight = float(lookahead_weight)
+        self.lookahead_standing_margin = float(lookahead_standing_margin)
         kwargs.setdefault("n_directions", 48)
         kwargs.setdefault("samples", 3)
         # The last observed velocity predicts a random walk best (measured: window 1 gave
@@ -394,6 +405,11 @@ class SafeZonePlanner(ZonePlannerBase):
                     "lookahead": self.lookahead,
                     "lookahead_margin": self.lookahead_margin,
                     "lookahead_weight": self.lookahead_weight,
+                    **(
+                        {"lookahead_standing_margin": self.lookahead_standing_margin}
+                        if self.lookahead_standing_margin
+                        else {}
+                    ),
                 }
                 if self.lookahead
                 else {}
@@ -829,6 +845,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 self.lookahead_margin,
                 self._terminal(field),
                 keep_steps=(step,),
+                standing_margin=self.lookahead_standing_margin,
             )
             late = self._late(ttg, x1, step)
             self._lookahead_value = ttg
@@ -1187,3 +1204,45 @@ def _depth(graph: VisibilityGraph, pts: FloatArray) -> FloatArray:
     if far.any():
         d[far] = shapely.distance(graph.free, shapely.points(pts[far]))
     return d
+
+
+#: What :class:`CrowdPlanner` sets apart from :class:`SafeZonePlanner`'s defaults.
+CROWD_DEFAULTS: dict[str, Any] = {
+    "lookahead": 16,
+    "lookahead_weight": 1.0,
+    "lookahead_margin": 0.2,
+    "lookahead_standing_margin": 0.6,
+    "annular": True,
+    "p": 0.6,
+    "standing_growth": 1,
+}
+
+
+@register(
+    "safezone-crowd",
+    "safezone for crowds of people: a look past the horizon, annular zones of p 0.6; shielded",
+    shield=True,
+)
+class CrowdPlanner(SafeZonePlanner):
+    """``safezone`` configured for crowds of people (:data:`CROWD_DEFAULTS`; any option of
+    :class:`SafeZonePlanner` may still be given): the time-aware lookahead ranks the
+    motions past people who walk on (16 steps, weight 1, 0.2 m from walkers and 0.6 m
+    from people who stand, where that leaves a way to the goal), each zone holds only
+    where a person can be during its step (``annular``), sized at ``p = 0.6``, with the
+    shield as the backstop.
+
+    Measured on the benchmark's episodes (shield on, perfect perception; the README's
+    tables): ``crowdnav-circle`` (500) 0.994 in 10.32 s, ``crowdnav-square`` (500) 0.998
+    in 9.08 s, ``crowd-20`` 1.000 in 21.97 s, ``pedestrians`` ETH 0.97, HOTEL 0.97, UNIV
+    0.91, ``runaway`` 1.00 in 6.60 s, each at least ``safezone``'s successes and faster,
+    never at fault. Not the default: among the paper's random movers, who turn at random,
+    its smaller zones let more of them walk into the robot (``default`` 0.80 against
+    0.89 successes, ``paper-world`` 0.77 against 0.79; a differential-drive robot that
+    brakes at 1 m/s² on ``crowdnav-circle`` 0.81 against 0.96), and its median step costs
+    1.7–2.3× ``safezone``'s (50 and 20 objects of ``planner_latency.py``).
+    """
+
+    name = "safezone-crowd"
+
+    def __init__(self, **kwargs: Any):
+        super().__init__(**{**CROWD_DEFAULTS, **kwargs})
