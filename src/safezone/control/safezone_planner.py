@@ -1235,11 +1235,12 @@ class CrowdPlanner(SafeZonePlanner):
     tables): ``crowdnav-circle`` (500) 0.994 in 10.32 s, ``crowdnav-square`` (500) 0.998
     in 9.08 s, ``crowd-20`` 1.000 in 21.97 s, ``runaway`` 1.00 in 6.60 s, each at least
     ``safezone``'s successes and faster; ``pedestrians`` 0.95 (ETH 0.97, HOTEL 0.97, UNIV
-    0.91) against 0.93 (UNIV 0.85), in 13.07 s against 12.89 s; never at fault. Not the default: among the paper's random movers, who turn at random,
-    its smaller zones let more of them walk into the robot (``default`` 0.80 against
-    0.89 successes, ``paper-world`` 0.77 against 0.79; a differential-drive robot that
-    brakes at 1 m/s² on ``crowdnav-circle`` 0.81 against 0.96), and its median step costs
-    1.7–2.3× ``safezone``'s (50 and 20 objects of ``planner_latency.py``).
+    0.91) against 0.93 (UNIV 0.85), in 13.07 s against 12.89 s; never at fault. Not the
+    default: among the paper's random movers, who turn at random, its smaller zones let
+    more of them walk into the robot (``default`` 0.80 against 0.89 successes,
+    ``paper-world`` 0.77 against 0.79; a differential-drive robot that brakes at 1 m/s² on
+    ``crowdnav-circle`` 0.81 against 0.96), and its median step costs 1.7–2.3×
+    ``safezone``'s (50 and 20 objects of ``planner_latency.py``).
     """
 
     name = "safezone-crowd"
