@@ -381,6 +381,32 @@ def test_lookahead_parameters_are_checked(bad: dict[str, object]) -> None:
         make_planner("safezone", **bad)
 
 
+def test_the_planner_gives_one_who_stands_the_wider_berth_it_is_told() -> None:
+    """A person standing 2 m ahead, 0.2 m off the robot's line: with
+    ``lookahead_standing_margin`` 0.6 m the robot turns away from them more steeply than
+    with the 0.1 m floor."""
+    static = StaticMap(obstacles=shapely.GeometryCollection(), bounds=(0.0, 0.0, 12.0, 6.0))
+    pos = np.array([4.0, 3.2])
+    person = TrackedObject(
+        0,
+        disc_vertices(0.3, 12),
+        pos,
+        np.zeros(2),
+        ObjectKind.NONDETERMINISTIC,
+        np.repeat(pos[None], 8, axis=0),
+    )
+    obs = Observation(
+        0.0, RobotState(np.array([2.0, 3.0]), np.array([1.0, 0.0])), (person,), static
+    )
+    away = {}
+    for margin in (0.0, 0.6):
+        planner = make_planner("safezone", lookahead=16, lookahead_standing_margin=margin)
+        planner.reset([11.0, 3.0], static, ROBOT, DT)
+        v = planner.plan(obs).velocity
+        away[margin] = -v[1] / v[0]  # (the slope away from the person)
+    assert away[0.0] > 0 and away[0.6] > away[0.0] + 0.1
+
+
 def test_the_crowd_planner_is_safezone_with_its_own_defaults_and_overrides() -> None:
     from safezone.control.base import shielded_by_default
     from safezone.control.safezone_planner import CROWD_DEFAULTS
