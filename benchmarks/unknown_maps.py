@@ -6,15 +6,17 @@
   the ratio of the path driven to the shortest path on the known (true) map (to within the
   goal tolerance, where the episode ends).
 * ``explore``: frontier exploration from the default problem of each ``--explore`` map
-  (``--order``: the nearest frontier first, the tour, or the gain); prints coverage of the reachable
-  free area, Explore-Bench's times to 90 % and to all of it, path and time.
+  (``--order``: the sweep, the default; the nearest frontier first, the tour, or the gain);
+  prints coverage of the reachable free area, Explore-Bench's times to 90 % and to all of
+  it, path and time.
 
 The cell is 0.5 m, the robot a disc of radius 0.3 m, the lidar 720 beams all round, 10 m.
 Episodes run in ``--workers`` processes; results are appended to ``--out`` (JSON lines) as
 they finish, and a rerun skips the ones already there.
 
 Run:  python benchmarks/unknown_maps.py [--maps arena,lak303d,Berlin_0_256] [--lines 20]
-      [--explore arena,lak303d] [--order nearest|tour|gain] [--workers 2] [--out unknown-maps.jsonl]
+      [--explore arena,lak303d] [--order sweep|nearest|tour|gain] [--workers 2]
+      [--out unknown-maps.jsonl]
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from safezone.missions.explore import ORDERS
+from safezone.missions.explore import DEFAULT_ORDER, ORDERS
 from safezone.scenario.builtin import MOVINGAI_CELL, _movingai_free, load_builtin_scenario
 
 
@@ -104,7 +106,7 @@ def main() -> None:
     ap.add_argument("--max-length", type=float, default=60.0, help="m")
     ap.add_argument("--explore", default="arena,lak303d")
     ap.add_argument("--planner", default="safezone")
-    ap.add_argument("--order", default="nearest", choices=ORDERS, help="explore order")
+    ap.add_argument("--order", default=DEFAULT_ORDER, choices=ORDERS, help="explore order")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("unknown-maps.jsonl"))
     args = ap.parse_args()

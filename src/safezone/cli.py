@@ -24,6 +24,8 @@ EXIT_INPUT = 2
 
 
 def _parser() -> argparse.ArgumentParser:
+    from safezone.missions.explore import DEFAULT_ORDER, ORDERS
+
     p = argparse.ArgumentParser(
         prog="safezone",
         description="Safe-zone robot navigation among static and moving polygons: "
@@ -99,10 +101,12 @@ def _parser() -> argparse.ArgumentParser:
         "explore",
         help="explore an unknown place with the lidar, then go to the goal; write "
         "summary.json and map.png",
-        description="Frontier-based exploration under lidar perception (always to the "
+        description="Frontier-based exploration under lidar perception (by default, "
+        "--order sweep, toward the frontier whose unseen area, discounted by its distance, "
+        "is largest, taking first the frontiers on the way that a short detour reaches; "
+        "with --order gain straight to that one; with --order nearest always to the "
         "reachable frontier with the shortest path; with --order tour to the first stop of "
-        "the shortest tour over the frontier regions; with --order gain to the frontier whose "
-        "unseen area, discounted by its distance, is largest; until none is left), then the "
+        "the shortest tour over the frontier regions; until none is left), then the "
         "best route to the goal on the built map. Writes summary.json (coverage, t90_s and "
         "t_full_s, the times to 90 %% and all of the reachable area seen, path_length_m, "
         "time_s, collision, ...) and map.png (the built map next to the true one).",
@@ -124,9 +128,9 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--scen-line", type=int, default=None, metavar="N", help="movingai problem")
     e.add_argument(
         "--order",
-        choices=("nearest", "tour", "gain"),
-        default="nearest",
-        help="how the next frontier is chosen (default nearest)",
+        choices=ORDERS,
+        default=DEFAULT_ORDER,
+        help=f"how the next frontier is chosen (default {DEFAULT_ORDER})",
     )
     e.add_argument("--out", type=Path, default=Path("safezone-explore"), help="output folder")
     e.add_argument("--quiet", action="store_true", help="print only the summary line")

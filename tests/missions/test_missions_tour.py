@@ -98,14 +98,15 @@ def test_explore_refuses_an_unknown_order() -> None:
         ExplorePlanner(make_planner("shortest-path"), order="random")
 
 
-def _pocket_and_open_side() -> tuple[StaticMap, np.ndarray]:
-    """A 40 m x 20 m place seen for x < 24 m but a 1 m pocket 2 m behind the robot (at
-    x = 17 m); beyond x = 24 m all unknown, 7 m ahead."""
+def _pocket_and_open_side(pocket_x: float = 15.0) -> tuple[StaticMap, np.ndarray]:
+    """A 40 m x 20 m place seen for x < 24 m but a 1 m pocket centred on ``pocket_x`` (by
+    default 2 m behind the robot, which stands at x = 17 m); beyond x = 24 m all unknown,
+    7 m ahead."""
     cell = 0.5
     ny, nx = 40, 80
     observed = np.zeros((ny, nx), dtype=bool)
     observed[:, : int(24 / cell)] = True
-    observed[19:21, int(15 / cell) - 1 : int(15 / cell) + 1] = False
+    observed[19:21, int(pocket_x / cell) - 1 : int(pocket_x / cell) + 1] = False
     snap = GridSnapshot((0.0, 0.0), cell, np.zeros((ny, nx), dtype=bool), observed)
     smap = StaticMap(shapely.GeometryCollection(), (0.0, 0.0, 40.0, 20.0), version=1, grid=snap)
     return smap, np.array([17.0, 10.0])
@@ -157,7 +158,41 @@ def test_the_gain_floor_fetches_the_pieces_left_by_their_distance(floor: float, 
 
 
 @pytest.mark.parametrize(
-    ("field", "value"), [("gain_decay", -0.1), ("gain_floor", -1.0), ("sensor_range", 0.0)]
+    ("pocket_x", "order", "side"),
+    [
+        (20.0, "sweep", 1),  # on the way to the open side: swept up first
+        (15.0, "sweep", -1),  # 2 m behind: a detour of about 3 m, swept up too
+        (10.0, "sweep", 1),  # 7 m behind: a detour of about 13 m, left for later
+        (20.0, "gain", 1),
+        (15.0, "gain", 1),
+    ],
+)
+def test_the_sweep_takes_the_pockets_on_the_way_to_where_the_gain_heads(
+    pocket_x: float, order: str, side: int
+) -> None:
+    # Gain heads for the open side whatever the pocket; the sweep goes to the pocket first
+    # when it costs at most ``detour`` (4 m) more than going straight there.
+    smap, at = _pocket_and_open_side(pocket_x)
+    robot = RobotSpec(shape=disc_vertices(0.25), v_max=1.0)
+    mission = ExplorePlanner(make_planner("shortest-path"), order=order)
+    mission.reset([1.0, 1.0], smap, robot, 0.25)
+    target = mission._choose(smap, at)
+    assert target is not None
+    assert np.sign(target[0] - at[0]) == side
+    pocket = abs(target[0] - pocket_x) < 2.0  # (a stop is within the robot's reach of it)
+    assert pocket == (order == "sweep" and pocket_x != 10.0)
+    assert ("detour" in mission.config()) == (order == "sweep")
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("gain_decay", -0.1),
+        ("gain_floor", -1.0),
+        ("sensor_range", 0.0),
+        ("detour", -1.0),
+        ("detour", float("nan")),
+    ],
 )
 def test_explore_refuses_a_bad_gain_parameter(field: str, value: float) -> None:
     with pytest.raises(SafezoneError, match=field):

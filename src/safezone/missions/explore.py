@@ -7,7 +7,7 @@ not count a pass through ``B`` as the end of the episode.
 
 The target (``order``):
 
-* ``"nearest"`` (the default; MODEL.md §9): the reachable frontier cell with the shortest
+* ``"nearest"`` (MODEL.md §9): the reachable frontier cell with the shortest
   path, re-chosen whenever the map is republished.
 * ``"tour"``: the frontier cells are grouped into regions; each region's stop is its cell
   nearest to the robot by the shortest path; the shortest open tour over the ``tour_size``
@@ -27,6 +27,16 @@ The target (``order``):
   README's table: on ``lak303d`` 90 % seen in 626 s instead of 1,042 s, all in 1,244 s
   instead of 1,281 s; on ``arena`` 90 % in 28 s instead of 48 s, all in 104 s instead of
   68 s).
+
+* ``"sweep"`` (the default, :data:`DEFAULT_ORDER`; an extension of MODEL.md §9, measured in
+  the README against the others): the gain order's stop (at ``λ`` = :data:`SWEEP_DECAY`)
+  says where to head, and the robot *sweeps up* on the way what it would otherwise leave
+  behind: it goes first to the nearest stop whose detour (the path to it and on to the
+  heading stop, less the path straight there) is at most ``detour`` m. Gain alone leaves
+  the pockets that only a near view shows (a nook at the tip of an obstacle, the far side
+  of a pillar beyond the lidar's range from the way, an alcove) and fetches them one by
+  one across the map at the end; the nearest first leaves large open regions behind
+  instead.
 
 A target is given up after ``patience`` seconds without getting closer.
 """
@@ -53,8 +63,14 @@ from safezone.types import Decision, Observation, RobotSpec, StaticMap
 FloatArray = NDArray[np.float64]
 
 #: The ways of choosing the next frontier target (see the module docstring).
-ORDERS = ("nearest", "tour", "gain")
+ORDERS = ("nearest", "tour", "gain", "sweep")
+#: The order of ``safezone explore`` and :class:`ExplorePlanner` unless told otherwise.
+DEFAULT_ORDER = "sweep"
 _EIGHT = np.ones((3, 3), dtype=bool)
+#: ``λ`` of ``gain·exp(-λ·distance)`` by default, 1/m: the gain order's and the sweep's.
+GAIN_DECAY, SWEEP_DECAY = 0.1, 0.3
+#: ``order="sweep"``: the longest detour to a stop on the way by default, m.
+DETOUR = 4.0
 
 
 class ExplorePlanner:
@@ -73,7 +89,7 @@ class ExplorePlanner:
     min_frontier
         Smallest frontier region worth a trip, cells.
     order
-        ``"nearest"`` or ``"tour"`` (see the module docstring).
+        One of :data:`ORDERS` (see the module docstring); :data:`DEFAULT_ORDER` by default.
     tour_period
         With ``order="tour"``: the tour is planned again at least this often, s.
     tour_size
@@ -82,7 +98,8 @@ class ExplorePlanner:
         2-opt. With ``order="gain"``: the regions (the nearest) weighed.
     gain_decay
         With ``order="gain"``: ``λ`` of ``gain·exp(-λ·distance)``, 1/m (0.1: a stop 10 m
-        farther must promise e ≈ 2.7 times the area).
+        farther must promise e ≈ 2.7 times the area). None: :data:`GAIN_DECAY` (0.1), and
+        :data:`SWEEP_DECAY` (0.3) with ``order="sweep"``.
     gain_floor
         With ``order="gain"``: added to every stop's gain, m² (the weight is
         ``(gain + gain_floor)·exp(-λ·distance)``): small pieces left to fetch, which
@@ -93,6 +110,12 @@ class ExplorePlanner:
     sensor_range
         With ``order="gain"``: the lidar's range, m (the gain's rays reach this far;
         by default the lidar's own default).
+    detour
+        With ``order="sweep"``: the longest detour taken to a stop on the way to the gain
+        order's, m.
+
+    ``gain_decay``, ``gain_floor``, ``sensor_range`` and ``tour_size`` apply to ``"sweep"``
+    as to ``"gain"``.
     """
 
     def __init__(
@@ -102,12 +125,13 @@ class ExplorePlanner:
         patience: float = 20.0,
         margin: float = 0.0,
         min_frontier: int = 3,
-        order: str = "nearest",
+        order: str = DEFAULT_ORDER,
         tour_period: float = 5.0,
         tour_size: int = 40,
-        gain_decay: float = 0.1,
+        gain_decay: float | None = None,
         gain_floor: float = 0.0,
         sensor_range: float = DEFAULT_RANGE,
+        detour: float = DETOUR,
     ):
         if order not in ORDERS:
             raise SafezoneError(f"explore: order must be one of {ORDERS}, got {order!r}")
@@ -115,12 +139,17 @@ class ExplorePlanner:
             raise SafezoneError(f"explore: tour_period must be > 0 s, got {tour_period!r}")
         if isinstance(tour_size, bool) or not isinstance(tour_size, int) or tour_size < 1:
             raise SafezoneError(f"explore: tour_size must be an integer >= 1, got {tour_size!r}")
+        if gain_decay is None:
+            gain_decay = SWEEP_DECAY if order == "sweep" else GAIN_DECAY
         if not (np.isfinite(gain_decay) and gain_decay >= 0):
             raise SafezoneError(f"explore: gain_decay must be >= 0 per m, got {gain_decay!r}")
         if not (np.isfinite(sensor_range) and sensor_range > 0):
             raise SafezoneError(f"explore: sensor_range must be > 0 m, got {sensor_range!r}")
         if not (np.isfinite(gain_floor) and gain_floor >= 0):
             raise SafezoneError(f"explore: gain_floor must be >= 0 m², got {gain_floor!r}")
+        if not (np.isfinite(detour) and detour >= 0):
+            raise SafezoneError(f"explore: detour must be >= 0 m, got {detour!r}")
+        self.detour = float(detour)
         self.gain_decay = float(gain_decay)
         self.gain_floor = float(gain_floor)
         self.sensor_range = float(sensor_range)
@@ -156,9 +185,10 @@ class ExplorePlanner:
                     "gain_floor": self.gain_floor,
                     "sensor_range": self.sensor_range,
                 }
-                if self.order == "gain"
+                if self.order in ("gain", "sweep")
                 else {}
             ),
+            **({"detour": self.detour} if self.order == "sweep" else {}),
             "inner": self.inner.name,
             **{f"inner.{k}": v for k, v in self.inner.config().items()},
         }
@@ -251,14 +281,31 @@ class ExplorePlanner:
         first[1:] = region[ok][by][1:] != region[ok][by][:-1]
         stops = ok[by[first]]
         stops = stops[np.argsort(d[stops], kind="stable")][: self.tour_size]
-        if self.order == "gain":
+        flat = rows[stops] * snap.occupied.shape[1] + cols[stops]
+        if self.order in ("gain", "sweep"):
             gain = visible_unknown_area(snap, pts[stops], self.sensor_range)
             # (log form: the same argmax; a stop that promises nothing counts 1e-9 m²)
             score = np.log(np.maximum(gain + self.gain_floor, 1e-9)) - self.gain_decay * d[stops]
-            return pts[stops[int(np.argmax(score))]]
-        flat = rows[stops] * snap.occupied.shape[1] + cols[stops]
+            head = int(np.argmax(score))
+            if self.order == "gain":
+                return pts[stops[head]]
+            return pts[stops[self._sweep(geo, d[stops], flat, head)]]
         pair = geo.cell_distances(flat)[:, flat]
         return pts[stops[open_tour(d[stops], pair)[0]]]
+
+    def _sweep(
+        self,
+        geo: GridGeodesicMap,
+        d: FloatArray,
+        flat: NDArray[np.int64],
+        head: int,
+    ) -> int:
+        """The stop to go to first with ``order="sweep"`` (the module docstring): ``d`` the
+        path length to each stop (m), ``flat`` their cells, ``head`` the gain order's
+        choice."""
+        onward = geo.cell_distances(flat[head : head + 1])[0, flat]
+        on_the_way = np.flatnonzero(d + onward - d[head] <= self.detour)  # holds ``head``
+        return int(on_the_way[np.argmin(d[on_the_way])])
 
     def _reach_cells(self, snap: GridSnapshot) -> int:
         """How many cells from a frontier cell the robot may stand and still count as at

@@ -13,7 +13,7 @@ from safezone.control import make_planner
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.metrics.summary import summarize
 from safezone.missions.coverage import covered_fraction, reachable_area
-from safezone.missions.explore import ExplorePlanner
+from safezone.missions.explore import DEFAULT_ORDER, ExplorePlanner
 from safezone.scenario.scenario import Scenario
 from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sim.episode import Episode
@@ -58,7 +58,7 @@ def run_explore(
     seed: int = 0,
     time_limit: float | None = None,
     progress: ProgressCallback | None = None,
-    order: str = "nearest",
+    order: str = DEFAULT_ORDER,
     **planner_args: Any,
 ) -> ExploreResult:
     """Explore ``scenario`` under lidar perception with ``planner`` driving, then go to B.
