@@ -15,19 +15,18 @@ The target (``order``):
   lengths between them) gives the next one (the TSP view of exploration). The tour is
   planned again when its stop is seen (no longer by a frontier), reached or given up, and
   every ``tour_period`` seconds as the map grows. Measured, it sees all *later* than the
-  nearest frontier (``lak303d``: 1,503 s against 1,281 s; ``arena``: 89.5 s against
-  67.8 s; the README's table): seeing a region from afar clears its neighbours on the way,
+  nearest frontier (``lak303d``: 1,485 s against 1,352 s; ``arena``: 88.8 s against
+  72.3 s; the README's table): seeing a region from afar clears its neighbours on the way,
   which a tour over the regions as they are does not know. It is kept as the measured
   alternative.
 * ``"gain"``: each frontier region's stop (as for ``"tour"``) is weighed by the unknown area
   the lidar would see from it (:func:`~safezone.mapping.gain.visible_unknown_area`), the
   stop of the largest ``gain·exp(-gain_decay·distance)`` first (González-Baños & Latombe,
   IJRR 2002), among the ``tour_size`` nearest. It sees most of a place far sooner than
-  the nearest frontier, and leaves small pieces behind that it fetches at the end (the
-  README's table: on ``lak303d`` 90 % seen in 626 s instead of 1,042 s, all in 1,244 s
-  instead of 1,281 s; on ``arena`` 90 % in 28 s instead of 48 s, all in 104 s instead of
-  68 s).
-
+  the nearest frontier where the distance counts for little, and leaves small pieces
+  behind that it fetches at the end (the README's table: on ``arena`` 90 % seen in 28.8 s
+  instead of 49.5 s, all in 118.3 s instead of 72.3 s; on ``lak303d`` all seen in 1,478 s
+  instead of 1,352 s).
 * ``"sweep"`` (the default, :data:`DEFAULT_ORDER`; an extension of MODEL.md §9, measured in
   the README against the others): the gain order's stop (at ``λ`` = :data:`SWEEP_DECAY`)
   says where to head, and the robot *sweeps up* on the way what it would otherwise leave
@@ -36,7 +35,8 @@ The target (``order``):
   the pockets that only a near view shows (a nook at the tip of an obstacle, the far side
   of a pillar beyond the lidar's range from the way, an alcove) and fetches them one by
   one across the map at the end; the nearest first leaves large open regions behind
-  instead.
+  instead. Measured (the README's table): all of ``arena`` seen in 58.3 s and of
+  ``lak303d`` in 1,281 s, against 72.3 s and 1,352 s for the nearest frontier.
 
 A target is given up after ``patience`` seconds without getting closer.
 """
