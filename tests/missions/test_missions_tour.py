@@ -160,9 +160,9 @@ def test_the_gain_floor_fetches_the_pieces_left_by_their_distance(floor: float, 
 @pytest.mark.parametrize(
     ("pocket_x", "order", "side"),
     [
-        (20.0, "sweep", 1),  # on the way to the open side: swept up first
-        (15.0, "sweep", -1),  # 2 m behind: a detour of about 3 m, swept up too
-        (10.0, "sweep", 1),  # 7 m behind: a detour of about 13 m, left for later
+        (20.0, "sweep", 1),  # on the way to the open side (no detour): swept up first
+        (15.0, "sweep", -1),  # 2 m behind: a detour of 1.1 m, swept up too
+        (10.0, "sweep", 1),  # 7 m behind: a detour of 10.5 m, left for later
         (20.0, "gain", 1),
         (15.0, "gain", 1),
     ],
@@ -170,11 +170,12 @@ def test_the_gain_floor_fetches_the_pieces_left_by_their_distance(floor: float, 
 def test_the_sweep_takes_the_pockets_on_the_way_to_where_the_gain_heads(
     pocket_x: float, order: str, side: int
 ) -> None:
-    # Gain heads for the open side whatever the pocket; the sweep goes to the pocket first
-    # when it costs at most ``detour`` (4 m) more than going straight there.
+    # At λ = 0.1 the gain heads for the open side whatever the pocket; the sweep heads there
+    # too but goes to the pocket first when that costs at most ``detour`` (4 m) more than
+    # going straight there.
     smap, at = _pocket_and_open_side(pocket_x)
     robot = RobotSpec(shape=disc_vertices(0.25), v_max=1.0)
-    mission = ExplorePlanner(make_planner("shortest-path"), order=order)
+    mission = ExplorePlanner(make_planner("shortest-path"), order=order, gain_decay=0.1)
     mission.reset([1.0, 1.0], smap, robot, 0.25)
     target = mission._choose(smap, at)
     assert target is not None
