@@ -183,6 +183,8 @@ def test_vacated_regions_that_are_structure() -> None:
         (TrackerParams, "straight_tol", -0.01),
         (TrackerParams, "mover_radius", 0.0),
         (TrackerParams, "mover_radius", float("nan")),
+        (TrackerParams, "wall_crumbs", -1),
+        (TrackerParams, "wall_crumbs", 2.5),
     ],
 )
 def test_a_bad_parameter_is_refused_by_name_and_value(make, field, value):
@@ -485,3 +487,94 @@ def test_a_new_piece_of_a_mapped_wall_is_static_from_its_first_scan(
     tr.note_evidence(static=False, dynamic=True, params=prm, by_wall=by_wall)
     (obj,) = tracker.objects(0.25)
     assert obj.kind != ObjectKind.STATIC and obj.max_speed > 0
+
+
+@pytest.mark.parametrize(
+    ("returns", "hugs_wall", "evidence", "kind"),
+    [
+        (3, True, "U", ObjectKind.STATIC),  # a few returns, each beside a mapped wall
+        (1, True, "U", ObjectKind.STATIC),
+        (4, True, "U", ObjectKind.NONDETERMINISTIC),  # more than a wall piece's crumbs
+        (3, False, "U", ObjectKind.NONDETERMINISTIC),  # one of them off the wall
+        (3, True, "D", ObjectKind.NONDETERMINISTIC),  # in space known to be free
+    ],
+)
+def test_a_few_returns_beside_a_mapped_wall_are_a_wall_piece_the_shield_still_watches(
+    returns: int, hugs_wall: bool, evidence: str, kind: ObjectKind
+) -> None:
+    """A young track of at most ``wall_crumbs`` (3) returns, every one beside a mapped wall
+    and none in known-free space, is the next piece of that wall coming into view: static
+    for planners, yet handed over with the prior speed, so that the shield takes it to
+    move (someone stepping out from behind the wall's end looks the same for a scan or
+    two); once it is seen in known-free space it is a mover in that scan, and once it is
+    old enough the usual rules decide."""
+    from safezone.sensing.lidar_perception import LidarPerception
+    from safezone.tracking.tracker import Tracker
+    from safezone.world.world import World
+
+    tracker = Tracker()
+    prm = tracker.params
+    assert prm.wall_crumbs == 3
+    pts = np.column_stack([np.full(returns, 8.0), 5.0 + 0.04 * np.arange(returns)])
+    sensor = np.array([3.0, 5.0])
+    (tid,) = set(tracker.update(0.0, pts, sensor=sensor))
+    tr = tracker.tracks[tid]
+    tr.note_evidence(
+        static=False, dynamic=evidence == "D", params=prm, by_wall=True, hugs_wall=hugs_wall
+    )
+    (obj,) = tracker.objects(0.0)
+    assert obj.kind == kind
+    if kind == ObjectKind.STATIC:
+        assert obj.max_speed == prm.prior_speed  # handed over with the prior speed
+    world = World(bounds=(0.0, 0.0, 10.0, 10.0), static=shapely.Polygon(), objects=[])
+    (labelled,) = LidarPerception(world).with_speed_limits([obj])
+    assert labelled.speed_limit is not None and labelled.speed_limit >= 1.6
+    if kind != ObjectKind.STATIC:
+        return
+    # Seen in known-free space: a mover in that very scan.
+    moved = Tracker()
+    (mid,) = set(moved.update(0.0, pts, sensor=sensor))
+    moved.tracks[mid].note_evidence(False, False, prm, by_wall=True, hugs_wall=True)
+    moved.update(0.25, pts + [0.1, 0.0], sensor=sensor)
+    moved.tracks[mid].note_evidence(False, True, prm, by_wall=True, hugs_wall=True)
+    assert moved.objects(0.25)[0].kind != ObjectKind.STATIC
+    # Seen again and again where it was (returns where earlier ones fell): a wall, and
+    # once old enough, handed over standing.
+    for k in range(1, prm.min_observations):
+        tracker.update(0.25 * k, pts, sensor=sensor)
+        tr.note_evidence(True, False, prm, by_wall=True, hugs_wall=True)
+    (obj,) = tracker.objects(0.25 * (prm.min_observations - 1))
+    assert obj.kind == ObjectKind.STATIC and obj.max_speed == 0.0
+    # Off: no track is a wall piece by its crumbs.
+    off = Tracker(TrackerParams(wall_crumbs=0))
+    (oid,) = set(off.update(0.0, pts, sensor=sensor))
+    off.tracks[oid].note_evidence(False, False, off.params, by_wall=True, hugs_wall=True)
+    assert off.objects(0.0)[0].kind == ObjectKind.NONDETERMINISTIC
+
+
+def test_a_walls_end_coming_into_view_is_static_at_once_and_a_person_by_it_is_not() -> None:
+    """A robot drives along a long wall seen out to its 5 m range: the wall's next cells come
+    into view beyond the seen end, two returns at a time, as a track classed static from its
+    first scan and handed over with the prior speed (the shield takes it to move); a person
+    standing beside the mapped wall shows many returns and is a person."""
+    lidar = Lidar(beams=720, max_range=5.0)
+    wall = shapely.box(-20.0, 3.0, 20.0, 3.2)
+    person = shapely.Point(-2.0, 2.55).buffer(0.25, quad_segs=16)
+    est = LidarEstimator((-21.0, -2.0, 21.0, 5.0), EstimatorParams(cell=0.1))
+
+    def scan(t: float, x: float, things: list[shapely.Geometry]) -> None:
+        sensor = np.array([x, 0.0])
+        ranges = lidar.scan(sensor, geometry_edges(things))
+        est.update(t, sensor, lidar.angles(), ranges, lidar.max_range)
+
+    for k in range(6):
+        scan(0.25 * k, 0.0, [wall])
+    assert est.objects(1.25) == []  # the seen wall is mapped
+    scan(1.5, 0.2, [wall, person])
+    objs = est.objects(1.5)
+    end = [o for o in objs if o.position[0] > 3.5]
+    near = [o for o in objs if o.position[0] < 0.0]
+    assert len(end) == 1 and end[0].kind == ObjectKind.STATIC
+    assert end[0].max_speed == est.tracker.params.prior_speed
+    assert len(est.tracker.tracks[end[0].id].clouds[-1]) <= est.tracker.params.wall_crumbs
+    assert len(near) == 1 and near[0].kind == ObjectKind.NONDETERMINISTIC

@@ -328,6 +328,7 @@ class LidarEstimator:
                 dynamic=was_free[mine].mean() > 0.5,
                 params=self.tracker.params,
                 by_wall=bool(by_wall[mine].any()),
+                hugs_wall=bool(by_wall[mine].all()),
             )
             if tr.is_moving:
                 moving[mine] = True

@@ -16,7 +16,10 @@ for the history; the shape rules are an extension, each measured in the README):
   straight run longer than any mover (``mover_size``), which no person or small mover
   makes (:func:`straight_run`), the evidence recorded in :attr:`Track.wall_evidence`, or a
   new track whose returns all fell where earlier returns fell against a mapped wall (a
-  piece of that wall the map has not confirmed yet). A
+  piece of that wall the map has not confirmed yet), or, while it is young, of a few
+  returns each beside a mapped wall in space not seen before (the next piece of its
+  surface coming into view, :attr:`TrackerParams.wall_crumbs`; the shield still takes
+  it to move). A
   static track that is then seen to move (its returns in space known to be free, or the
   place of its earlier returns seen through by a scan: :meth:`Track.mark_moved`) is a mover
   from that scan on, for good, and is handed over with the prior speed while its velocity
@@ -189,6 +192,15 @@ class TrackerParams:
         A cluster of at most this many returns joins the larger cluster nearest to it
         within ``eps`` (:func:`cluster_points`; 0: none does; 2 by default): the stray
         returns of a face seen at a grazing angle are no thing of their own.
+    wall_crumbs
+        A young track (fewer than ``min_observations`` scans) of at most this many
+        returns, every one of them beside a mapped wall (within two cells of an occupied
+        cell) and none ever in space known to be free, is a piece of that wall coming
+        into view (the next cells of its surface beyond its seen end) and is classed
+        static (0: none is; 3 by default). A person just stepping out from behind the
+        wall's end looks the same for a scan or two, so such a track is handed to the
+        shield with the prior speed (:meth:`Tracker.objects`): the class tells planners
+        where a wall is, not the shield that nothing moves there.
     """
 
     eps: float = 0.3
@@ -211,6 +223,7 @@ class TrackerParams:
     straight_tol: float = 0.03
     mover_radius: float = 0.35
     crumbs: int = 2
+    wall_crumbs: int = 3
 
     def __post_init__(self) -> None:
         check_fields(
@@ -236,6 +249,7 @@ class TrackerParams:
                 "straight_tol": (positive, "> 0 m"),
                 "mover_radius": (_positive_or_inf, "> 0 m (inf: no round wall at first sight)"),
                 "crumbs": (integer_at_least(0), "an integer >= 0"),
+                "wall_crumbs": (integer_at_least(0), "an integer >= 0"),
             },
         )
 
@@ -279,6 +293,8 @@ class Track:
     extents: deque[FloatArray] = field(default_factory=lambda: deque(maxlen=40))
     #: Whether the last scan's returns touched a mapped wall.
     by_wall: bool = False
+    #: Whether every one of the last scan's returns was beside a mapped wall.
+    hugs_wall: bool = False
     #: Why the track is a wall at first sight (e.g. ``"straight run 3.95 m > 1.5 m"``), or
     #: None; it stays recorded after the track was seen to move.
     wall_evidence: str | None = None
@@ -322,15 +338,35 @@ class Track:
         return self.moved_at is not None and sum(x >= self.moved_at for x in self.times) < scans
 
     def note_evidence(
-        self, static: bool, dynamic: bool, params: TrackerParams, by_wall: bool = False
+        self,
+        static: bool,
+        dynamic: bool,
+        params: TrackerParams,
+        by_wall: bool = False,
+        hugs_wall: bool = False,
     ) -> None:
-        """Record where this scan's returns fell (see :class:`LidarEstimator`) and whether
-        they touch a mapped wall, and reclassify."""
+        """Record where this scan's returns fell (see :class:`LidarEstimator`), whether
+        they touch a mapped wall (``by_wall``: any of them; ``hugs_wall``: every one), and
+        reclassify."""
         self.evidence.append("D" if dynamic else ("S" if static else "U"))
         self.by_wall = bool(by_wall)
+        self.hugs_wall = bool(hugs_wall)
         if dynamic:  # in known-free space: a static track moved, and is reclassified now
             self.mark_moved(self.times[-1], params)
         self.kind = classify(self, params)
+
+    def wall_piece_in_view(self, params: TrackerParams) -> bool:
+        """Young, never seen to move nor in known-free space, and its last cluster a few
+        returns (at most :attr:`TrackerParams.wall_crumbs`) each beside a mapped wall: the
+        next piece of that wall's surface coming into view (see
+        :attr:`TrackerParams.wall_crumbs`)."""
+        return (
+            self.observations < params.min_observations
+            and self.moved_at is None
+            and self.hugs_wall
+            and "D" not in self.evidence
+            and 0 < len(self.clouds[-1]) <= params.wall_crumbs
+        )
 
     def unexplained_newcomer(self, params: TrackerParams) -> bool:
         """Too young for a velocity, never seen where returns were before, not touching a
@@ -478,6 +514,8 @@ def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
         if tr.moved_at is None and tr.by_wall and len(ev) > 0 and ev.count("S") == len(ev):
             # Every scan of it fell where earlier returns fell, against a mapped wall: the
             # wall's own surface, which the map has not confirmed yet (its end or edge).
+            return ObjectKind.STATIC
+        if tr.wall_piece_in_view(prm):
             return ObjectKind.STATIC
         return ObjectKind.DETERMINISTIC if rigid else ObjectKind.NONDETERMINISTIC
     if tr.moved_at is None:  # a static track that moved is a mover for good
@@ -732,9 +770,11 @@ class Tracker:
                 hist = np.vstack([hist, pos])[-history:]
             # A newcomer may be anything moving any way, and a mover seen for a short while
             # may be faster than its first positions said (its velocity fit lags a start):
-            # both are handed over with the prior speed as the most they have moved.
+            # both are handed over with the prior speed as the most they have moved; so is
+            # a wall piece coming into view, which may yet be someone stepping out.
             young = (
                 tr.unexplained_newcomer(self.params)
+                or (tr.kind == ObjectKind.STATIC and tr.wall_piece_in_view(self.params))
                 or (tr.is_moving and tr.observations < 2 * self.params.velocity_window)
                 or tr.recently_moved(2 * self.params.velocity_window)
             )
