@@ -8,7 +8,10 @@
 * ``explore``: frontier exploration from the default problem of each ``--explore`` map
   (``--order``: the sweep, the default; the nearest frontier first, the tour, or the gain);
   prints coverage of the reachable free area, Explore-Bench's times to 90 % and to all of
-  it, path and time.
+  it, path and time; beside them the reference of each map, the length of a route that
+  sees it all when the map is known (:func:`safezone.missions.known_map_route.
+  known_map_route`, computed once per map and kept with the results), and the ratio of the
+  distance the explorer drove until it had seen all to that route.
 
 The cell is 0.5 m, the robot a disc of radius 0.3 m, the lidar 720 beams all round, 10 m.
 Episodes run in ``--workers`` processes; results are appended to ``--out`` (JSON lines) as
@@ -99,6 +102,22 @@ def _explore(job: tuple[str, int, str, str]) -> dict[str, object]:
     return {"kind": "explore", "map": map_name, **summary}
 
 
+def _route(job: tuple[str, int, str, str]) -> dict[str, object]:
+    from safezone.missions.known_map_route import known_map_route
+
+    map_name = job[0]
+    route = known_map_route(load_builtin_scenario(f"movingai/{map_name}"))
+    return {
+        "kind": "known-map-route",
+        "map": map_name,
+        "line": -1,
+        "length_m": round(route.length_m, 3),
+        "coverage": round(route.coverage, 4),
+        "viewpoints": len(route.viewpoints) - 1,
+        "candidates": route.candidates,
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", default="arena,lak303d,Berlin_0_256")
@@ -133,6 +152,8 @@ def main() -> None:
     for m in [x for x in args.explore.split(",") if x]:
         if ("explore", m, -1, args.order) not in done:
             jobs.append((_explore, (m, -1, args.planner, args.order)))
+        if ("known-map-route", m, -1, "") not in done:
+            jobs.append((_route, (m, -1, args.planner, args.order)))
     with ProcessPoolExecutor(args.workers) as ex, args.out.open("a") as fh:
         futs = [ex.submit(fn, job) for fn, job in jobs]
         for f in as_completed(futs):
@@ -145,8 +166,21 @@ def main() -> None:
             print(json.dumps(r), flush=True)
     print()
     for m in [x for x in args.explore.split(",") if x]:
+        ref = next((r for r in rows if r["kind"] == "known-map-route" and r["map"] == m), None)
+        if ref is not None:
+            print(
+                f"known-map route {m}: {ref['length_m']:.1f} m over {ref['viewpoints']} "
+                f"viewpoints ({ref['candidates']} candidates), coverage {ref['coverage']:.4f}"
+            )
         for r in rows:
             if r["kind"] == "explore" and r["map"] == m and r.get("order", "nearest") == args.order:
+                if ref is not None and r.get("path_at_full_m") is not None:
+                    print(
+                        f"explore {m} ({r['order']}): driven until all was seen "
+                        f"{r['path_at_full_m']:.1f} m = "
+                        f"{float(r['path_at_full_m']) / float(ref['length_m']):.2f}"  # type: ignore[arg-type]
+                        " × the known-map route"
+                    )
                 print(
                     f"explore {m} ({r.get('order', 'nearest')}): coverage {r['coverage']:.3f}, "
                     f"90 % at {r.get('t90_s')} s, all at {r.get('t_full_s')} s, explored in "

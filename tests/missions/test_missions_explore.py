@@ -43,6 +43,10 @@ def test_explore_covers_the_reachable_area_then_reaches_the_goal() -> None:
     # The goal is in the first room, yet the robot went through the gap into the second.
     assert res.episode.robot_positions[:, 0].max() > 6.0
     assert s["path_length_m"] > 10.0
+    # The distance driven until all was seen: the positions up to that instant.
+    k = round(s["t_full_s"] / sc.dt)
+    driven = np.linalg.norm(np.diff(res.episode.robot_positions[: k + 1], axis=0), axis=1).sum()
+    assert s["path_at_full_m"] == pytest.approx(driven, abs=1e-3) and driven <= s["path_length_m"]
     # Coverage is measured on the reachable free area only (not inside walls).
     area = reachable_area(sc, res.built)
     assert area.sum() > 0 and coverage(sc, res.built) == s["coverage"]

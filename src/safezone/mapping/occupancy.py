@@ -227,6 +227,36 @@ class OccupancyGrid:
         )
 
     # ---------------------------------------------------------------------------- update
+    def scan_cells(
+        self,
+        origin: FloatArray,
+        angles: FloatArray,
+        ranges: FloatArray,
+        max_range: float,
+        burn: BoolArray | None = None,
+    ) -> tuple[IntArray, IntArray, IntArray]:
+        """The cells one scan speaks of, as flat indices (with repeats, in no set order):
+        those its beams cross (samples every half cell up to just before each return), those
+        its returns that may be written hit, and those its other returns hit (the arguments
+        as for :meth:`update`, which writes them)."""
+        o = np.asarray(origin, dtype=float).reshape(2)
+        ang = np.asarray(angles, dtype=float)
+        rng = np.minimum(np.asarray(ranges, dtype=float), max_range)
+        hit = np.asarray(ranges) < max_range
+        burn = hit if burn is None else (hit & np.asarray(burn, dtype=bool))
+        d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        # Free space: samples every half cell up to just before the return.
+        step = 0.5 * self.cell
+        stop = np.where(hit, rng - 0.5 * self.cell, rng)
+        n = np.maximum(np.floor(stop / step).astype(np.int64) + 1, 0)
+        beam = np.repeat(np.arange(len(ang)), n)
+        s = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)) * step
+        pts = o + d[beam] * s[:, None]
+        fr, fc, fok = self.index(pts)
+        hr, hc, hok = self.index_returns(o, d[hit], rng[hit])
+        flat = hr * self.nx + hc
+        return fr[fok] * self.nx + fc[fok], flat[hok & burn[hit]], flat[hok & ~burn[hit]]
+
     def update(
         self,
         origin: FloatArray,
@@ -250,25 +280,10 @@ class OccupancyGrid:
             ``(B,)`` which returns may be written as occupied (default all); the others
             (returns from moving objects) neither occupy nor clear their cell.
         """
-        o = np.asarray(origin, dtype=float).reshape(2)
-        ang = np.asarray(angles, dtype=float)
-        rng = np.minimum(np.asarray(ranges, dtype=float), max_range)
-        hit = np.asarray(ranges) < max_range
-        burn = hit if burn is None else (hit & np.asarray(burn, dtype=bool))
-        d = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-        # Free space: samples every half cell up to just before the return.
-        step = 0.5 * self.cell
-        stop = np.where(hit, rng - 0.5 * self.cell, rng)
-        n = np.maximum(np.floor(stop / step).astype(np.int64) + 1, 0)
-        beam = np.repeat(np.arange(len(ang)), n)
-        s = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)) * step
-        pts = o + d[beam] * s[:, None]
-        fr, fc, fok = self.index(pts)
-        free_flat = np.unique(fr[fok] * self.nx + fc[fok])
-        hr, hc, hok = self.index_returns(o, d[hit], rng[hit])
-        flat = hr * self.nx + hc
-        hit_flat = np.unique(flat[hok & burn[hit]])
-        skip_flat = np.unique(flat[hok & ~burn[hit]])  # moving objects: left as they are
+        free_flat, hit_flat, skip_flat = self.scan_cells(origin, angles, ranges, max_range, burn)
+        free_flat = np.unique(free_flat)
+        hit_flat = np.unique(hit_flat)
+        skip_flat = np.unique(skip_flat)  # moving objects: left as they are
         free_flat = np.setdiff1d(free_flat, np.union1d(hit_flat, skip_flat), assume_unique=True)
         lo = self.logodds.reshape(-1)
         lo[free_flat] = np.maximum(lo[free_flat] + self.l_miss, self.l_min)

@@ -32,7 +32,9 @@ class ExploreResult:
     summary
         ``summary.json``: coverage (fraction of the reachable free area observed),
         ``path_length_m``, ``time_s``, ``explore_time_s`` (when no reachable frontier was
-        left; None if that never happened), ``collision``, ``success`` (reached the goal
+        left; None if that never happened), Explore-Bench's ``t90_s`` and ``t_full_s`` (the
+        times to 90 % and to the final coverage) and ``path_at_full_m`` (the distance driven
+        by ``t_full_s``), ``collision``, ``success`` (reached the goal
         after exploring), and the usual episode metrics.
     episode
         The episode.
@@ -108,6 +110,9 @@ def run_explore(
         # of it (the first step at the final coverage when that is below 1).
         "t90_s": _first_time(ep, curve, 0.9),
         "t_full_s": _first_time(ep, curve, max(curve, default=0.0)),
+        # The distance driven by then (beside a known-map route's length, the benchmark's
+        # reference: :mod:`safezone.missions.known_map_route`).
+        "path_at_full_m": _path_until(ep, curve, max(curve, default=0.0)),
         "coverage_curve": [round(c, 4) for c in curve],
         "collision": base["collision"],
         "collided_with": base["collided_with"],
@@ -126,6 +131,16 @@ def run_explore(
         ),
     }
     return ExploreResult(summary=summary, episode=ep, built=built)
+
+
+def _path_until(ep: Episode, curve: list[float], level: float) -> float | None:
+    """Distance (m) the robot drove until the end of the first step whose coverage reached
+    ``level``, or None."""
+    hit = [k for k, c in enumerate(curve) if c >= level - 1e-12]
+    if not hit or level <= 0:
+        return None
+    legs = np.linalg.norm(np.diff(ep.robot_positions[: hit[0] + 2], axis=0), axis=1)
+    return round(float(legs.sum()), 3)
 
 
 def _first_time(ep: Episode, curve: list[float], level: float) -> float | None:

@@ -1,0 +1,118 @@
+"""The known-map coverage route: the reference beside an explorer's times."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from safezone.mapping.occupancy import OccupancyGrid
+from safezone.missions.coverage import covered_fraction, reachable_area, true_snapshot
+from safezone.missions.known_map_route import known_map_route
+from safezone.planning.grid_geodesic import GridGeodesicMap
+from safezone.scenario.loader import load_scenario_text
+from safezone.sensing.lidar import geometry_edges
+from safezone.sensing.lidar_perception import LidarPerception
+
+# Two lanes 3 m wide and 20 m long, joined at the left end only: the start (left, lower
+# lane) sees neither lane's far end (the lidar reaches 10 m), so the route must drive down
+# both lanes far enough to see their ends.
+TWO_LANES = """
+name: two-lanes
+dt: 0.25
+time_limit: 120
+bounds: [0, 0, 24, 6]
+robot: {shape: {type: disc, radius: 0.25}, start: [1.5, 1.5], goal: [1.5, 4.5], v_max: 1.0}
+objects:
+  - name: divider
+    shape: {type: polygon, vertices: [[4, 2.9], [24, 2.9], [24, 3.1], [4, 3.1]]}
+"""
+
+ONE_ROOM = """
+name: one-room
+dt: 0.25
+time_limit: 60
+bounds: [0, 0, 6, 4]
+robot: {shape: {type: disc, radius: 0.25}, start: [3, 2], goal: [5, 3], v_max: 1.0}
+objects: []
+"""
+
+
+def _seen_along(sc, path: np.ndarray, step: float = 0.25) -> np.ndarray:
+    """The cells a robot's lidar observes from scans every ``step`` m along ``path``,
+    written into its own kind of grid (computed here independently of the module)."""
+    sensor = LidarPerception(sc.world)
+    g = sensor.estimator.grid
+    grid = OccupancyGrid(g.bounds, g.cell)
+    edges = geometry_edges(sc.world.walls)
+    ang = sensor.lidar.angles(0.0)
+    pts = [path[-1]]
+    for a, b in itertools.pairwise(path):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        pts += [a + (b - a) * s for s in np.arange(n) / n]
+    for p in pts:
+        grid.update(p, ang, sensor.lidar.scan(p, edges), sensor.lidar.max_range)
+    return grid.observed
+
+
+def test_the_route_sees_both_lanes_to_their_ends_and_no_stop_can_go() -> None:
+    sc = load_scenario_text(TWO_LANES, "two-lanes")
+    r = known_map_route(sc, spacing=2.0, scan_step=0.5)
+    assert r.coverage == 1.0
+    snap = LidarPerception(sc.world).estimator.grid.snapshot()
+    area = reachable_area(sc, snap)
+    assert covered_fraction(area, _seen_along(sc, r.path, 0.5)) == 1.0
+    # It leaves from the start, drives between its stops and its length is the path's.
+    assert np.allclose(r.path[0], [1.5, 1.5]) and np.allclose(r.viewpoints[0], [1.5, 1.5])
+    assert r.length_m == pytest.approx(np.linalg.norm(np.diff(r.path, axis=0), axis=1).sum())
+    # Each lane's far end (x = 24) is seen only from x ≥ 14 in that lane; the return
+    # between the lanes passes x = 4: at least (14 − 1.5) + (14 − 4) + (14 − 4) m.
+    lower = r.path[r.path[:, 1] < 2.9]
+    upper = r.path[r.path[:, 1] > 3.1]
+    assert lower[:, 0].max() >= 13.5 and upper[:, 0].max() >= 13.5
+    assert 32.5 <= r.length_m <= 40.0
+    # No stop can be dropped: the route that skips it (by the shortest paths between the
+    # others) sees less.
+    geo = GridGeodesicMap.build(true_snapshot(sc, snap), sc.world.bounds, 0.25)
+    for i in range(1, len(r.viewpoints)):
+        stops = np.delete(r.viewpoints, i, axis=0)
+        ways = [geo.path(a, b) for a, b in itertools.pairwise(stops)]
+        skip = np.vstack([stops[:1]] + [w[1:] for w in ways]) if ways else stops
+        assert covered_fraction(area, _seen_along(sc, skip, 0.5)) < 1.0
+
+
+LANE = """
+name: lane
+dt: 0.25
+time_limit: 60
+bounds: [0, 0, 18, 3]
+robot: {shape: {type: disc, radius: 0.25}, start: [1.5, 1.5], goal: [1.5, 2], v_max: 1.0}
+objects: []
+"""
+
+
+def test_a_stop_that_sees_more_than_needed_moves_back_along_the_way() -> None:
+    """An 18 × 3 m lane seen from its start (x = 1.5 m) but for its far end: the greedy
+    cover's stop is the lattice point that sees the most (beyond the end's reach), and
+    resampling moves it back to the first lattice point from which the lidar (10 m)
+    reaches the far corners: x = 9.05 m (from 8.05 m the corner cells are 10.08 m away)."""
+    r = known_map_route(load_scenario_text(LANE, "lane"), spacing=1.0, scan_step=0.5)
+    assert r.coverage == 1.0 and len(r.viewpoints) == 2
+    assert r.viewpoints[1][0] == pytest.approx(9.05)
+    assert r.length_m == pytest.approx(np.hypot(9.05 - 1.5, 1.5 - r.viewpoints[1][1]))
+
+
+def test_a_room_the_start_sees_whole_needs_no_route() -> None:
+    sc = load_scenario_text(ONE_ROOM, "one-room")
+    r = known_map_route(sc, spacing=1.0)
+    assert len(r.viewpoints) == 1 and r.length_m == 0.0 and r.coverage == 1.0
+
+
+@pytest.mark.parametrize(
+    "field,value", [("spacing", 0.0), ("scan_step", -1.0), ("spacing", np.nan)]
+)
+def test_bad_spacings_are_refused_by_name(field: str, value: float) -> None:
+    sc = load_scenario_text(ONE_ROOM, "one-room")
+    with pytest.raises(ValueError, match=field):
+        known_map_route(sc, **{field: value})
