@@ -132,6 +132,13 @@ def _parser() -> argparse.ArgumentParser:
         default=DEFAULT_ORDER,
         help=f"how the next frontier is chosen (default {DEFAULT_ORDER})",
     )
+    e.add_argument(
+        "--reference",
+        action="store_true",
+        help="also compute the route that sees it all when the map is known "
+        "(safezone.missions.known_map_route; lak303d: about 6 min of CPU) and put the "
+        "distance driven until all was seen beside it",
+    )
     e.add_argument("--out", type=Path, default=Path("safezone-explore"), help="output folder")
     e.add_argument("--quiet", action="store_true", help="print only the summary line")
 
@@ -435,6 +442,22 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
             progress=lambda k, n: prog.update(task, completed=k, total=n),
             order=args.order,
         )
+        if args.reference:
+            from safezone.missions.known_map_route import known_map_route
+
+            prog.update(task, description="the known-map route", completed=0, total=None)
+            route = known_map_route(scenario)
+            driven = result.summary["path_at_full_m"]
+            result.summary["known_map_route"] = {
+                "length_m": round(route.length_m, 3),
+                "viewpoints": len(route.viewpoints) - 1,
+                "coverage": round(route.coverage, 4),
+                "path_at_full_over_route": (
+                    None
+                    if driven is None or route.length_m <= 0
+                    else round(float(driven) / route.length_m, 3)
+                ),
+            }
         write_json_atomic(out / "summary.json", result.summary)
         plot_built_map(result, out / "map.png")
     s = result.summary
@@ -452,6 +475,21 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
         markup=False,
         soft_wrap=True,
     )
+    ref = s.get("known_map_route")
+    if ref is not None:
+        ratio = ref["path_at_full_over_route"]
+        console.print(
+            f"known-map route: {ref['length_m']:.1f} m over {ref['viewpoints']} viewpoints"
+            + (
+                ""
+                if ratio is None
+                else f"; driven until all was seen {s['path_at_full_m']:.1f} m = "
+                f"{ratio:.2f}× the route"
+            ),
+            highlight=False,
+            markup=False,
+            soft_wrap=True,
+        )
     if not args.quiet:
         console.print(
             f"wrote {out / 'summary.json'}, {out / 'map.png'} in {time.perf_counter() - t0:.1f} s",

@@ -67,6 +67,22 @@ def test_explore_command_writes_summary_and_map(tmp_path: Path) -> None:
     assert img.std() > 5  # not blank
 
 
+def test_explore_command_puts_the_known_map_route_beside_the_run(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    f = tmp_path / "rooms.yaml"
+    f.write_text(TWO_ROOMS)
+    out = tmp_path / "out"
+    assert main(["explore", str(f), "--out", str(out), "--reference", "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    ref = s["known_map_route"]
+    assert ref["coverage"] == 1.0 and ref["viewpoints"] >= 1 and ref["length_m"] > 0
+    assert ref["path_at_full_over_route"] == pytest.approx(
+        s["path_at_full_m"] / ref["length_m"], abs=1e-3
+    )
+    printed = capsys.readouterr().out
+    assert f"known-map route: {ref['length_m']:.1f} m" in printed
+    assert f"{ref['path_at_full_over_route']:.2f}× the route" in printed
+
+
 def test_explore_command_rejects_bad_input(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     assert main(["explore", "default", "--time-limit", "-1"]) == 2
     assert "--time-limit" in capsys.readouterr().err
