@@ -136,8 +136,8 @@ def _parser() -> argparse.ArgumentParser:
         "--reference",
         action="store_true",
         help="also compute the route that sees it all when the map is known "
-        "(safezone.missions.known_map_route; lak303d: about 6 min of CPU) and put the "
-        "distance driven until all was seen beside it",
+        "(safezone.missions.known_map_route; lak303d: about 6 min of CPU), put the "
+        "distance driven until all was seen beside it and draw it on the true map",
     )
     e.add_argument("--out", type=Path, default=Path("safezone-explore"), help="output folder")
     e.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -442,6 +442,7 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
             progress=lambda k, n: prog.update(task, completed=k, total=n),
             order=args.order,
         )
+        route = None
         if args.reference:
             from safezone.missions.known_map_route import known_map_route
 
@@ -459,7 +460,7 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
                 ),
             }
         write_json_atomic(out / "summary.json", result.summary)
-        plot_built_map(result, out / "map.png")
+        plot_built_map(result, out / "map.png", route)
     s = result.summary
     outcome = "collision" if s["collision"] else ("reached the goal" if s["success"] else "timeout")
 

@@ -16,6 +16,7 @@ from safezone.mapping.occupancy import GridSnapshot
 from safezone.viz.plot import ROBOT_COLOUR, _draw_geometry, save_figure
 
 if TYPE_CHECKING:
+    from safezone.missions.known_map_route import KnownMapRoute
     from safezone.missions.run import ExploreResult
 
 #: Unknown, free and occupied cells.
@@ -45,8 +46,11 @@ def draw_grid(ax: Axes, snap: GridSnapshot, alpha: float = 1.0) -> None:
     )
 
 
-def plot_built_map(result: ExploreResult, path: str | Path) -> None:
-    """Write the built map (with the robot's path) beside the true map."""
+def plot_built_map(
+    result: ExploreResult, path: str | Path, route: KnownMapRoute | None = None
+) -> None:
+    """Write the built map (with the robot's path) beside the true map, and on the true map
+    the known-map route with its viewpoints when ``route`` is given."""
     ep = result.episode
     sc = ep.scenario
     xmin, ymin, xmax, ymax = sc.world.bounds
@@ -67,6 +71,15 @@ def plot_built_map(result: ExploreResult, path: str | Path) -> None:
     _draw_geometry(ax_t, sc.world.static, facecolor="0.15", edgecolor="0.15")
     ax_t.plot(*sc.goal, "*", color="#d62728", ms=12, zorder=4)
     ax_t.set_title(f"true map: {sc.name}", fontsize=10)
+    if route is not None:
+        ax_t.plot(route.path[:, 0], route.path[:, 1], color="#1f77b4", lw=1.2, zorder=3)
+        ax_t.plot(*route.viewpoints[1:].T, "o", color="#1f77b4", ms=3, zorder=4)
+        ax_t.plot(*sc.start, "o", color=ROBOT_COLOUR, zorder=4)
+        ax_t.set_title(
+            f"true map: {sc.name}; the known-map route {route.length_m:.1f} m "
+            f"({len(route.viewpoints) - 1} viewpoints)",
+            fontsize=10,
+        )
     for ax in (ax_b, ax_t):
         ax.set_xlim(xmin, xmax)
         ax.set_ylim(ymin, ymax)
