@@ -133,19 +133,23 @@ def run_explore(
     return ExploreResult(summary=summary, episode=ep, built=built)
 
 
+def _first_step(curve: list[float], level: float) -> int | None:
+    """The first step whose coverage reached ``level`` (> 0), or None."""
+    hit = [k for k, c in enumerate(curve) if c >= level - 1e-12]
+    return hit[0] if hit and level > 0 else None
+
+
 def _path_until(ep: Episode, curve: list[float], level: float) -> float | None:
     """Distance (m) the robot drove until the end of the first step whose coverage reached
     ``level``, or None."""
-    hit = [k for k, c in enumerate(curve) if c >= level - 1e-12]
-    if not hit or level <= 0:
+    k = _first_step(curve, level)
+    if k is None:
         return None
-    legs = np.linalg.norm(np.diff(ep.robot_positions[: hit[0] + 2], axis=0), axis=1)
+    legs = np.linalg.norm(np.diff(ep.robot_positions[: k + 2], axis=0), axis=1)
     return round(float(legs.sum()), 3)
 
 
 def _first_time(ep: Episode, curve: list[float], level: float) -> float | None:
     """Time (s) after the first step whose coverage reached ``level``, or None."""
-    hit = [k for k, c in enumerate(curve) if c >= level - 1e-12]
-    if not hit or level <= 0:
-        return None
-    return round(float(ep.times[hit[0] + 1]), 3)
+    k = _first_step(curve, level)
+    return None if k is None else round(float(ep.times[k + 1]), 3)
