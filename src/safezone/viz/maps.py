@@ -76,8 +76,8 @@ def plot_built_map(
         ax_t.plot(*route.viewpoints[1:].T, "o", color="#1f77b4", ms=3, zorder=4)
         ax_t.plot(*sc.start, "o", color=ROBOT_COLOUR, zorder=4)
         ax_t.set_title(
-            f"true map: {sc.name}; the known-map route {route.length_m:.1f} m "
-            f"({len(route.viewpoints) - 1} viewpoints)",
+            f"true map: {sc.name}\nthe known-map route: {route.length_m:.1f} m, "
+            f"{len(route.viewpoints) - 1} viewpoints",
             fontsize=10,
         )
     for ax in (ax_b, ax_t):
