@@ -9,21 +9,25 @@ al., "Three-dimensional coverage path planning via viewpoint resampling and tour
 optimization", Autonomous Robots 2016):
 
 1. **Viewpoints**: candidates on a lattice (``spacing``) of the cells the robot can reach;
-   each one's view is one scan of the robot's own lidar against the true walls, written
-   into a grid of the robot's own kind (:meth:`~safezone.mapping.occupancy.OccupancyGrid.
-   update`), so a cell counts as seen exactly as it does for the explorer. A greedy set
+   each one's view is one scan of the robot's own lidar against the true walls, the cells
+   its grid would mark observed (:meth:`~safezone.mapping.occupancy.OccupancyGrid.
+   scan_cells`, what ``update`` writes), so a cell counts as seen exactly as it does for the
+   explorer. A greedy set
    cover (lazy, Minoux's accelerated greedy) picks viewpoints until every cell any
    candidate sees is seen.
 2. **Tour**: the shortest open tour from the start over them (:func:`~safezone.missions.
    tour.open_tour`) on the robot's shortest-path lengths (its configuration space on the
    true map).
-3. **Pruning**: the robot sees all along the way, not only at the viewpoints, so a
-   viewpoint whose cells the route that skips it (straight from the one before to the one
-   after) still sees, together with the rest of the route, is dropped, and the survivors are
-   ordered again; repeated until none can go. The route is scanned every ``scan_step``.
+3. **Pruning and resampling**: the robot sees all along the way, not only at the
+   viewpoints, so a viewpoint whose cells the route that skips it (by the shortest path
+   from the one before to the one after) still sees, together with the rest of the route,
+   is dropped; and a viewpoint is moved to a lattice point within two spacings that
+   shortens its two legs while everything is still seen (Bircher et al.'s resampling). The
+   survivors are ordered again where that is shorter; repeated until nothing changes, so
+   the length only falls. The route is scanned every ``scan_step``.
 
 The result is an upper bound on the shortest route that sees every cell the candidates see
-(both stages are heuristics), so an explorer's distance over it *under*-states how far the
+(every stage is a heuristic), so an explorer's distance over it *under*-states how far the
 explorer is from the best possible; ``length / v_max`` is a lower bound on the time of any
 robot driving that route.
 
