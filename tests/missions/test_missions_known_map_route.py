@@ -6,6 +6,8 @@ import itertools
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from safezone.mapping.occupancy import OccupancyGrid
 from safezone.missions.coverage import covered_fraction, reachable_area, true_snapshot
@@ -101,6 +103,46 @@ def test_a_stop_that_sees_more_than_needed_moves_back_along_the_way() -> None:
     assert r.coverage == 1.0 and len(r.viewpoints) == 2
     assert r.viewpoints[1][0] == pytest.approx(9.05)
     assert r.length_m == pytest.approx(np.hypot(9.05 - 1.5, 1.5 - r.viewpoints[1][1]))
+
+
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    boxes=st.lists(
+        st.tuples(
+            st.floats(3.0, 19.0), st.floats(0.5, 4.5), st.floats(0.3, 2.0), st.floats(0.3, 1.5)
+        ),
+        min_size=1,
+        max_size=5,
+    )
+)
+def test_the_route_sees_what_its_viewpoints_see_among_random_boxes(boxes) -> None:  # type: ignore[no-untyped-def]
+    """A 22 × 6 m hall with random boxes: scanned again independently along the route, the
+    route sees every cell that any lattice candidate sees, and the coverage it reports."""
+    objects = "".join(
+        f"  - shape: {{type: polygon, vertices: [[{x}, {y}], [{x + w}, {y}], [{x + w}, {y + h}], "
+        f"[{x}, {y + h}]]}}\n"
+        for x, y, w, h in boxes
+    )
+    doc = (
+        "name: boxes\ndt: 0.25\ntime_limit: 60\nbounds: [0, 0, 22, 6]\n"
+        "robot: {shape: {type: disc, radius: 0.25}, start: [1.0, 3.0], goal: [1.0, 1.0]}\n"
+        "objects:\n" + objects
+    )
+    sc = load_scenario_text(doc, "boxes")
+    r = known_map_route(sc, spacing=2.0, scan_step=0.5)
+    snap = LidarPerception(sc.world).estimator.grid.snapshot()
+    area = reachable_area(sc, snap)
+    seen = _seen_along(sc, r.path, 0.5)
+    assert covered_fraction(area, seen) == pytest.approx(r.coverage, abs=1e-12)
+    # What the candidates see (the lattice of reachable cells every 2 m, as the module
+    # builds it) is all seen by the route.
+    geo = GridGeodesicMap.build(true_snapshot(sc, snap), sc.world.bounds, 0.25)
+    reach = np.isfinite(geo.to_goal(sc.start).cell_dist)
+    xs, ys = snap.centres()
+    k = round(2.0 / snap.cell)
+    rows, cols = np.nonzero(reach[::k, ::k])
+    for p in np.column_stack([xs[::k][cols], ys[::k][rows]]):
+        assert not (_seen_along(sc, np.array([p, p]), 0.5) & area & ~seen).any()
 
 
 def test_a_room_the_start_sees_whole_needs_no_route() -> None:
