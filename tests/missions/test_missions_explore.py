@@ -81,6 +81,13 @@ def test_explore_command_puts_the_known_map_route_beside_the_run(tmp_path: Path,
     printed = capsys.readouterr().out
     assert f"known-map route: {ref['length_m']:.1f} m" in printed
     assert f"{ref['path_at_full_over_route']:.2f}× the route" in printed
+    # The route is drawn on the true map in its own colour (matplotlib's first, #1f77b4),
+    # which nothing else in the picture uses.
+    from PIL import Image
+
+    img = np.asarray(Image.open(out / "map.png").convert("RGB"), dtype=float)
+    route_blue = np.abs(img - np.array([31.0, 119.0, 180.0])).max(axis=2) < 30
+    assert route_blue.sum() > 50
 
 
 def test_explore_command_rejects_bad_input(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
