@@ -107,15 +107,9 @@ def _route(job: tuple[str, int, str, str]) -> dict[str, object]:
 
     map_name = job[0]
     route = known_map_route(load_builtin_scenario(f"movingai/{map_name}"))
-    return {
-        "kind": "known-map-route",
-        "map": map_name,
-        "line": -1,
-        "length_m": round(route.length_m, 3),
-        "coverage": round(route.coverage, 4),
-        "viewpoints": len(route.viewpoints) - 1,
-        "candidates": route.candidates,
-    }
+    figures = route.summary()
+    figures.pop("path_at_full_over_route")  # per explore run: printed with each below
+    return {"kind": "known-map-route", "map": map_name, "line": -1, **figures}
 
 
 def main() -> None:

@@ -448,17 +448,7 @@ def cmd_explore(args: argparse.Namespace, console: Console) -> int:
 
             prog.update(task, description="the known-map route", completed=0, total=None)
             route = known_map_route(scenario)
-            driven = result.summary["path_at_full_m"]
-            result.summary["known_map_route"] = {
-                "length_m": round(route.length_m, 3),
-                "viewpoints": len(route.viewpoints) - 1,
-                "coverage": round(route.coverage, 4),
-                "path_at_full_over_route": (
-                    None
-                    if driven is None or route.length_m <= 0
-                    else round(float(driven) / route.length_m, 3)
-                ),
-            }
+            result.summary["known_map_route"] = route.summary(result.summary["path_at_full_m"])
         write_json_atomic(out / "summary.json", result.summary)
         plot_built_map(result, out / "map.png", route)
     s = result.summary

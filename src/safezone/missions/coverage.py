@@ -28,15 +28,24 @@ def true_snapshot(scenario: Scenario, like: GridSnapshot) -> GridSnapshot:
     return GridSnapshot(like.origin, like.cell, occ, np.ones_like(occ))
 
 
-def reachable_area(scenario: Scenario, like: GridSnapshot) -> BoolArray:
-    """``(ny, nx)`` cells of the reachable free area (see the module docstring)."""
+def true_reach(
+    scenario: Scenario, like: GridSnapshot
+) -> tuple[GridGeodesicMap, BoolArray, BoolArray]:
+    """The robot's shortest paths on the true map (the grid of ``like``), the ``(ny, nx)``
+    cells its reference point can reach from the start, and the reachable free area (see
+    the module docstring)."""
     truth = true_snapshot(scenario, like)
     r = float(np.sqrt((scenario.robot.shape**2).sum(axis=1)).max())
     geo = GridGeodesicMap.build(truth, scenario.world.bounds, r)
     reach = np.isfinite(geo.to_goal(scenario.start).cell_dist)
     k = int(np.ceil(r / like.cell))
     body = binary_dilation(reach, np.ones((3, 3), bool), iterations=k) if k else reach
-    return body & ~truth.occupied
+    return geo, reach, body & ~truth.occupied
+
+
+def reachable_area(scenario: Scenario, like: GridSnapshot) -> BoolArray:
+    """``(ny, nx)`` cells of the reachable free area (see the module docstring)."""
+    return true_reach(scenario, like)[2]
 
 
 def covered_fraction(area: BoolArray, observed: BoolArray) -> float:

@@ -12,9 +12,8 @@ optimization", Autonomous Robots 2016):
    each one's view is one scan of the robot's own lidar against the true walls, the cells
    its grid would mark observed (:meth:`~safezone.mapping.occupancy.OccupancyGrid.
    scan_cells`, what ``update`` writes), so a cell counts as seen exactly as it does for the
-   explorer. A greedy set
-   cover (lazy, Minoux's accelerated greedy) picks viewpoints until every cell any
-   candidate sees is seen.
+   explorer. A greedy set cover (lazy, Minoux's accelerated greedy) picks viewpoints until
+   every cell any candidate sees is seen.
 2. **Tour**: the shortest open tour from the start over them (:func:`~safezone.missions.
    tour.open_tour`) on the robot's shortest-path lengths (its configuration space on the
    true map).
@@ -45,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from safezone.missions.coverage import reachable_area, true_snapshot
+from safezone.missions.coverage import true_reach
 from safezone.missions.tour import open_tour
 from safezone.planning.grid_geodesic import GridGeodesicMap
 from safezone.scenario.scenario import Scenario
@@ -88,6 +87,22 @@ class KnownMapRoute:
     coverage: float
     candidates: int
 
+    def summary(self, driven: float | None = None) -> dict[str, float | int | None]:
+        """The route's figures for a results file: its length (m), viewpoints (the start
+        not counted), candidates and coverage, and, given the distance an explorer
+        ``driven`` (m) until it had seen all, that distance over the route's length."""
+        return {
+            "length_m": round(self.length_m, 3),
+            "viewpoints": len(self.viewpoints) - 1,
+            "candidates": self.candidates,
+            "coverage": round(self.coverage, 4),
+            "path_at_full_over_route": (
+                None
+                if driven is None or self.length_m <= 0
+                else round(float(driven) / self.length_m, 3)
+            ),
+        }
+
 
 class _Views:
     """What the robot's lidar sees of the reachable area from a point of the true map."""
@@ -97,7 +112,10 @@ class _Views:
         self.grid = self.sensor.estimator.grid
         self.cell = self.grid.cell
         self.snapshot = self.grid.snapshot()
-        self.area = reachable_area(scenario, self.snapshot).reshape(-1)
+        #: The robot's shortest paths on the true map and the cells its reference point
+        #: reaches from the start.
+        self.geo, self.reach, area = true_reach(scenario, self.snapshot)
+        self.area = area.reshape(-1)
         self.edges = geometry_edges(scenario.world.walls)
         self.angles = self.sensor.lidar.angles(0.0)
 
@@ -174,13 +192,10 @@ def known_map_route(
         if not (np.isfinite(value) and value > 0):
             raise ValueError(f"known_map_route: {name} must be > 0 m, got {value!r}")
     vw = _Views(scenario)
-    r = float(np.sqrt((scenario.robot.shape**2).sum(axis=1)).max())
-    geo = GridGeodesicMap.build(true_snapshot(scenario, vw.snapshot), scenario.world.bounds, r)
     start = np.asarray(scenario.start, dtype=float)
-    reach = np.isfinite(geo.to_goal(start).cell_dist)
     xs, ys = vw.snapshot.centres()
     k = max(1, round(spacing / vw.cell))
-    rows, cols = np.nonzero(reach[::k, ::k])
+    rows, cols = np.nonzero(vw.reach[::k, ::k])
     lattice = np.column_stack([xs[::k][cols], ys[::k][rows]])
     views = [vw.cells(p) for p in lattice]
     seen0 = np.zeros(vw.area.size, dtype=bool)
@@ -188,7 +203,7 @@ def known_map_route(
     target = seen0.copy()
     for v in views:
         target[v] = True
-    tour = _Tour(geo, vw, scan_step, target, [start])
+    tour = _Tour(vw, scan_step, target, [start])
     route = tour.ordered([0] + tour.add(lattice[_greedy_cover(views, vw.area.size, seen0)]))
     while True:
         route, dropped = tour.pruned(route)
@@ -216,15 +231,9 @@ def known_map_route(
 class _Tour:
     """Stops, the shortest paths between them and what the scans along those paths see."""
 
-    def __init__(
-        self,
-        geo: GridGeodesicMap,
-        views: _Views,
-        scan_step: float,
-        target: BoolArray,
-        stops: list[FloatArray],
-    ):
-        self.geo, self.views, self.scan_step, self.target = geo, views, scan_step, target
+    def __init__(self, views: _Views, scan_step: float, target: BoolArray, stops: list[FloatArray]):
+        self.geo: GridGeodesicMap = views.geo
+        self.views, self.scan_step, self.target = views, scan_step, target
         self.stops = list(stops)
         self._segments: dict[tuple[int, int], tuple[FloatArray, BoolArray]] = {}
 
