@@ -136,7 +136,7 @@ def _parser() -> argparse.ArgumentParser:
         "--reference",
         action="store_true",
         help="also compute the route that sees it all when the map is known "
-        "(safezone.missions.known_map_route; lak303d: about 6 min of CPU), put the "
+        "(safezone.missions.known_map_route; lak303d: about 3.5 min of CPU), put the "
         "distance driven until all was seen beside it and draw it on the true map",
     )
     e.add_argument("--out", type=Path, default=Path("safezone-explore"), help="output folder")
