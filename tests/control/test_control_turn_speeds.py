@@ -11,8 +11,9 @@ from safezone.control.safezone_planner import SafeZonePlanner
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import disc_vertices
 from safezone.scenario import load_scenario_text
+from safezone.sim.episode import Episode
 from safezone.sim.simulator import Simulator
-from safezone.types import RobotSpec, StaticMap
+from safezone.types import Decision, RobotSpec, StaticMap
 
 # A differential-drive robot at rest with a person standing beside it, 0.49 m from its
 # side: the shield passes no first step of the 0.3 level (0.25 m/s from rest), only
@@ -71,13 +72,10 @@ def test_turn_speeds_out_of_range_are_refused_by_name(levels):  # type: ignore[n
         make_planner("safezone", turn_speeds=levels)
 
 
-def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_passes_it():
-    """``creep``: where the best admissible motion of a robot with a heading only turns it
-    on the spot, it creeps along the way on at the fastest speed the shield passes, below
-    the lowest level; at that very observation the planner without it only turns."""
-    scene = SCENE.replace("time_limit: 3", "time_limit: 2").replace(
-        "position: [0.3, 1.05]", "position: [0.6, 0.9]"
-    )
+def _creeping(scene: str) -> tuple[Episode, list[int], Decision]:
+    """An episode of ``scene`` (decisions kept), the steps at which the robot crept (one at
+    least), each one's twist checked within the lowest level and not the shield's, and the
+    decision of the planner without ``creep`` at the first of them."""
     seen: list = []
     planner = make_planner("safezone")
     inner = planner.planner  # (the shield's planner)
@@ -94,10 +92,41 @@ def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_
     plain = make_planner("safezone", creep=False)
     sc = load_scenario_text(scene)
     plain.reset(sc.goal, sc.world.static_map(), sc.robot, sc.dt)
-    d = plain.plan(seen[crept[0]])
+    return e, crept, plain.plan(seen[crept[0]])
+
+
+def test_creep_moves_where_the_best_admissible_motion_only_turns_and_the_shield_passes_it():
+    """``creep``: where the best admissible motion of a robot with a heading only turns it
+    on the spot, it creeps along the way on at the fastest speed the shield passes, below
+    the lowest level; at that very observation the planner without it only turns."""
+    scene = SCENE.replace("time_limit: 3", "time_limit: 2").replace(
+        "position: [0.3, 1.05]", "position: [0.6, 0.9]"
+    )
+    _, _, d = _creeping(scene)
     assert abs(d.twist[0]) < 1e-9 and "creep" not in d.info
     assert make_planner("safezone").config()["creep"] is True  # the default
     assert make_planner("safezone", creep=False).config()["creep"] is False
+
+
+# The scene of SCENE with a car (it cannot turn on the spot).
+CAR = SCENE.replace(
+    "kinematics: {model: diff-drive, omega_max: 2.0, alpha_max: 3.0}",
+    "kinematics: {model: car-like, wheelbase: 0.5, min_turning_radius: 1.0}",
+)
+
+
+def test_a_car_whose_best_admissible_motion_crawls_creeps_on_at_the_fastest_speed_passed():
+    """A car cannot turn on the spot: beside a person who stands, its best admissible
+    motion is a crawl (0.09 m/s, slower than the lowest level), which is its stall; the
+    creep then drives on at the fastest speed the shield passes (0.25 m/s), and over the
+    same 3 s the car gets more than twice as far."""
+    e, crept, plain = _creeping(CAR)
+    assert all(e.decisions[k].twist[0] > 0.2 for k in crept)
+    assert 0 < plain.twist[0] < e.decisions[crept[0]].twist[0] - 0.1 and "creep" not in plain.info
+    without = Simulator(
+        load_scenario_text(CAR), make_planner("safezone", creep=False), seed=0, perception="perfect"
+    ).run()
+    assert e.robot_positions[-1][0] > 2 * without.robot_positions[-1][0] > 0.5
 
 
 # A differential-drive robot at rest facing a person who stands 0.5 m ahead (between

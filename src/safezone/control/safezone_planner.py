@@ -134,15 +134,18 @@ class SafeZonePlanner(ZonePlannerBase):
     creep
         For a robot with a heading: where the best admissible motion only turns it on the
         spot (the stall beside a person who stands, when even the lowest level's first
-        step fails the shield), creep along the way on at the fastest speed below the
-        lowest level that the shield passes (bisection, :data:`CREEP_STEPS` halvings),
-        if that motion is admissible and scores better. Unlike a creep level in
-        ``turn_speeds`` it is tried only there, so it does not slow a robot that could
-        drive on. On by default (measured with differential drive, ``a_max`` 1 m/s²:
-        ``crowdnav-circle`` (500) 0.878 -> 0.900, ``crowd-20`` (100) 0.85 -> 0.87, ``maps``
-        the same, past a standing person the same times in 10 of 12 placements; see the
-        README's kinematics section). A holonomic robot never turns on the spot: no
-        change.
+        step fails the shield), or, for a car, which cannot turn on the spot, where it
+        is slower than the lowest level (its stall: a crawl on tight arcs), creep along
+        the way on at the fastest speed below the lowest level that the shield passes
+        (bisection, :data:`CREEP_STEPS` halvings), if that motion is admissible and
+        scores better. Unlike a creep level in ``turn_speeds`` it is tried only there, so
+        it does not slow a robot that could drive on. On by default (measured with
+        differential drive, ``a_max`` 1 m/s²: ``crowdnav-circle`` (500) 0.878 -> 0.900,
+        ``crowd-20`` (100) 0.85 -> 0.87, ``maps`` the same, past a standing person the
+        same times in 10 of 12 placements; with a car, wheelbase 0.5 m, turning radius
+        1 m, ``a_max`` 1 m/s², the crawl taken as its stall: ``crowdnav-circle`` (100)
+        0.81 -> 0.90, ``crowd-20`` (100) 0.72 -> 0.80, ``maps`` the same; see the README's
+        kinematics section). A holonomic robot never turns on the spot: no change.
     gentle_turns
         For a robot that turns on the spot with a finite ``alpha_max``: every target tried
         turned to first is also tried turning *gently*, no faster than it can stop turning
@@ -862,7 +865,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 stop=self.over_budget,
             )
         )
-        if i >= 0 and self.creep and headings is not None and abs(float(first[i][0])) < 1e-9:
+        if i >= 0 and self.creep and headings is not None and self._stalled(first[i]):
             creep = self._creep(obs, seen, fixed, zs, dist, best)
             if creep is not None:
                 cmd, target, cap = creep
@@ -903,6 +906,18 @@ class SafeZonePlanner(ZonePlannerBase):
             self._tiles = held = (dist, TerminalTiles(dist.distance, cell))
         return held[1]
 
+    def _stalled(self, first: FloatArray) -> bool:
+        """Whether the first twist ``first`` (v m/s, ω rad/s) of the best admissible motion
+        of a robot with a heading is a stall that a creep may beat: a turn on the spot, or,
+        for a robot that cannot turn on the spot (a car), any motion slower than the lowest
+        speed level (at a creep a car's turn rate is bounded by its speed over its turning
+        radius: it edges to and fro on tight arcs beside the person it waits on)."""
+        v = abs(float(first[0]))
+        if v < 1e-9:
+            return True
+        lowest = min(self.speeds) * self.robot.v_max
+        return not self.robot.kinematics.turns_in_place and v < lowest - 1e-9
+
     def _creep(
         self,
         obs: Observation,
@@ -912,12 +927,12 @@ class SafeZonePlanner(ZonePlannerBase):
         dist: Any,
         best: float,
     ) -> tuple[FloatArray, FloatArray, float] | None:
-        """For a robot with a heading whose best admissible motion only turns it on the
-        spot: the fastest creep along the way on (the goal, the next path vertex) that the
-        shield passes, below the lowest speed level, if it is admissible and scores better
-        than ``best``. The speed cap is found by bisection on the first step's twist
-        (``CREEP_STEPS`` halvings), then checked whole. Returns the first twist, the target
-        and the cap (m/s), or None."""
+        """For a robot with a heading whose best admissible motion stalls
+        (:meth:`_stalled`): the fastest creep along the way on (the goal, the next path
+        vertex) that the shield passes, below the lowest speed level, if it is admissible
+        and scores better than ``best``. The speed cap is found by bisection on the first
+        step's twist (``CREEP_STEPS`` halvings), then checked whole. Returns the first
+        twist, the target and the cap (m/s), or None."""
         r = self.robot
         hi = min(self.speeds) * r.v_max
         out = None
