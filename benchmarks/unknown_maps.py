@@ -10,16 +10,19 @@
   prints coverage of the reachable free area, Explore-Bench's times to 90 % and to all of
   it, path and time; beside them the reference of each map, the length of a route that
   sees it all when the map is known (:func:`safezone.missions.known_map_route.
-  known_map_route`, computed once per map and kept with the results), and the ratio of the
-  distance the explorer drove until it had seen all to that route.
+  known_map_route`, computed once per start and kept with the results), and the ratio of
+  the distance the explorer drove until it had seen all to that route. One run is one
+  sample of a chaotic process (a step's difference early on changes the whole tour), so
+  ``--explore-starts N`` also explores from ``N - 1`` more starts, the goals of problems of
+  the map spread evenly over its .scen lines, and prints the median and range over them.
 
 The cell is 0.5 m, the robot a disc of radius 0.3 m, the lidar 720 beams all round, 10 m.
 Episodes run in ``--workers`` processes; results are appended to ``--out`` (JSON lines) as
 they finish, and a rerun skips the ones already there.
 
 Run:  python benchmarks/unknown_maps.py [--maps arena,lak303d,Berlin_0_256] [--lines 20]
-      [--explore arena,lak303d] [--order sweep|nearest|tour|gain] [--workers 2]
-      [--out unknown-maps.jsonl]
+      [--explore arena,lak303d] [--order sweep|nearest|tour|gain] [--explore-starts 1]
+      [--workers 2] [--out unknown-maps.jsonl]
 """
 
 from __future__ import annotations
@@ -27,12 +30,14 @@ from __future__ import annotations
 import argparse
 import json
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from safezone.missions.explore import DEFAULT_ORDER, ORDERS
 from safezone.scenario.builtin import MOVINGAI_CELL, _movingai_free, load_builtin_scenario
+from safezone.scenario.scenario import Scenario
 
 
 def _lines(map_name: str, n: int, max_length: float) -> list[int]:
@@ -91,25 +96,90 @@ def _navigate(job: tuple[str, int, str]) -> dict[str, object]:
     }
 
 
+def _explore_scenario(map_name: str, line: int) -> Scenario:
+    """The map's default problem (``line`` -1), or the problem of that .scen line reversed:
+    the explorer starts at its goal (the lines' starts cluster in one corner on some maps,
+    arena's all within 3.4 m, where their goals spread over the map)."""
+    if line < 0:
+        return load_builtin_scenario(f"movingai/{map_name}")
+    sc = load_builtin_scenario(f"movingai/{map_name}", scen_line=line)
+    return replace(sc, start=sc.goal.copy(), goal=sc.start.copy())
+
+
 def _explore(job: tuple[str, int, str, str]) -> dict[str, object]:
     from safezone.missions.run import run_explore
 
-    map_name, _, planner, order = job
-    sc = load_builtin_scenario(f"movingai/{map_name}")
-    res = run_explore(sc, planner, order=order)
+    map_name, line, planner, order = job
+    res = run_explore(_explore_scenario(map_name, line), planner, order=order)
     summary = dict(res.summary)
     summary.pop("coverage_curve")
-    return {"kind": "explore", "map": map_name, **summary}
+    return {"kind": "explore", "map": map_name, "line": line, **summary}
 
 
 def _route(job: tuple[str, int, str, str]) -> dict[str, object]:
     from safezone.missions.known_map_route import known_map_route
 
-    map_name = job[0]
-    route = known_map_route(load_builtin_scenario(f"movingai/{map_name}"))
-    figures = route.summary()
+    map_name, line = job[0], job[1]
+    figures = known_map_route(_explore_scenario(map_name, line)).summary()
     figures.pop("path_at_full_over_route")  # per explore run: printed with each below
-    return {"kind": "known-map-route", "map": map_name, "line": -1, **figures}
+    return {"kind": "known-map-route", "map": map_name, "line": line, **figures}
+
+
+def _spread(values: list[float], fmt: str) -> str:
+    """``median (min–max)`` of ``values``."""
+    return f"{np.median(values):{fmt}} ({min(values):{fmt}}–{max(values):{fmt}})"
+
+
+def _compare_orders(m: str, lines: list[int], rows: list[dict[str, object]]) -> None:
+    """A markdown table of every order run from all of ``lines`` on map ``m``: the time to
+    see all and the distance driven by then over each start's known-map route (median and
+    range), T₉₀, and from how many starts it saw all sooner and later than the default
+    order."""
+    route = {
+        r["line"]: float(r["length_m"])  # type: ignore[arg-type]
+        for r in rows
+        if r["kind"] == "known-map-route" and r["map"] == m
+    }
+    runs: dict[str, dict[object, dict[str, object]]] = {}
+    for r in rows:
+        if r["kind"] == "explore" and r["map"] == m and r["line"] in lines:
+            runs.setdefault(str(r.get("order", "nearest")), {})[r["line"]] = r
+    orders = [o for o in ORDERS if len(runs.get(o, {})) == len(lines)]
+    if not orders:
+        return
+
+    def t_full(r: dict[str, object]) -> float:
+        return np.inf if r.get("t_full_s") is None else float(r["t_full_s"])  # type: ignore[arg-type]
+
+    print(f"\n{m}, {len(lines)} starts (lines {', '.join(map(str, lines))}; -1: the default)\n")
+    print(
+        "| order | all seen (s) | driven by then (× known-map route) | T₉₀ (s) "
+        f"| against {DEFAULT_ORDER}, start by start |\n|---|---|---|---|---|"
+    )
+    for o in orders:
+        rs = [runs[o][ln] for ln in lines]
+        full = [t_full(r) for r in rs]
+        seen = [t for t in full if np.isfinite(t)]
+        ratios = [
+            float(r["path_at_full_m"]) / route[ln]  # type: ignore[arg-type]
+            for ln, r in zip(lines, rs, strict=True)
+            if r.get("path_at_full_m") is not None and ln in route
+        ]
+        t90 = [float(r["t90_s"]) for r in rs if r.get("t90_s") is not None]  # type: ignore[arg-type]
+        base = runs.get(DEFAULT_ORDER)
+        if o == DEFAULT_ORDER or base is None or len(base) != len(lines):
+            sooner = "–"
+        else:
+            other = [t_full(base[ln]) for ln in lines]
+            won = sum(t < b for t, b in zip(full, other, strict=True))
+            lost = sum(t > b for t, b in zip(full, other, strict=True))
+            sooner = f"{won} sooner, {lost} later"
+        print(
+            f"| {o} | {_spread(seen, '.1f') if seen else '–'}"
+            + ("" if len(seen) == len(rs) else f" ({len(rs) - len(seen)} never)")
+            + f" | {_spread(ratios, '.2f') if ratios else '–'} | "
+            f"{_spread(t90, '.1f') if t90 else '–'} | {sooner} |"
+        )
 
 
 def main() -> None:
@@ -120,9 +190,18 @@ def main() -> None:
     ap.add_argument("--explore", default="arena,lak303d")
     ap.add_argument("--planner", default="safezone")
     ap.add_argument("--order", default=DEFAULT_ORDER, choices=ORDERS, help="explore order")
+    ap.add_argument(
+        "--explore-starts",
+        type=int,
+        default=1,
+        help="explore each map from this many starts: the default problem's and those of "
+        "evenly spread .scen lines",
+    )
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("unknown-maps.jsonl"))
     args = ap.parse_args()
+    if args.explore_starts < 1:
+        ap.error(f"--explore-starts must be >= 1, got {args.explore_starts}")
     done: set[tuple[str, str, int, str]] = set()
     rows: list[dict[str, object]] = []
     if args.out.exists():
@@ -143,11 +222,15 @@ def main() -> None:
         for line in _lines(m, args.lines, args.max_length):
             if ("navigate", m, line, "") not in done:
                 jobs.append((_navigate, (m, line, args.planner)))
+    starts: dict[str, list[int]] = {}
     for m in [x for x in args.explore.split(",") if x]:
-        if ("explore", m, -1, args.order) not in done:
-            jobs.append((_explore, (m, -1, args.planner, args.order)))
-        if ("known-map-route", m, -1, "") not in done:
-            jobs.append((_route, (m, -1, args.planner, args.order)))
+        more = _lines(m, args.explore_starts - 1, np.inf) if args.explore_starts > 1 else []
+        starts[m] = [-1, *more]
+        for line in starts[m]:
+            if ("explore", m, line, args.order) not in done:
+                jobs.append((_explore, (m, line, args.planner, args.order)))
+            if ("known-map-route", m, line, "") not in done:
+                jobs.append((_route, (m, line, args.planner, args.order)))
     with ProcessPoolExecutor(args.workers) as ex, args.out.open("a") as fh:
         futs = [ex.submit(fn, job) for fn, job in jobs]
         for f in as_completed(futs):
@@ -159,28 +242,65 @@ def main() -> None:
             rows.append(r)
             print(json.dumps(r), flush=True)
     print()
-    for m in [x for x in args.explore.split(",") if x]:
-        ref = next((r for r in rows if r["kind"] == "known-map-route" and r["map"] == m), None)
-        if ref is not None:
-            print(
-                f"known-map route {m}: {ref['length_m']:.1f} m over {ref['viewpoints']} "
-                f"viewpoints ({ref['candidates']} candidates), coverage {ref['coverage']:.4f}"
+    for m, lines in starts.items():
+        ratios, t_full = [], []
+        for line in lines:
+            ref = next(
+                (
+                    r
+                    for r in rows
+                    if r["kind"] == "known-map-route" and r["map"] == m and r["line"] == line
+                ),
+                None,
             )
-        for r in rows:
-            if r["kind"] == "explore" and r["map"] == m and r.get("order", "nearest") == args.order:
-                if ref is not None and r.get("path_at_full_m") is not None:
-                    print(
-                        f"explore {m} ({r['order']}): driven until all was seen "
-                        f"{r['path_at_full_m']:.1f} m = "
-                        f"{float(r['path_at_full_m']) / float(ref['length_m']):.2f}"  # type: ignore[arg-type]
-                        " × the known-map route"
-                    )
+            run = next(
+                (
+                    r
+                    for r in rows
+                    if r["kind"] == "explore"
+                    and r["map"] == m
+                    and r["line"] == line
+                    and r.get("order", "nearest") == args.order
+                ),
+                None,
+            )
+            where = m if line < 0 else f"{m} (line {line})"
+            if ref is not None:
                 print(
-                    f"explore {m} ({r.get('order', 'nearest')}): coverage {r['coverage']:.3f}, "
-                    f"90 % at {r.get('t90_s')} s, all at {r.get('t_full_s')} s, explored in "
-                    f"{r['explore_time_s']} s, path {r['path_length_m']:.1f} m, time "
-                    f"{r['time_s']:.1f} s, collision {r['collision']}, reached goal {r['success']}"
+                    f"known-map route {where}: {ref['length_m']:.1f} m over {ref['viewpoints']} "
+                    f"viewpoints ({ref['candidates']} candidates), coverage {ref['coverage']:.4f}"
                 )
+            if run is None:
+                continue
+            if ref is not None and run.get("path_at_full_m") is not None:
+                ratio = float(run["path_at_full_m"]) / float(ref["length_m"])  # type: ignore[arg-type]
+                ratios.append(ratio)
+                print(
+                    f"explore {where} ({run['order']}): driven until all was seen "
+                    f"{run['path_at_full_m']:.1f} m = {ratio:.2f} × the known-map route"
+                )
+            if run.get("t_full_s") is not None:
+                t_full.append(float(run["t_full_s"]))  # type: ignore[arg-type]
+            print(
+                f"explore {where} ({run.get('order', 'nearest')}): coverage "
+                f"{run['coverage']:.3f}, 90 % at {run.get('t90_s')} s, all at "
+                f"{run.get('t_full_s')} s, explored in {run['explore_time_s']} s, path "
+                f"{run['path_length_m']:.1f} m, time {run['time_s']:.1f} s, collision "
+                f"{run['collision']}, reached goal {run['success']}"
+            )
+        if len(lines) > 1 and t_full:
+            print(
+                f"explore {m} ({args.order}) over {len(lines)} starts: all seen in "
+                f"{_spread(t_full, '.1f')} s ({len(t_full)} of them saw all)"
+                + (
+                    f", driven until then {_spread(ratios, '.2f')} × the known-map route"
+                    if ratios
+                    else ""
+                )
+            )
+    for m, lines in starts.items():
+        if len(lines) > 1:
+            _compare_orders(m, lines, rows)
     for m in [x for x in args.maps.split(",") if x]:
         rs = [r for r in rows if r["kind"] == "navigate" and r["map"] == m and "outcome" in r]
         if not rs:
