@@ -158,3 +158,44 @@ def test_bad_spacings_are_refused_by_name(field: str, value: float) -> None:
     sc = load_scenario_text(ONE_ROOM, "one-room")
     with pytest.raises(ValueError, match=field):
         known_map_route(sc, **{field: value})
+
+
+def test_from_a_state_of_an_exploration_the_route_sees_only_what_was_left() -> None:
+    """The route from a state: the robot in the upper lane with the lower lane seen whole
+    drives only down the upper lane, the one lane the route from the start also drives
+    (with the other and the return between them), to the first lattice point from which
+    the lane's far corners are within the lidar's 10 m (x ≥ 14.2 m: 15.05 m, where the
+    greedy cover's stop was farther and resampling moved it back), and what it sees with
+    what was seen is all."""
+    sc = load_scenario_text(TWO_LANES, "two-lanes")
+    whole = known_map_route(sc, spacing=2.0, scan_step=0.5)
+    snap = LidarPerception(sc.world).estimator.grid.snapshot()
+    area = reachable_area(sc, snap)
+    lower_lane = np.array([[1.5, 1.5], [23.0, 1.5]])
+    seen = _seen_along(sc, lower_lane, 0.5)
+    assert covered_fraction(area, seen) < 0.75  # (the upper lane unseen but its start)
+    r = known_map_route(sc, spacing=1.0, scan_step=0.5, start=(1.5, 4.5), seen=seen)
+    assert r.coverage == 1.0
+    assert covered_fraction(area, seen | _seen_along(sc, r.path, 0.5)) == 1.0
+    assert np.allclose(r.path[0], [1.5, 4.5]) and (r.path[:, 1] > 3.1).all()
+    assert len(r.viewpoints) == 2 and r.viewpoints[1][0] == pytest.approx(15.05)
+    assert 12.5 <= r.length_m <= 14.0 < 0.5 * whole.length_m
+    # Nothing left: no route.
+    done = known_map_route(sc, spacing=2.0, start=(1.5, 4.5), seen=np.ones_like(seen))
+    assert len(done.viewpoints) == 1 and done.length_m == 0.0 and done.coverage == 1.0
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"start": (30.0, 1.0)}, "start"),
+        ({"start": (5.0, 3.0)}, "start"),  # inside the divider
+        ({"start": (1.0, np.nan)}, "start"),
+        ({"seen": np.zeros((3, 3), dtype=bool)}, "seen"),
+        ({"seen": "all"}, "seen"),
+    ],
+)
+def test_a_bad_start_or_seen_is_refused_by_name(kwargs, match) -> None:  # type: ignore[no-untyped-def]
+    sc = load_scenario_text(TWO_LANES, "two-lanes")
+    with pytest.raises(ValueError, match=match):
+        known_map_route(sc, spacing=2.0, **kwargs)

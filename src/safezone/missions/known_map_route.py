@@ -25,6 +25,11 @@ optimization", Autonomous Robots 2016):
    survivors are ordered again where that is shorter; repeated until nothing changes, so
    the length only falls. The route is scanned every ``scan_step``.
 
+From a state of an exploration (``start``: where the explorer is; ``seen``: what its grid
+has observed) the same stages give the route that sees what is left: beside the distance the
+explorer still drives, it tells how much of its excess is the order it fetches what is left
+in and how much what it left behind.
+
 The result is an upper bound on the shortest route that sees every cell the candidates see
 (every stage is a heuristic), so an explorer's distance over it *under*-states how far the
 explorer is from the best possible; ``length / v_max`` is a lower bound on the time of any
@@ -42,7 +47,7 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from safezone.missions.coverage import true_reach
 from safezone.missions.tour import open_tour
@@ -170,10 +175,15 @@ def _greedy_cover(views: list[IntArray], size: int, seen: BoolArray) -> list[int
 
 
 def known_map_route(
-    scenario: Scenario, spacing: float = SPACING, scan_step: float = SCAN_STEP
+    scenario: Scenario,
+    spacing: float = SPACING,
+    scan_step: float = SCAN_STEP,
+    start: ArrayLike | None = None,
+    seen: BoolArray | None = None,
 ) -> KnownMapRoute:
     """The known-map coverage route of ``scenario`` from its start (see the module
-    docstring).
+    docstring), or from a state of an exploration: the route from ``start`` that sees what
+    ``seen`` has not.
 
     Parameters
     ----------
@@ -183,26 +193,51 @@ def known_map_route(
         Lattice spacing of the candidate viewpoints, m.
     scan_step
         Distance between the scans taken along the route, m.
+    start
+        Where the route starts, m (None: the scenario's start); it must be where the
+        robot can be, reachable from the scenario's start.
+    seen
+        ``(ny, nx)`` cells already observed, on the grid of the robot's lidar map of this
+        scenario (an explorer's ``observed`` at some step); None: nothing.
 
     Returns
     -------
     KnownMapRoute
+        Its ``coverage`` counts ``seen`` with what the route sees.
     """
     for name, value in (("spacing", spacing), ("scan_step", scan_step)):
         if not (np.isfinite(value) and value > 0):
             raise ValueError(f"known_map_route: {name} must be > 0 m, got {value!r}")
     vw = _Views(scenario)
-    start = np.asarray(scenario.start, dtype=float)
+    start = np.asarray(scenario.start if start is None else start, dtype=float)
+    if start.shape != (2,) or not np.isfinite(start).all():
+        raise ValueError(f"known_map_route: start must be a finite point (x, y), got {start!r}")
+    if not np.isfinite(vw.geo.to_goal(np.asarray(scenario.start, float)).distance(start[None]))[0]:
+        raise ValueError(
+            f"known_map_route: start {start.tolist()} is not where the robot can get to "
+            "from the scenario's start"
+        )
+    if seen is not None:
+        seen = np.asarray(seen)
+        if seen.dtype != np.bool_ or seen.shape != vw.snapshot.observed.shape:
+            raise ValueError(
+                "known_map_route: seen must be a boolean array of the robot's grid, shape "
+                f"{vw.snapshot.observed.shape}, got {seen.dtype} {seen.shape}"
+            )
     xs, ys = vw.snapshot.centres()
     k = max(1, round(spacing / vw.cell))
     rows, cols = np.nonzero(vw.reach[::k, ::k])
     lattice = np.column_stack([xs[::k][cols], ys[::k][rows]])
     views = [vw.cells(p) for p in lattice]
-    seen0 = np.zeros(vw.area.size, dtype=bool)
+    # ``given``: what was seen before the route (none of its business); the legs must see
+    # the rest of what any candidate or the start sees.
+    given = np.zeros(vw.area.size, dtype=bool) if seen is None else seen.reshape(-1) & vw.area
+    seen0 = given.copy()
     seen0[vw.cells(start)] = True
     target = seen0.copy()
     for v in views:
         target[v] = True
+    target &= ~given
     tour = _Tour(vw, scan_step, target, [start])
     route = tour.ordered([0] + tour.add(lattice[_greedy_cover(views, vw.area.size, seen0)]))
     while True:
