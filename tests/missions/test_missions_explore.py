@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from safezone.cli import main
-from safezone.missions.coverage import coverage, reachable_area
+from safezone.errors import SafezoneError
+from safezone.missions.coverage import coverage, covered_fraction, reachable_area
 from safezone.missions.run import run_explore
 from safezone.scenario.loader import load_scenario_text
 
@@ -29,7 +30,7 @@ objects:
 
 def test_explore_covers_the_reachable_area_then_reaches_the_goal() -> None:
     sc = load_scenario_text(TWO_ROOMS, "two-rooms")
-    res = run_explore(sc, "safezone", seed=0)
+    res = run_explore(sc, "safezone", seed=0, keep_at=(0.9, 0.5, 0.9))
     s = res.summary
     assert not s["collision"]
     assert s["coverage"] >= 0.95
@@ -50,6 +51,19 @@ def test_explore_covers_the_reachable_area_then_reaches_the_goal() -> None:
     # Coverage is measured on the reachable free area only (not inside walls).
     area = reachable_area(sc, res.built)
     assert area.sum() > 0 and coverage(sc, res.built) == s["coverage"]
+    # The grids kept at 50 % and 90 %: after the first step at each level.
+    assert sorted(res.at_levels) == [0.5, 0.9]
+    assert res.at_levels[0.9][0] == round(s["t90_s"] / sc.dt) - 1
+    for level, (step, snap) in res.at_levels.items():
+        assert curve[step] >= level > (curve[step - 1] if step else 0.0)
+        assert covered_fraction(area, snap.observed) == pytest.approx(curve[step], abs=1e-4)
+
+
+@pytest.mark.parametrize("keep_at", [(0.0,), (1.5,), (0.5, float("nan"))])
+def test_explore_refuses_coverage_levels_outside_0_1(keep_at) -> None:  # type: ignore[no-untyped-def]
+    sc = load_scenario_text(TWO_ROOMS, "two-rooms")
+    with pytest.raises(SafezoneError, match="keep_at"):
+        run_explore(sc, "safezone", keep_at=keep_at)
 
 
 def test_explore_command_writes_summary_and_map(tmp_path: Path) -> None:

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from safezone.control import make_planner
+from safezone.errors import SafezoneError
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid
 from safezone.metrics.summary import summarize
 from safezone.missions.coverage import covered_fraction, reachable_area
@@ -40,11 +42,16 @@ class ExploreResult:
         The episode.
     built
         The robot's grid at the end.
+    at_levels
+        For each coverage level asked for (``run_explore``'s ``keep_at``) that was reached:
+        the first step at it and the robot's grid after that step (the robot was then at
+        ``episode.robot_positions[step + 1]``).
     """
 
     summary: dict[str, Any]
     episode: Episode
     built: GridSnapshot
+    at_levels: dict[float, tuple[int, GridSnapshot]] = field(default_factory=dict)
 
 
 def default_time_limit(scenario: Scenario) -> float:
@@ -61,12 +68,18 @@ def run_explore(
     time_limit: float | None = None,
     progress: ProgressCallback | None = None,
     order: str = DEFAULT_ORDER,
+    keep_at: Sequence[float] = (),
     **planner_args: Any,
 ) -> ExploreResult:
     """Explore ``scenario`` under lidar perception with ``planner`` driving, then go to B.
 
     ``order``: how the next frontier is chosen (:data:`~safezone.missions.explore.ORDERS`).
+    ``keep_at``: coverage levels (fractions in (0, 1]) at which to keep the robot's grid
+    (:attr:`ExploreResult.at_levels`).
     """
+    levels = sorted({float(v) for v in keep_at})
+    if any(not 0 < v <= 1 for v in levels):
+        raise SafezoneError(f"run_explore: keep_at must be fractions in (0, 1], got {keep_at!r}")
     limit = default_time_limit(scenario) if time_limit is None else float(time_limit)
     sc = dataclasses.replace(scenario, time_limit=limit)
     mission = ExplorePlanner(make_planner(planner, **planner_args), order=order)
@@ -75,6 +88,7 @@ def run_explore(
     # planner never sees it). The sensor and its grid exist once the run has started.
     curve: list[float] = []
     area: NDArray[np.bool_] | None = None
+    at_levels: dict[float, tuple[int, GridSnapshot]] = {}
 
     def grid() -> OccupancyGrid:
         sensor = sim.sensor
@@ -86,6 +100,9 @@ def run_explore(
         if area is None:
             area = reachable_area(sc, grid().snapshot())
         curve.append(covered_fraction(area, grid().observed))
+        for level in levels:
+            if level not in at_levels and curve[-1] >= level - 1e-12:
+                at_levels[level] = (len(curve) - 1, grid().snapshot())
         if progress is not None:
             progress(k, n)
 
@@ -130,7 +147,7 @@ def run_explore(
             np.median([i.get("perception_ms", 0.0) for i in ep.infos]) if ep.infos else 0.0
         ),
     }
-    return ExploreResult(summary=summary, episode=ep, built=built)
+    return ExploreResult(summary=summary, episode=ep, built=built, at_levels=at_levels)
 
 
 def _first_step(curve: list[float], level: float) -> int | None:
