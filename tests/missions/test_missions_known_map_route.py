@@ -191,6 +191,7 @@ def test_from_a_state_of_an_exploration_the_route_sees_only_what_was_left() -> N
         ({"start": (30.0, 1.0)}, "start"),
         ({"start": (5.0, 3.0)}, "start"),  # inside the divider
         ({"start": (1.0, np.nan)}, "start"),
+        ({"start": "here"}, "start"),
         ({"seen": np.zeros((3, 3), dtype=bool)}, "seen"),
         ({"seen": "all"}, "seen"),
     ],

@@ -208,10 +208,16 @@ def known_map_route(
     for name, value in (("spacing", spacing), ("scan_step", scan_step)):
         if not (np.isfinite(value) and value > 0):
             raise ValueError(f"known_map_route: {name} must be > 0 m, got {value!r}")
-    vw = _Views(scenario)
-    start = np.asarray(scenario.start if start is None else start, dtype=float)
+    given_start = start
+    try:
+        start = np.asarray(scenario.start if start is None else start, dtype=float)
+    except (TypeError, ValueError):
+        start = np.full(1, np.nan)
     if start.shape != (2,) or not np.isfinite(start).all():
-        raise ValueError(f"known_map_route: start must be a finite point (x, y), got {start!r}")
+        raise ValueError(
+            f"known_map_route: start must be a finite point (x, y), m, got {given_start!r}"
+        )
+    vw = _Views(scenario)
     if not np.isfinite(vw.geo.to_goal(np.asarray(scenario.start, float)).distance(start[None]))[0]:
         raise ValueError(
             f"known_map_route: start {start.tolist()} is not where the robot can get to "
