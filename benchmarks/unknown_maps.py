@@ -40,15 +40,17 @@ from safezone.scenario.builtin import MOVINGAI_CELL, _movingai_free, load_builti
 from safezone.scenario.scenario import Scenario
 
 
-def _lines(map_name: str, n: int, max_length: float) -> list[int]:
+def _lines(map_name: str, n: int, max_length: float, back: bool = False) -> list[int]:
     """``n`` lines spread evenly over those of at most ``max_length`` m, each replaced by the
-    next one when the disc robot cannot solve it (start or goal too close to a wall)."""
+    next one when the disc robot cannot solve it (start or goal too close to a wall), and
+    with ``back`` by the one before when no later line is left (the last pick: the
+    navigate benchmark's lines are those without it)."""
     _, lines, _ = _movingai_free(map_name)
     ok = [i for i, ln in enumerate(lines) if ln.optimal_length * MOVINGAI_CELL <= max_length]
     picks = np.unique(np.linspace(0, len(ok) - 1, min(n, len(ok))).round().astype(int))
     out: list[int] = []
     for j in picks:
-        for i in ok[j:]:
+        for i in ok[j:] + (ok[:j][::-1] if back else []):
             if i in out:
                 continue
             try:
@@ -224,7 +226,9 @@ def main() -> None:
                 jobs.append((_navigate, (m, line, args.planner)))
     starts: dict[str, list[int]] = {}
     for m in [x for x in args.explore.split(",") if x]:
-        more = _lines(m, args.explore_starts - 1, np.inf) if args.explore_starts > 1 else []
+        more = (
+            _lines(m, args.explore_starts - 1, np.inf, back=True) if args.explore_starts > 1 else []
+        )
         starts[m] = [-1, *more]
         for line in starts[m]:
             if ("explore", m, line, args.order) not in done:
