@@ -66,7 +66,7 @@ def main() -> None:
             continue
         t1 = time.process_time()
         route = known_map_route(sc, start=at, seen=seen)
-        then = None if full is None else round(float(legs[full] - legs[k + 1]), 1)
+        then = None if full is None else float(legs[full] - legs[k + 1])
         rows.append(
             {
                 "level": level,
@@ -74,7 +74,9 @@ def main() -> None:
                 "driven_m": round(float(legs[k + 1]), 1),
                 "route_left_m": round(route.length_m, 1),
                 "viewpoints": len(route.viewpoints) - 1,
-                "explorer_then_m": then,
+                "explorer_then_m": None if then is None else round(then, 1),
+                # (from the unrounded lengths)
+                "ratio": None if then is None or not route.length_m else then / route.length_m,
                 "route_cpu_s": round(time.process_time() - t1, 1),
             }
         )
@@ -99,11 +101,10 @@ def main() -> None:
         "| the explorer drove from there (m) | ratio |\n|---|---|---|---|---|---|"
     )
     for r in rows:
-        then = r["explorer_then_m"]
-        ratio = "–" if then is None or not r["route_left_m"] else f"{then / r['route_left_m']:.2f}"
+        ratio = "–" if r["ratio"] is None else f"{r['ratio']:.2f}"
         print(
             f"| {r['level']:.0%} | {r['time_s']} | {r['driven_m']} | {r['route_left_m']} "
-            f"({r['viewpoints']} viewpoints) | {then} | {ratio} |"
+            f"({r['viewpoints']} viewpoints) | {r['explorer_then_m']} | {ratio} |"
         )
 
 
