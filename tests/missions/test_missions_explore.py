@@ -59,7 +59,7 @@ def test_explore_covers_the_reachable_area_then_reaches_the_goal() -> None:
         assert covered_fraction(area, snap.observed) == pytest.approx(curve[step], abs=1e-4)
 
 
-@pytest.mark.parametrize("keep_at", [(0.0,), (1.5,), (0.5, float("nan"))])
+@pytest.mark.parametrize("keep_at", [(0.0,), (1.5,), (0.5, float("nan")), ("half",), 0.5])
 def test_explore_refuses_coverage_levels_outside_0_1(keep_at) -> None:  # type: ignore[no-untyped-def]
     sc = load_scenario_text(TWO_ROOMS, "two-rooms")
     with pytest.raises(SafezoneError, match="keep_at"):

@@ -77,7 +77,10 @@ def run_explore(
     ``keep_at``: coverage levels (fractions in (0, 1]) at which to keep the robot's grid
     (:attr:`ExploreResult.at_levels`).
     """
-    levels = sorted({float(v) for v in keep_at})
+    try:
+        levels = sorted({float(v) for v in keep_at})
+    except (TypeError, ValueError):
+        levels = [np.nan]
     if any(not 0 < v <= 1 for v in levels):
         raise SafezoneError(f"run_explore: keep_at must be fractions in (0, 1], got {keep_at!r}")
     limit = default_time_limit(scenario) if time_limit is None else float(time_limit)
