@@ -6,11 +6,11 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from safezone.mapping.occupancy import OccupancyGrid
-from safezone.missions.coverage import covered_fraction, reachable_area, true_snapshot
+from safezone.missions.coverage import covered_fraction, reachable_area, true_reach, true_snapshot
 from safezone.missions.known_map_route import known_map_route
 from safezone.planning.grid_geodesic import GridGeodesicMap
 from safezone.scenario.loader import load_scenario_text
@@ -115,6 +115,9 @@ def test_a_stop_that_sees_more_than_needed_moves_back_along_the_way() -> None:
         max_size=5,
     )
 )
+# A lattice point 0.26 m below a box: reachable for a 0.25 m radius, not for the polygon's
+# 0.255 m (the test once built its lattice with 0.25 m and found it unseen).
+@example(boxes=[(3.0, 1.0, 1.0, 0.5), (12.0, 2.3125, 1.0, 1.0), (18.0, 3.5, 1.0, 1.25)])
 def test_the_route_sees_what_its_viewpoints_see_among_random_boxes(boxes) -> None:  # type: ignore[no-untyped-def]
     """A 22 × 6 m hall with random boxes: scanned again independently along the route, the
     route sees every cell that any lattice candidate sees, and the coverage it reports."""
@@ -135,9 +138,9 @@ def test_the_route_sees_what_its_viewpoints_see_among_random_boxes(boxes) -> Non
     seen = _seen_along(sc, r.path, 0.5)
     assert covered_fraction(area, seen) == pytest.approx(r.coverage, abs=1e-12)
     # What the candidates see (the lattice of reachable cells every 2 m, as the module
-    # builds it) is all seen by the route.
-    geo = GridGeodesicMap.build(true_snapshot(sc, snap), sc.world.bounds, 0.25)
-    reach = np.isfinite(geo.to_goal(sc.start).cell_dist)
+    # builds it: the reach of the robot's circumradius, 0.255 m for this 0.25 m disc's
+    # polygon, which holds the disc) is all seen by the route.
+    reach = true_reach(sc, snap)[1]
     xs, ys = snap.centres()
     k = round(2.0 / snap.cell)
     rows, cols = np.nonzero(reach[::k, ::k])
