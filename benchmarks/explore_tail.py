@@ -75,8 +75,7 @@ def main() -> None:
                 "route_left_m": round(route.length_m, 1),
                 "viewpoints": len(route.viewpoints) - 1,
                 "explorer_then_m": None if then is None else round(then, 1),
-                # (from the unrounded lengths)
-                "ratio": None if then is None or not route.length_m else then / route.length_m,
+                "ratio": route.summary(then)["path_at_full_over_route"],
                 "route_cpu_s": round(time.process_time() - t1, 1),
             }
         )

@@ -132,25 +132,38 @@ def _spread(values: list[float], fmt: str) -> str:
     return f"{np.median(values):{fmt}} ({min(values):{fmt}}–{max(values):{fmt}})"
 
 
-def _compare_orders(m: str, lines: list[int], rows: list[dict[str, object]]) -> None:
+Row = dict[str, object]
+
+
+def _index(rows: list[Row]) -> tuple[dict[tuple[object, object], Row], dict[tuple, Row]]:
+    """The known-map routes by ``(map, line)`` and the explore runs by ``(map, line,
+    order)``."""
+    routes = {(r["map"], r["line"]): r for r in rows if r["kind"] == "known-map-route"}
+    runs = {
+        (r["map"], r["line"], r.get("order", "nearest")): r for r in rows if r["kind"] == "explore"
+    }
+    return routes, runs
+
+
+def _over_route(run: Row, route: Row | None) -> float | None:
+    """The distance ``run`` drove until it had seen all over ``route``'s length."""
+    if route is None or run.get("path_at_full_m") is None:
+        return None
+    return float(run["path_at_full_m"]) / float(route["length_m"])  # type: ignore[arg-type]
+
+
+def _compare_orders(
+    m: str, lines: list[int], routes: dict[tuple[object, object], Row], runs: dict[tuple, Row]
+) -> None:
     """A markdown table of every order run from all of ``lines`` on map ``m``: the time to
     see all and the distance driven by then over each start's known-map route (median and
     range), T₉₀, and from how many starts it saw all sooner and later than the default
     order."""
-    route = {
-        r["line"]: float(r["length_m"])  # type: ignore[arg-type]
-        for r in rows
-        if r["kind"] == "known-map-route" and r["map"] == m
-    }
-    runs: dict[str, dict[object, dict[str, object]]] = {}
-    for r in rows:
-        if r["kind"] == "explore" and r["map"] == m and r["line"] in lines:
-            runs.setdefault(str(r.get("order", "nearest")), {})[r["line"]] = r
-    orders = [o for o in ORDERS if len(runs.get(o, {})) == len(lines)]
+    orders = [o for o in ORDERS if all((m, ln, o) in runs for ln in lines)]
     if not orders:
         return
 
-    def t_full(r: dict[str, object]) -> float:
+    def t_full(r: Row) -> float:
         return np.inf if r.get("t_full_s") is None else float(r["t_full_s"])  # type: ignore[arg-type]
 
     print(f"\n{m}, {len(lines)} starts (lines {', '.join(map(str, lines))}; -1: the default)\n")
@@ -159,20 +172,16 @@ def _compare_orders(m: str, lines: list[int], rows: list[dict[str, object]]) -> 
         f"| against {DEFAULT_ORDER}, start by start |\n|---|---|---|---|---|"
     )
     for o in orders:
-        rs = [runs[o][ln] for ln in lines]
+        rs = [runs[(m, ln, o)] for ln in lines]
         full = [t_full(r) for r in rs]
         seen = [t for t in full if np.isfinite(t)]
-        ratios = [
-            float(r["path_at_full_m"]) / route[ln]  # type: ignore[arg-type]
-            for ln, r in zip(lines, rs, strict=True)
-            if r.get("path_at_full_m") is not None and ln in route
-        ]
+        over = [_over_route(r, routes.get((m, ln))) for ln, r in zip(lines, rs, strict=True)]
+        ratios = [x for x in over if x is not None]
         t90 = [float(r["t90_s"]) for r in rs if r.get("t90_s") is not None]  # type: ignore[arg-type]
-        base = runs.get(DEFAULT_ORDER)
-        if o == DEFAULT_ORDER or base is None or len(base) != len(lines):
+        if o == DEFAULT_ORDER or DEFAULT_ORDER not in orders:
             sooner = "–"
         else:
-            other = [t_full(base[ln]) for ln in lines]
+            other = [t_full(runs[(m, ln, DEFAULT_ORDER)]) for ln in lines]
             won = sum(t < b for t, b in zip(full, other, strict=True))
             lost = sum(t > b for t, b in zip(full, other, strict=True))
             sooner = f"{won} sooner, {lost} later"
@@ -246,28 +255,10 @@ def main() -> None:
             rows.append(r)
             print(json.dumps(r), flush=True)
     print()
+    routes, runs = _index(rows)
     for m, lines in starts.items():
-        ratios, t_full = [], []
         for line in lines:
-            ref = next(
-                (
-                    r
-                    for r in rows
-                    if r["kind"] == "known-map-route" and r["map"] == m and r["line"] == line
-                ),
-                None,
-            )
-            run = next(
-                (
-                    r
-                    for r in rows
-                    if r["kind"] == "explore"
-                    and r["map"] == m
-                    and r["line"] == line
-                    and r.get("order", "nearest") == args.order
-                ),
-                None,
-            )
+            ref, run = routes.get((m, line)), runs.get((m, line, args.order))
             where = m if line < 0 else f"{m} (line {line})"
             if ref is not None:
                 print(
@@ -276,15 +267,12 @@ def main() -> None:
                 )
             if run is None:
                 continue
-            if ref is not None and run.get("path_at_full_m") is not None:
-                ratio = float(run["path_at_full_m"]) / float(ref["length_m"])  # type: ignore[arg-type]
-                ratios.append(ratio)
+            ratio = _over_route(run, ref)
+            if ratio is not None:
                 print(
                     f"explore {where} ({run['order']}): driven until all was seen "
                     f"{run['path_at_full_m']:.1f} m = {ratio:.2f} × the known-map route"
                 )
-            if run.get("t_full_s") is not None:
-                t_full.append(float(run["t_full_s"]))  # type: ignore[arg-type]
             print(
                 f"explore {where} ({run.get('order', 'nearest')}): coverage "
                 f"{run['coverage']:.3f}, 90 % at {run.get('t90_s')} s, all at "
@@ -292,19 +280,8 @@ def main() -> None:
                 f"{run['path_length_m']:.1f} m, time {run['time_s']:.1f} s, collision "
                 f"{run['collision']}, reached goal {run['success']}"
             )
-        if len(lines) > 1 and t_full:
-            print(
-                f"explore {m} ({args.order}) over {len(lines)} starts: all seen in "
-                f"{_spread(t_full, '.1f')} s ({len(t_full)} of them saw all)"
-                + (
-                    f", driven until then {_spread(ratios, '.2f')} × the known-map route"
-                    if ratios
-                    else ""
-                )
-            )
-    for m, lines in starts.items():
         if len(lines) > 1:
-            _compare_orders(m, lines, rows)
+            _compare_orders(m, lines, routes, runs)
     for m in [x for x in args.maps.split(",") if x]:
         rs = [r for r in rows if r["kind"] == "navigate" and r["map"] == m and "outcome" in r]
         if not rs:
