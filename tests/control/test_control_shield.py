@@ -29,7 +29,7 @@ from safezone.control.shield import (
 )
 from safezone.errors import SafezoneError
 from safezone.geometry.shapes import disc_vertices
-from safezone.scenario.loader import spec_from_mapping
+from safezone.scenario.loader import load_scenario, spec_from_mapping
 from safezone.scenario.scenario import build_scenario
 from safezone.sim import run_episode
 from safezone.sim.collision import first_contact
@@ -263,6 +263,21 @@ def test_structure_seen_to_move_keeps_the_robot_slow_in_its_doorway_only():
     obs = _doorway((1.55, -0.35))
     verdict = shield.filter(obs, np.array([-1.0, 0.0]))
     assert not verdict.overridden and verdict.admissible
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="a door inside its wall from the start, never seen to move, is outside what the "
+    "shield is told of under lidar (README, 'Where lidar costs'); the mend: every wall end "
+    "beside a gap may let out a panel at the site's machine speed",
+)
+def test_a_door_hidden_in_its_wall_from_the_start_does_not_catch_the_moving_robot():
+    # default-door-hidden, seed 40, lidar: the door closes at 8.0 s out of the south wall's
+    # end with the robot beside it and moving (at fault, 0.32 m/s at the contact).
+    sc = load_scenario("default-door-hidden")
+    sc.time_limit = 9.0  # the contact comes at 8.07 s
+    ep = run_episode(sc, make_planner("safezone"), seed=40, perception="lidar")
+    assert ep.contact is None or not ep.contact.at_fault
 
 
 def test_braking_figures():
