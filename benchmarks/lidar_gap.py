@@ -30,6 +30,7 @@ import numpy as np
 import shapely
 
 from safezone.control import make_planner
+from safezone.errors import SafezoneError
 from safezone.scenario.builtin import load_builtin_scenario
 from safezone.scenario.loader import load_scenario
 from safezone.sim.simulator import Simulator
@@ -162,7 +163,10 @@ def main() -> None:
     if args.seeds < 1 or args.first <= 0 or args.workers < 1:
         raise SystemExit("--seeds and --workers must be >= 1 and --first > 0")
     gate = _gate(args.gate)
-    _scenario(args.scenario)  # a bad name or file fails here, before any worker starts
+    try:  # a bad name or file fails here, in one line, before any worker starts
+        _scenario(args.scenario)
+    except SafezoneError as e:
+        raise SystemExit(f"--scenario: {e}") from None
     tasks = [
         (args.scenario, s, args.first, gate)
         for s in range(args.first_seed, args.first_seed + args.seeds)
