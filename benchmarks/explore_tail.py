@@ -21,14 +21,12 @@ Run:  python benchmarks/explore_tail.py [--map lak303d] [--order sweep]
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from safezone.io import write_json_atomic
 from safezone.missions.explore import DEFAULT_ORDER, ORDERS
 from safezone.missions.known_map_route import known_map_route
 from safezone.missions.run import run_explore
@@ -87,10 +85,7 @@ def main() -> None:
         "explore_cpu_s": round(explore_cpu, 1),
         "levels": rows,
     }
-    # Written whole or not at all (a reader never sees half a file).
-    with tempfile.NamedTemporaryFile("w", dir=args.out.parent or ".", delete=False) as fh:
-        json.dump(out, fh, indent=1)
-    os.replace(fh.name, args.out)
+    write_json_atomic(args.out, out, indent=1)  # whole or not at all
     print(
         f"{args.map}, {args.order}: all seen at {s['t_full_s']} s after "
         f"{s['path_at_full_m']} m (the run: {explore_cpu:.0f} s of CPU)\n"

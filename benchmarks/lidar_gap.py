@@ -20,9 +20,6 @@ by perception and way, and writes every row as JSON (atomically).
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -31,17 +28,13 @@ import shapely
 
 from safezone.control import make_planner
 from safezone.errors import SafezoneError
-from safezone.scenario.builtin import load_builtin_scenario
+from safezone.io import write_json_atomic
 from safezone.scenario.loader import load_scenario
 from safezone.sim.simulator import Simulator
 
 PERCEPTIONS = ("perfect", "lidar")
 #: The robots of the two runs are taken to have parted once this far apart, m.
 PART_DISTANCE = 0.5
-
-
-def _scenario(name: str) -> Any:
-    return load_scenario(name) if name.endswith((".yaml", ".yml")) else load_builtin_scenario(name)
 
 
 def _zone_areas(decisions: list[Any], steps: int, static: shapely.Geometry) -> tuple[float, float]:
@@ -74,7 +67,7 @@ def run_seed(args: tuple[str, int, float, tuple[float, float] | None]) -> dict[s
     row: dict[str, Any] = {"seed": seed}
     paths = {}
     for per in PERCEPTIONS:
-        sc = _scenario(name)
+        sc = load_scenario(name)
         e = Simulator(
             sc, make_planner("safezone"), seed=seed, perception=per, keep_decisions=True
         ).run()
@@ -93,8 +86,7 @@ def run_seed(args: tuple[str, int, float, tuple[float, float] | None]) -> dict[s
     a, b = paths["perfect"], paths["lidar"]
     n = min(len(a), len(b))
     apart = np.flatnonzero(np.linalg.norm(a[:n] - b[:n], axis=1) > PART_DISTANCE)
-    dt = _scenario(name).dt
-    row["parted_at_s"] = float(apart[0] * dt) if len(apart) else None
+    row["parted_at_s"] = float(apart[0] * sc.dt) if len(apart) else None
     return row
 
 
@@ -131,15 +123,6 @@ def _summary(rows: list[dict[str, Any]], gate: bool) -> str:
     return "\n".join(lines)
 
 
-def _write_json(path: str, rows: list[dict[str, Any]]) -> None:
-    """Write ``rows`` to ``path`` atomically (a temporary file renamed over it)."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        json.dump(rows, f, indent=1)
-    os.replace(tmp, path)
-
-
 def _gate(text: str | None) -> tuple[float, float] | None:
     if not text:
         return None
@@ -164,7 +147,7 @@ def main() -> None:
         raise SystemExit("--seeds and --workers must be >= 1 and --first > 0")
     gate = _gate(args.gate)
     try:  # a bad name or file fails here, in one line, before any worker starts
-        _scenario(args.scenario)
+        load_scenario(args.scenario)
     except SafezoneError as e:
         raise SystemExit(f"--scenario: {e}") from None
     tasks = [
@@ -173,7 +156,7 @@ def main() -> None:
     ]
     with ProcessPoolExecutor(args.workers) as ex:
         rows = list(ex.map(run_seed, tasks))
-    _write_json(args.out, rows)
+    write_json_atomic(args.out, rows, indent=1)
     print(_summary(rows, gate is not None))
 
 
