@@ -147,6 +147,31 @@ def test_navigator_remembers_a_door_seen_closed_then_open_from_its_scans() -> No
     assert m.region.contains(shapely.Point(4.0, 3.0)) and m.speed_limit == 0.5
 
 
+@pytest.mark.parametrize("door_span", [0.0, 2.0])
+def test_navigator_takes_a_doorways_ends_as_hiding_a_door_where_the_site_has_doors(
+    door_span: float,
+) -> None:
+    """A doorway always seen open: with ``door_span`` its two wall ends may let a panel
+    out across it (the shield is told), without it nothing moves there."""
+    import shapely
+
+    from safezone.sensing.lidar import Lidar, geometry_edges
+
+    walls = [shapely.box(3.9, 0.0, 4.1, 2.0), shapely.box(3.9, 4.0, 4.1, 6.0)]
+    lidar = Lidar(beams=720, max_range=8.0)
+    nav = Navigator(
+        robot_radius=0.25, dt=0.25, max_speeds={"deterministic": 0.5}, door_span=door_span
+    )
+    nav.reset(goal=[1.0, 3.0], bounds=(0.0, 0.0, 8.0, 6.0))
+    p = np.array([1.0, 3.0])
+    for _ in range(4):
+        nav.step_scan(p, (0, 0), lidar.angles(), lidar.scan(p, geometry_edges(walls)), 8.0)
+    doorway = shapely.box(3.95, 2.1, 4.05, 3.9)
+    found = [m for m in nav._estimator.static_map.movable if m.region.contains(doorway)]
+    assert len(found) == (2 if door_span else 0)
+    assert all(m.speed_limit == 0.5 for m in found)
+
+
 @pytest.mark.parametrize("scans", [False, True])
 def test_a_door_declared_in_the_map_reaches_the_planner_whatever_the_input(scans: bool) -> None:
     import shapely

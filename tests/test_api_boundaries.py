@@ -58,6 +58,8 @@ def test_bad_obstacles_are_refused_naming_the_field(obstacle, field):
         ({"robot_radius": None}, "robot_radius"),
         ({"history": 1}, "history"),
         ({"goal_tolerance": -1}, "goal_tolerance"),
+        ({"door_span": -1}, "door_span"),
+        ({"door_span": "2 m"}, "door_span"),
         ({"options": {"horizon": 3}}, "unknown option 'horizon'"),
         ({"options": "p=0.9"}, "options"),
     ],

@@ -542,6 +542,13 @@ class Navigator:
         Kind (``person``, ``deterministic``, ``static``) → the most such obstacles can
         move, m/s, for obstacles without their own ``max_speed``: what the shield assumes
         (default: people 1.6 m/s, the human approach speed of ISO 13855).
+    door_span
+        With scans (:meth:`step_scan`): the widest gap (m) a sliding door of your site may
+        close. A door open in its wall's pocket is invisible to scans until it comes out,
+        so every wall end beside a gap up to this wide is taken as one that may let a
+        panel out at the deterministic movers' speed bound (``max_speeds``), and the
+        shield keeps the moving robot out of its reach (see docs/planners.md). 0 (the
+        default): your site has no doors that hide in walls.
     goal_tolerance
         Within this distance of the goal (m) the robot has arrived: mode ``at_goal``, and
         the command brakes to a stop.
@@ -576,6 +583,7 @@ class Navigator:
     options: dict[str, Any] = field(default_factory=dict)
     shield: bool | None = None
     max_speeds: dict[str, float | None] | None = None
+    door_span: float = 0.0
     goal_tolerance: float = 0.05
     forget_after: float = 5.0
     open_margin: float = 20.0
@@ -615,6 +623,7 @@ class Navigator:
                 f"history: expected an integer from 2 to {MAX_HISTORY}, got {_show(self.history)}"
             )
         self.goal_tolerance = _number(self.goal_tolerance, "goal_tolerance (m)", low=0.0)
+        self.door_span = _number(self.door_span, "door_span (m)", low=0.0)
         self.forget_after = _number(self.forget_after, "forget_after (s)", low=0.0, strict=True)
         self.open_margin = _number(self.open_margin, "open_margin (m)", low=0.0, strict=True)
         try:
@@ -790,6 +799,7 @@ class Navigator:
                 self._map.bounds,
                 EstimatorParams(cell=default_cell(self._map.bounds)),
                 movable_speed=moving[0] if moving else ISO_13855_APPROACH_SPEED,
+                door_span=self.door_span,
             )
         p, theta = self._pose(position, heading)
         now = self._clock(t)

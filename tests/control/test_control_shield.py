@@ -265,15 +265,11 @@ def test_structure_seen_to_move_keeps_the_robot_slow_in_its_doorway_only():
     assert not verdict.overridden and verdict.admissible
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a door inside its wall from the start, never seen to move, is outside what the "
-    "shield is told of under lidar (README, 'Where lidar costs'); the mend: every wall end "
-    "beside a gap may let out a panel at the site's machine speed",
-)
 def test_a_door_hidden_in_its_wall_from_the_start_does_not_catch_the_moving_robot():
     # default-door-hidden, seed 40, lidar: the door closes at 8.0 s out of the south wall's
-    # end with the robot beside it and moving (at fault, 0.32 m/s at the contact).
+    # end. Before the map took every wall end beside a gap to hide a door
+    # (safezone.mapping.hidden_doors), the robot was beside that end and moving, at fault
+    # (0.32 m/s at the contact, 8.07 s).
     sc = load_scenario("default-door-hidden")
     sc.time_limit = 9.0  # the contact comes at 8.07 s
     ep = run_episode(sc, make_planner("safezone"), seed=40, perception="lidar")

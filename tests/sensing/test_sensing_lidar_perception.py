@@ -92,3 +92,26 @@ def test_tracks_carry_the_bound_of_the_fastest_moving_class() -> None:
     )
     assert wall.speed_limit is None  # a wall to the shield
     assert moved.speed_limit == 2.0 and door.speed_limit == 2.0  # its class may be wrong
+
+
+def test_a_site_with_doors_declares_the_widest_gap_they_close() -> None:
+    """``default``'s door travels 2 m at 0.8 m/s: every wall end beside a gap up to 2 m may
+    let a panel out at that speed (the two ends of its doorway among them, seen open from
+    the start in ``default-door-hidden``); a site without doors declares none."""
+    import shapely
+
+    from safezone.scenario import load_scenario
+    from safezone.sensing.lidar_perception import LidarPerception
+    from safezone.types import RobotState
+
+    sc = load_scenario("default-door-hidden")
+    sensor = LidarPerception(sc.world)
+    assert sensor.door_span == pytest.approx(2.0) and sensor.structure_bound == 0.8
+    states = sc.world.initial_states(sc.initial_positions)
+    for k in range(4):
+        obs = sensor.observe(k * sc.dt, RobotState(sc.start, np.zeros(2)), states, sc.dt)
+        states = sc.world.step(states, k * sc.dt, sc.dt, np.random.default_rng(k))
+    doorway = shapely.box(7.95, 4.1, 8.05, 5.9)
+    ends = [m for m in obs.static_map.movable if m.region.contains(doorway)]
+    assert len(ends) == 2 and all(m.speed_limit == 0.8 for m in ends)
+    assert LidarPerception(load_scenario("runaway-skip").world).door_span == 0.0

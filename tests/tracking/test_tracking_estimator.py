@@ -145,6 +145,26 @@ def test_a_door_seen_closed_then_open_is_remembered_as_structure_that_moves() ->
     assert run(False).static_map.movable == ()
 
 
+def test_a_doorway_always_seen_open_may_hide_a_door_where_the_site_has_doors() -> None:
+    """A site that declares doors of up to 2 m: the ends of a 2 m doorway never seen shut
+    may still let a panel out (it may be inside the wall), at the doors' speed."""
+    wall_s, wall_n = shapely.box(7.9, 0.0, 8.1, 4.0), shapely.box(7.9, 6.0, 8.1, 10.0)
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    o = np.array([4.0, 5.0])
+    est = LidarEstimator((0.0, 0.0, 16.0, 10.0), EstimatorParams(cell=0.1), 0.8, door_span=2.0)
+    for k in range(8):
+        scan = LIDAR.scan(o, geometry_edges([room, wall_s, wall_n]))
+        est.update(0.25 * k, o, LIDAR.angles(), scan, 10.0)
+    doorway = shapely.box(7.95, 4.1, 8.05, 5.9)
+    found = [m for m in est.static_map.movable if m.region.contains(doorway)]
+    ends = sorted(m.source.centroid.y for m in found)
+    assert len(found) == 2 and ends[0] == pytest.approx(3.95, abs=0.06)
+    assert ends[1] == pytest.approx(6.05, abs=0.06)
+    assert all(m.speed_limit == 0.8 for m in found)
+    with pytest.raises(ParameterError, match=r"LidarEstimator.door_span must be .*-1\.0"):
+        LidarEstimator((0.0, 0.0, 16.0, 10.0), door_span=-1.0)
+
+
 def test_vacated_regions_that_are_structure() -> None:
     occ = np.zeros((20, 20), dtype=bool)
     occ[:, 10] = True  # a wall along x = 1.0..1.1

@@ -92,7 +92,10 @@ class LidarPerception:
         static and never seen moving with none (the shield then takes them as static).
         Structure seen to move (:class:`~safezone.types.MovableStructure`) gets the
         largest declared speed of the world's deterministic movers (the site's machines:
-        doors, carts, robots), or the moving bound when there are none.
+        doors, carts, robots), or the moving bound when there are none. A world with doors
+        declares the widest gap they close (the longest travel of its doors): any wall end
+        beside a gap up to that wide may let a panel out that no scan has seen
+        (:mod:`safezone.mapping.hidden_doors`), at that speed.
     """
 
     name = "lidar"
@@ -122,7 +125,17 @@ class LidarPerception:
         self.lidar = lidar or Lidar(beams=DEFAULT_BEAMS)
         if params is None:
             params = EstimatorParams(cell=default_cell(world.bounds))
-        self.estimator = LidarEstimator(world.bounds, params, self.structure_bound)
+        # The widest gap a door of the site closes (the scenario's declaration of its doors,
+        # read like their speeds): any wall end beside a gap up to this wide may hide one.
+        travels = [
+            float(np.hypot(*o.model.open_offset))
+            for o in world.objects
+            if isinstance(o.model, Door)
+        ]
+        self.door_span = max(travels) if travels else 0.0
+        self.estimator = LidarEstimator(
+            world.bounds, params, self.structure_bound, door_span=self.door_span
+        )
         self.rng = rng
         self.keep = keep
         self.steps: list[StepPerception] = []

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from safezone.errors import check_fields, integer_at_least, non_negative, positive
+from safezone.mapping.hidden_doors import HiddenDoors
 from safezone.mapping.occupancy import GridSnapshot, OccupancyGrid, cells_to_geometry
 from safezone.mapping.recent_scans import RecentScans
 from safezone.tracking.tracker import Tracker, TrackerParams
@@ -201,7 +202,12 @@ class LidarEstimator:
         Estimator parameters.
     movable_speed
         Declared speed bound (m/s) of what may come out of structure seen to move (see
-        :class:`~safezone.types.MovableStructure`).
+        :class:`~safezone.types.MovableStructure`), and of the site's doors.
+    door_span
+        The widest gap (m) a sliding door of the site may close: every wall end beside a
+        gap up to this wide may let a panel out that no scan has seen
+        (:mod:`safezone.mapping.hidden_doors`), published with the structure seen to move.
+        0 (the default): the site declares no such doors.
     """
 
     def __init__(
@@ -209,9 +215,14 @@ class LidarEstimator:
         bounds: tuple[float, float, float, float],
         params: EstimatorParams | None = None,
         movable_speed: float = ISO_13855_APPROACH_SPEED,
+        door_span: float = 0.0,
     ):
         self.params = params or EstimatorParams()
         self.movable_speed = float(movable_speed)
+        self.door_span = door_span
+        check_fields(self, {"door_span": (non_negative, "a finite number of metres >= 0")})
+        self.door_span = float(door_span)
+        self._doors = HiddenDoors(self.door_span, self.movable_speed)
         self.bounds = tuple(float(b) for b in bounds)
         self.grid = OccupancyGrid(self.bounds, self.params.cell)  # type: ignore[arg-type]
         period = self.params.publish_period
@@ -381,6 +392,11 @@ class LidarEstimator:
             self._published.origin,
             self._published.cell,
             self.movable_speed,
+        ) + self._doors.find(
+            self._published.occupied,
+            self._published.observed,
+            self._published.origin,
+            self._published.cell,
         )
         self.static_map = self._make_map()
 
