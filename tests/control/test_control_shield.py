@@ -421,3 +421,51 @@ def test_the_planners_kept_verdicts_belong_to_their_commands() -> None:
     assert got.tolist() == [False, True, False, True, True, False]
     again = planner.planner._passes_shield(obs, cmds[[3, 0, 1]])
     assert again.tolist() == [True, False, True]
+
+
+@pytest.mark.parametrize("model", ["holonomic", "diff-drive"])
+def test_the_regions_box_test_and_shared_hulls_give_the_verdicts_of_every_hull(model):
+    """The shield tests a braking piece against a structure's region only where their boxes
+    meet, and builds each piece's hulls once: the verdicts are those of building every
+    hull for every structure (the region boxes taken as the whole plane), beside the
+    doorway of ``default-door-hidden``, whose ends may hide the door."""
+    import dataclasses
+
+    from safezone.control.shield import braking_plans
+    from safezone.kinematics import braking_twists, kinematics_from
+    from safezone.sensing.lidar_perception import LidarPerception
+
+    sc = load_scenario("default-door-hidden")
+    kin = kinematics_from(
+        "holonomic"
+        if model == "holonomic"
+        else {"model": model, "omega_max": 2.0, "alpha_max": 3.0}
+    )
+    robot = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0, a_max=1.0, kinematics=kin)
+    first = np.random.default_rng(3).uniform(-1.0, 1.0, (300, 2))
+    refused_for_the_ends = 0
+    for x, y, heading in [(7.45, 4.3, 0.3), (7.55, 4.4, 0.0), (7.6, 4.5, 0.2)]:
+        sensor = LidarPerception(sc.world)
+        states = sc.world.initial_states(sc.initial_positions)
+        here = RobotState(np.array([x, y]), np.array([0.6, 0.0]), heading, np.array([0.6, 0.0]))
+        for k in range(4):
+            obs = sensor.observe(k * sc.dt, here, states, sc.dt)
+            states = sc.world.step(states, k * sc.dt, sc.dt, np.random.default_rng(k))
+        bare = dataclasses.replace(obs, static_map=dataclasses.replace(obs.static_map, movable=()))
+        verdicts = []
+        for o, wide in ((obs, False), (obs, True), (bare, False)):
+            shield = PassiveSafetyShield()
+            shield.reset(robot, sc.dt)
+            if wide:
+                scene = shield._scene(o)
+                boxes = np.tile([-np.inf, -np.inf, np.inf, np.inf], (len(scene.movers), 1))
+                shield._scene_of = (o, dataclasses.replace(scene, region_boxes=boxes))
+            if model == "holonomic":
+                plans = braking_plans(first, robot.a_max, sc.dt, robot.v_max)
+                verdicts.append(shield.admissible(o, plans))
+            else:
+                twists = braking_twists(kin, first * [1.0, 2.0], robot.v_max, robot.a_max, sc.dt)
+                verdicts.append(shield.admissible_twists(o, twists))
+        assert np.array_equal(verdicts[0], verdicts[1])
+        refused_for_the_ends += int(np.count_nonzero(verdicts[2] & ~verdicts[0]))
+    assert refused_for_the_ends > 50  # the test reaches the wall ends' structures

@@ -40,6 +40,7 @@ people in Python, and the check has to share the simulator's exact dynamics.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -201,6 +202,8 @@ class _Scene:
     shapes: NDArray[np.object_]  # (len(movers),): their shapes (world frame), m, for a
     # robot with a heading (empty otherwise)
     regions: NDArray[np.object_]  # (len(movers),): where each moves (None: anywhere)
+    region_boxes: FloatArray  # (len(movers), 4): each region's bounds (xmin, ymin, xmax,
+    # ymax), m (inf, inf, -inf, -inf where there is none: confined nowhere)
 
 
 def _movable_parts(
@@ -296,7 +299,7 @@ class PassiveSafetyShield:
         self._stacked = stacked_pieces(self._pieces)
         self._walls_of: tuple[StaticMap, shapely.Geometry, shapely.STRtree] | None = None
         self._parts_of: tuple[StaticMap, list[Any]] | None = None
-        self._cspace_of: dict[bytes, shapely.Geometry] = {}
+        self._cspace_of: OrderedDict[bytes, shapely.Geometry] = OrderedDict()
         self._scene_of: tuple[Observation, _Scene] | None = None
         self._verdicts_of: tuple[Observation, dict[bytes, bool]] | None = None
         # (the compiled braking loop loaded in the setup, not in a step)
@@ -429,10 +432,30 @@ class PassiveSafetyShield:
             confined = np.array([r is not None for r in scene.regions], dtype=bool)
             if len(kk) and confined[kk].any():
                 # Movable structure moves only within its region: a piece whose swept
-                # body stays out of it cannot meet it.
+                # body stays out of it cannot meet it. The body swept over a piece lies in
+                # the box of its ends grown by the robot's extent, so a piece whose box
+                # misses the region's misses the region (exact, and no hull to build);
+                # the others' hulls are built once per piece, whatever the structures.
                 c = np.flatnonzero(confined[kk])
-                hulls = self._swept(pts[mm[c], jj[c], ss[c]], pts[mm[c], jj[c], ss[c] + 1])
-                inside = shapely.intersects(scene.regions[kk[c]][:, None], hulls).any(axis=1)
+                a, b = pts[mm[c], jj[c], ss[c]], pts[mm[c], jj[c], ss[c] + 1]
+                lo = np.minimum(a, b) + self._verts.min(axis=0)
+                hi = np.maximum(a, b) + self._verts.max(axis=0)
+                box = scene.region_boxes[kk[c]]
+                inside = (
+                    (lo[:, 0] <= box[:, 2])
+                    & (lo[:, 1] <= box[:, 3])
+                    & (hi[:, 0] >= box[:, 0])
+                    & (hi[:, 1] >= box[:, 1])
+                )
+                if inside.any():
+                    d = np.flatnonzero(inside)
+                    flat = (mm[c[d]] * n + jj[c[d]]) * sub + ss[c[d]]
+                    pieces, back = np.unique(flat, return_inverse=True)
+                    pm, rest = np.divmod(pieces, n * sub)
+                    pj, ps = np.divmod(rest, sub)
+                    hulls = self._swept(pts[pm, pj, ps], pts[pm, pj, ps + 1])[back]
+                    regions = scene.regions[kk[c[d]]][:, None]
+                    inside[d] = shapely.intersects(regions, hulls).any(axis=1)
                 keep = np.ones(len(kk), dtype=bool)
                 keep[c[~inside]] = False
                 kk, mm, jj, ss = kk[keep], mm[keep], jj[keep], ss[keep]
@@ -522,15 +545,29 @@ class PassiveSafetyShield:
             extra = 0.0
             geoms = swept_hulls(self._pieces, a, b)  # (K, P)
         tau = t_end[idx[1], idx[2]]
+        # For movable structure (see admissible): the turned body over a piece lies in the
+        # box of its ends' reference points grown by the robot's radius and the piece's
+        # sweep margin, and its hulls are built once per piece, whatever the structures.
+        piece_margin = margin[idx[0], idx[1]]
+        lo = np.minimum(a[:, :2], b[:, :2]) - (self._radius + piece_margin)[:, None]
+        hi = np.maximum(a[:, :2], b[:, :2]) + (self._radius + piece_margin)[:, None]
+        bodies = np.empty((len(a), len(self._pieces)), dtype=object)
+        built = np.zeros(len(a), dtype=bool)
         for k, i in enumerate(movers):
             sel = obj_need[idx] & ok[idx[0]]
             sel &= scene.gaps[i] - covered[idx] < u[i] * tau + delta + extra + 1e-12
             region = scene.regions[k]
             if region is not None and sel.any():
                 # Movable structure moves only within its region (see admissible).
+                box = scene.region_boxes[k]
+                sel &= (lo[:, 0] <= box[2]) & (lo[:, 1] <= box[3])
+                sel &= (hi[:, 0] >= box[0]) & (hi[:, 1] >= box[1])
                 s_idx = np.flatnonzero(sel)
-                body = swept_hulls(self._pieces, a[s_idx], b[s_idx])
-                near = shapely.dwithin(region, body, margin[idx[0], idx[1]][s_idx][:, None])
+                new = s_idx[~built[s_idx]]
+                if len(new):
+                    bodies[new] = swept_hulls(self._pieces, a[new], b[new])
+                    built[new] = True
+                near = shapely.dwithin(region, bodies[s_idx], piece_margin[s_idx][:, None])
                 sel[s_idx[~near.any(axis=1)]] = False
             if not sel.any():
                 continue
@@ -580,6 +617,10 @@ class PassiveSafetyShield:
         )
         regions = np.empty(len(movers), dtype=object)
         regions[:] = [None if i < n_obs else parts[i - n_obs][3] for i in movers]
+        region_boxes = np.array(
+            [(np.inf, np.inf, -np.inf, -np.inf) if r is None else r.bounds for r in regions],
+            dtype=float,
+        ).reshape(-1, 4)
         if self.turns and len(movers):  # from the turned body to each moving shape
             gaps[movers] = shapely.distance(here, shapes)
         positions = np.array([origins[i] for i in movers], float).reshape(-1, 2)
@@ -601,20 +642,25 @@ class PassiveSafetyShield:
             cspaces,
             shapes,
             regions,
+            region_boxes,
         )
         self._scene_of = (obs, scene)
         return scene
 
     def _cspace(self, shape: FloatArray) -> shapely.Geometry:
-        """``shape ⊕ (−R)`` around the object's origin, exact (cached per shape)."""
+        """``shape ⊕ (−R)`` around the object's origin, exact (cached per shape, the 256
+        used last: a track's outline changes from scan to scan, a wall end's that may hide
+        a door stays the same for the whole episode)."""
         key = np.ascontiguousarray(shape, dtype=float).tobytes()
         hit = self._cspace_of.get(key)
         if hit is None:
             hit = configuration_space([np.asarray(shape, dtype=float)], self.robot.shape)
             shapely.prepare(hit)
-            if len(self._cspace_of) > 256:
-                self._cspace_of.clear()
+            if len(self._cspace_of) >= 256:
+                self._cspace_of.popitem(last=False)
             self._cspace_of[key] = hit
+        else:
+            self._cspace_of.move_to_end(key)
         return hit
 
     # ------------------------------------------------------------------ the filter

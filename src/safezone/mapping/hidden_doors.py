@@ -28,9 +28,10 @@ occupancy grid:
   away from the ends, or slowly near them; and ``safezone`` never plans to stand in the
   doorway (its goal aside), where the shield would let it stop and the door close on it.
 
-Measured on ``default`` and ``default-door-hidden`` (README, "A door hidden in its wall"):
-the lidar robot is no longer at fault with the door that no scan saw (6 of 100 seeds
-before), and ``default`` is not slower for it.
+Measured (README, "A door hidden in its wall"): on ``default-door-hidden`` the lidar robot
+is no longer at fault with the door no scan saw (6 of seeds 0-99 before); on ``default``
+228 successes of 300 seeds against 226, for 0.38 s more per success. The search costs
+about 2.5 ms a step on ``default``'s grid (``benchmarks/hidden_doors_cost.py``).
 
 Hand-written because it is a reading of this project's grid and of what a door is, not a
 general algorithm a library offers; the scans of runs use NumPy's cumulative maxima.
@@ -79,25 +80,35 @@ class _Candidate:
     cols: slice
     region: BoolArray
     structure: MovableStructure
+    key: tuple[int, int, int, int, bytes, bytes]
 
 
 def _candidates(
-    occupied: BoolArray, origin: tuple[float, float], cell: float, most: int, speed: float
+    occupied: BoolArray,
+    origin: tuple[float, float],
+    cell: float,
+    most: int,
+    speed: float,
+    known: dict[tuple[int, int, int, int, bytes, bytes], _Candidate],
 ) -> list[_Candidate]:
     """Every group of wall ends with a gap of at most ``most`` cells ahead (see the module
-    docstring), whether or not its gap has been seen."""
+    docstring), whether or not its gap has been seen. A group found before (in ``known``,
+    by its box and cells) is reused with its geometry: most changes of a map are elsewhere."""
     padded = np.pad(occupied, 1, constant_values=True)  # the map's bounds are walls
     free = ~padded
+    # Runs along each axis, coming each way: of occupied cells and of unoccupied ones.
+    occ_runs = {(a, f): _runs(padded, a, f) for a in (0, 1) for f in (True, False)}
+    free_runs = {(a, f): _runs(free, a, f) for a in (0, 1) for f in (True, False)}
     out: list[_Candidate] = []
     for axis in (1, 0):  # along x (columns), then along y (rows)
         # The wall's thickness across this axis: its occupied run through each cell.
-        across = _runs(padded, 1 - axis, True) + _runs(padded, 1 - axis, False) - 1
+        across = occ_runs[(1 - axis, True)] + occ_runs[(1 - axis, False)] - 1
         for forward in (True, False):
             step = 1 if forward else -1
-            along = _runs(padded, axis, forward)  # the wall behind the cell, itself included
+            along = occ_runs[(axis, forward)]  # the wall behind the cell, itself included
             # The gap ahead of a cell: the unoccupied run starting at the next cell (the
             # roll wraps the padding's cells, occupied, onto each other).
-            gap = np.roll(_runs(free, axis, not forward), -step, axis=axis)
+            gap = np.roll(free_runs[(axis, not forward)], -step, axis=axis)
             ends = padded & (gap >= 1) & (gap <= most) & (along > across) & (2 * along >= gap)
             if not ends.any():
                 continue
@@ -105,7 +116,7 @@ def _candidates(
             # Each unoccupied cell lies in the gap of the occupied cell nearest behind it.
             n = padded.shape[axis]
             pos = np.arange(n).reshape((1, n) if axis == 1 else (n, 1))
-            owner = np.clip(pos - step * _runs(free, axis, forward), 0, n - 1)
+            owner = np.clip(pos - step * free_runs[(axis, forward)], 0, n - 1)
             gaps = np.where(free, np.take_along_axis(labels, owner, axis=axis), 0)
             labels, gaps = labels[1:-1, 1:-1], gaps[1:-1, 1:-1]  # the padding cut away
             for lab, box in enumerate(ndimage.find_objects(np.maximum(labels, gaps)), start=1):
@@ -118,10 +129,19 @@ def _candidates(
                 region = gaps[rows, cols] == lab
                 if not source.any() or not region.any():
                     continue  # an end on the map's edge
-                at = (origin[0] + cols.start * cell, origin[1] + rows.start * cell)
-                grown = ndimage.binary_dilation(region, structure=_EIGHT)
-                out.append(
-                    _Candidate(
+                key = (
+                    rows.start,
+                    rows.stop,
+                    cols.start,
+                    cols.stop,
+                    source.tobytes(),
+                    region.tobytes(),
+                )
+                found = known.get(key)
+                if found is None:
+                    at = (origin[0] + cols.start * cell, origin[1] + rows.start * cell)
+                    grown = ndimage.binary_dilation(region, structure=_EIGHT)
+                    found = _Candidate(
                         rows,
                         cols,
                         region,
@@ -130,8 +150,9 @@ def _candidates(
                             region=cells_to_geometry(grown, at, cell),
                             speed_limit=speed,
                         ),
+                        key,
                     )
-                )
+                out.append(found)
     return out
 
 
@@ -178,7 +199,8 @@ class HiddenDoors:
             return ()
         if self._occupied is None or not np.array_equal(occupied, self._occupied):
             most = int(np.floor(self.span / cell + 1e-9)) + 2  # a cell of slack each side
-            self._candidates = _candidates(occupied, origin, cell, most, self.speed_limit)
+            known = {c.key: c for c in self._candidates}
+            self._candidates = _candidates(occupied, origin, cell, most, self.speed_limit, known)
             self._occupied = occupied.copy()
         seen = np.asarray(observed, dtype=bool)
         return tuple(

@@ -70,7 +70,8 @@ def _draw_decision(ax: Axes, dec: object, step_target: np.ndarray | None) -> lis
 
 def _draw_perception(ax: Axes, step: object) -> list[object]:
     """What the robot perceived at one step (lidar perception): the known map (hatched),
-    its structure seen to move (orange), the scan's returns and each track's shape,
+    its structure that may move (orange: seen to move, or wall ends that may hide a door),
+    the scan's returns and each track's shape,
     outlined in its class's colour."""
     from matplotlib.collections import PolyCollection
 
@@ -84,8 +85,8 @@ def _draw_perception(ax: Axes, step: object) -> list[object]:
         ax.add_collection(pc)
         artists.append(pc)
     if smap is not None:
-        # Structure seen to move: where it went (the source, orange) and the place it left,
-        # which the shield keeps the robot slow in (hatched).
+        # Structure that may move: where it is or went (the source, orange: a wall's end)
+        # and the place it may move in, which the shield keeps the robot slow in (hatched).
         for m in smap.movable:
             for geom, kw in (
                 (m.region, {"facecolors": "none", "hatch": "////", "lw": 0.6}),
@@ -191,7 +192,7 @@ def plot_episode(
         ax.plot([], [], ".", color="#1f9bcf", label="lidar returns (red: moving)")
         ax.plot([], [], "--", color="black", label="tracks (colour: class)")
         if ep.perception_log[-1].static_map.movable:
-            ax.fill([], [], fc="none", ec="#ff7f0e", hatch="////", label="structure seen to move")
+            ax.fill([], [], fc="none", ec="#ff7f0e", hatch="////", label="structure that may move")
     if ep.decisions:
         k = len(ep.decisions) - 1
         _draw_decision(ax, ep.decisions[k], ep.targets[k])

@@ -84,7 +84,8 @@ def replay_data(ep: Episode, lidar: Lidar | None = None) -> dict[str, Any]:
             v = str(step.static_map.version)
             if v not in maps:
                 maps[v] = _rings(step.static_map.obstacles)
-                # Its structure seen to move: the place something left, and where it went.
+                # Its structure that may move (seen to move, or a wall end that may hide a
+                # door): the place it may move in, and where it is or went.
                 movable[v] = [
                     {"region": _rings(m.region), "source": _rings(m.source)}
                     for m in step.static_map.movable
