@@ -31,7 +31,8 @@ occupancy grid:
 Measured (README, "A door hidden in its wall"): on ``default-door-hidden`` the lidar robot
 is no longer at fault with the door no scan saw (6 of seeds 0-99 before); on ``default``
 228 successes of 300 seeds against 226, for 0.38 s more per success. The search costs
-about 2.5 ms a step on ``default``'s grid (``benchmarks/hidden_doors_cost.py``).
+about 2.3 ms a step on ``default``'s grid, 12 % of the perception update
+(``benchmarks/hidden_doors_cost.py``).
 
 Hand-written because it is a reading of this project's grid and of what a door is, not a
 general algorithm a library offers; the scans of runs use NumPy's cumulative maxima.
