@@ -469,3 +469,77 @@ def test_the_regions_box_test_and_shared_hulls_give_the_verdicts_of_every_hull(m
         assert np.array_equal(verdicts[0], verdicts[1])
         refused_for_the_ends += int(np.count_nonzero(verdicts[2] & ~verdicts[0]))
     assert refused_for_the_ends > 50  # the test reaches the wall ends' structures
+
+
+_SHAPES = st.sampled_from(
+    [
+        disc_vertices(0.3, 16),
+        np.array([[-0.5, -0.2], [0.3, -0.2], [0.3, 0.2], [-0.5, 0.2]]),  # off-centre
+        np.array([[0.0, 0.0], [0.6, 0.0], [0.6, 0.2], [0.2, 0.2], [0.2, 0.5], [0.0, 0.5]]),
+    ]
+)
+_XY = st.floats(-5, 5, allow_nan=False)
+
+
+@settings(max_examples=80, deadline=None)
+@given(_SHAPES, _XY, _XY, _XY, _XY)
+def test_a_pieces_box_holds_the_body_swept_along_it(shape, ax, ay, bx, by):
+    """The box the shield tests against a structure's region holds the robot's body swept
+    along the piece of its braking path (a piece outside it cannot meet the region)."""
+    from safezone.control.shield import swept_box
+    from safezone.geometry.minkowski import convex_pieces
+
+    a, b = np.array([[ax, ay]]), np.array([[bx, by]])
+    (box,) = swept_box(a, b, shape.min(axis=0), shape.max(axis=0))
+    for piece in convex_pieces(shape):
+        swept = shapely.convex_hull(shapely.multipoints(np.vstack([piece + a, piece + b])))
+        assert shapely.box(*box).buffer(1e-9).covers(swept)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    _SHAPES,
+    _XY,
+    _XY,
+    st.floats(-np.pi, np.pi),
+    st.floats(-1.0, 1.0),
+    st.floats(-2.0, 2.0),
+)
+def test_a_turning_pieces_box_holds_the_body_and_its_sweep_margin(shape, x, y, th, v, w):
+    """For a robot that turns: the hull of its body at a piece's two poses grown by the
+    piece's sweep margin (what the shield measures to a region) lies in the box of the two
+    reference points grown by the robot's radius and that margin."""
+    from safezone.control.shield import swept_box
+    from safezone.geometry.minkowski import convex_pieces
+    from safezone.kinematics.arcs import integrate, sweep_margin, swept_hulls
+
+    h = 0.25 / 8
+    a = np.array([[x, y, th]])
+    twist = np.array([[v, w]])
+    b = integrate(a, twist, h)
+    margin = sweep_margin(shape, twist, h)
+    reach = (np.hypot(*shape.T).max() + margin)[:, None]
+    (box,) = swept_box(a[:, :2], b[:, :2], -reach, reach)
+    for hull in swept_hulls(convex_pieces(shape), a, b)[0]:
+        lo, hi = np.array(hull.bounds[:2]), np.array(hull.bounds[2:])
+        assert np.all(lo - margin[0] >= box[:2] - 1e-9) and np.all(hi + margin[0] <= box[2:] + 1e-9)
+
+
+def test_boxes_meet_when_they_overlap_or_touch_and_not_when_apart_on_either_axis():
+    from safezone.control.shield import boxes_meet
+
+    unit = np.array([0.0, 0.0, 1.0, 1.0])
+    others = np.array(
+        [
+            [0.5, 0.5, 2.0, 2.0],  # overlapping
+            [1.0, 0.0, 2.0, 1.0],  # touching along a side
+            [1.0, 1.0, 2.0, 2.0],  # touching at a corner
+            [1.1, 0.0, 2.0, 1.0],  # apart along x
+            [0.0, 1.1, 1.0, 2.0],  # apart along y
+            [-2.0, 0.0, -0.1, 1.0],  # apart along x, the other side
+            [0.0, -2.0, 1.0, -0.1],  # apart along y, the other side
+        ]
+    )
+    want = [True, True, True, False, False, False, False]
+    assert boxes_meet(unit, others).tolist() == want
+    assert boxes_meet(others, unit).tolist() == want

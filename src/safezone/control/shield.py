@@ -180,6 +180,29 @@ class _Solid:
         return out
 
 
+def swept_box(a: FloatArray, b: FloatArray, below: ArrayLike, above: ArrayLike) -> FloatArray:
+    """``(K, 4)`` boxes ``(xmin, ymin, xmax, ymax)`` (m) of a body swept from reference
+    point ``a[k]`` to ``b[k]``: the box of the two points grown by ``below`` (the body's
+    least offsets from its reference point, ≤ 0) and ``above`` (its greatest), each ``(2,)``
+    or ``(K, 1)``. It holds the hull of the body at both ends, and so the body swept along
+    the straight piece; for a robot that turns, give its radius (grown by the piece's sweep
+    margin) each way."""
+    lo = np.minimum(a, b) + below
+    hi = np.maximum(a, b) + above
+    return np.concatenate([lo, hi], axis=1)
+
+
+def boxes_meet(a: FloatArray, b: FloatArray) -> BoolArray:
+    """Whether boxes ``(xmin, ymin, xmax, ymax)`` meet, closed (touching counts), pairwise
+    over broadcast ``(..., 4)`` arrays."""
+    return (
+        (a[..., 0] <= b[..., 2])
+        & (a[..., 1] <= b[..., 3])
+        & (a[..., 2] >= b[..., 0])
+        & (a[..., 3] >= b[..., 1])
+    )
+
+
 @dataclass(frozen=True)
 class _Scene:
     """One observation as the shield's test sees it: each object's speed bound (m/s),
@@ -438,15 +461,8 @@ class PassiveSafetyShield:
                 # the others' hulls are built once per piece, whatever the structures.
                 c = np.flatnonzero(confined[kk])
                 a, b = pts[mm[c], jj[c], ss[c]], pts[mm[c], jj[c], ss[c] + 1]
-                lo = np.minimum(a, b) + self._verts.min(axis=0)
-                hi = np.maximum(a, b) + self._verts.max(axis=0)
-                box = scene.region_boxes[kk[c]]
-                inside = (
-                    (lo[:, 0] <= box[:, 2])
-                    & (lo[:, 1] <= box[:, 3])
-                    & (hi[:, 0] >= box[:, 0])
-                    & (hi[:, 1] >= box[:, 1])
-                )
+                box = swept_box(a, b, self._verts.min(axis=0), self._verts.max(axis=0))
+                inside = boxes_meet(box, scene.region_boxes[kk[c]])
                 if inside.any():
                     d = np.flatnonzero(inside)
                     flat = (mm[c[d]] * n + jj[c[d]]) * sub + ss[c[d]]
@@ -549,8 +565,8 @@ class PassiveSafetyShield:
         # box of its ends' reference points grown by the robot's radius and the piece's
         # sweep margin, and its hulls are built once per piece, whatever the structures.
         piece_margin = margin[idx[0], idx[1]]
-        lo = np.minimum(a[:, :2], b[:, :2]) - (self._radius + piece_margin)[:, None]
-        hi = np.maximum(a[:, :2], b[:, :2]) + (self._radius + piece_margin)[:, None]
+        reach = (self._radius + piece_margin)[:, None]
+        piece_box = swept_box(a[:, :2], b[:, :2], -reach, reach)
         bodies = np.empty((len(a), len(self._pieces)), dtype=object)
         built = np.zeros(len(a), dtype=bool)
         for k, i in enumerate(movers):
@@ -559,9 +575,7 @@ class PassiveSafetyShield:
             region = scene.regions[k]
             if region is not None and sel.any():
                 # Movable structure moves only within its region (see admissible).
-                box = scene.region_boxes[k]
-                sel &= (lo[:, 0] <= box[2]) & (lo[:, 1] <= box[3])
-                sel &= (hi[:, 0] >= box[0]) & (hi[:, 1] >= box[1])
+                sel &= boxes_meet(piece_box, scene.region_boxes[k])
                 s_idx = np.flatnonzero(sel)
                 new = s_idx[~built[s_idx]]
                 if len(new):
