@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from safezone.api import Navigator, Obstacle, make_observation, static_map
@@ -59,6 +59,8 @@ def test_bad_obstacles_are_refused_naming_the_field(obstacle, field):
         ({"history": 1}, "history"),
         ({"goal_tolerance": -1}, "goal_tolerance"),
         ({"door_span": -1}, "door_span"),
+        ({"a_max": 1e-296}, "a_max .*would take 4e\\+296 steps"),
+        ({"a_max": 0.003}, "a_max .*at least 0.004 m/s²"),
         ({"door_span": "2 m"}, "door_span"),
         ({"options": {"horizon": 3}}, "unknown option 'horizon'"),
         ({"options": "p=0.9"}, "options"),
@@ -246,6 +248,9 @@ def _obstacle(draw):  # type: ignore[no-untyped-def]
         max_size=4,
     ),
 )
+# Found by this test: an a_max so small that braking would take 1e296 steps reached the
+# compiled braking loop as a huge integer (now refused by name at construction).
+@example(planner="safezone", setup={"a_max": 1e-296}, goal=(0.0, 0.0), bounds=None, steps=[])
 def test_random_calls_raise_nothing_but_safezone_errors_and_commands_are_executable(
     planner, setup, goal, bounds, steps
 ):

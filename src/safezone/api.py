@@ -40,6 +40,7 @@ from safezone.control.base import (
 from safezone.errors import GeometryError, SafezoneError
 from safezone.geometry.shapes import MAX_COORDINATE, disc_vertices, validate_vertices
 from safezone.kinematics import Kinematics, kinematics_from, world_velocity
+from safezone.kinematics.model import braking_problem
 from safezone.mapping.occupancy import cells_to_geometry
 from safezone.types import (
     Decision,
@@ -614,6 +615,9 @@ class Navigator:
             else _number(self.a_max, "a_max (m/s²)", low=0.0, strict=True, inf_ok=True)
         )
         self.dt = _number(self.dt, "dt (s)", low=0.0, strict=True, high=MAX_DT)
+        problem = braking_problem(v_max, float(a_max), self.dt)
+        if problem is not None:
+            raise SafezoneError(f"a_max (m/s²): {problem}")
         if (
             isinstance(self.history, bool)
             or not isinstance(self.history, int)

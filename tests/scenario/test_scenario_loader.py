@@ -53,6 +53,14 @@ def test_good_scenario_loads():
             "required",
         ),
         (GOOD.replace("bounds: [0, 0, 10, 10]", "bounds: [10, 0, 0, 10]"), "bounds", "xmin < xmax"),
+        (
+            GOOD.replace(
+                "robot: {start: [1, 1], goal: [9, 9]}",
+                "robot: {start: [1, 1], goal: [9, 9], a_max: 0.000001}",
+            ),
+            "robot.a_max",
+            "would take 4e+06 steps",
+        ),
     ],
 )
 def test_bad_scenarios_name_field_and_value(text, field, words):

@@ -59,6 +59,7 @@ from safezone.geometry.minkowski import (
 )
 from safezone.kinematics import braking_twists
 from safezone.kinematics.arcs import round_radius
+from safezone.kinematics.model import braking_problem
 from safezone.types import Decision, DecisionMode, Observation, RobotSpec, StaticMap
 from safezone.world.speed_limits import DEFAULT_MAX_SPEEDS
 from safezone.world.world import map_walls
@@ -77,6 +78,9 @@ def braking_plans(first: FloatArray, a_max: float, dt: float, v_max: float) -> F
     ``n`` is ``1 + ceil(v_max / (a_max·dt))`` (1 with unlimited acceleration).
     """
     first = np.ascontiguousarray(first, dtype=float).reshape(-1, 2)
+    problem = braking_problem(v_max, a_max, dt)
+    if problem is not None:  # (the scenario and the API refuse such a robot earlier)
+        raise SafezoneError(f"a_max (m/s²): {problem}")
     n_brake = 0 if not np.isfinite(a_max) else int(np.ceil(v_max / (a_max * dt) - 1e-12)) + 1
     # (a compiled loop: a step's shield asks for a few hundred plans; the same numbers;
     # numba loaded with the first shield, not with the package)

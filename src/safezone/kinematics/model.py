@@ -36,6 +36,26 @@ FloatArray = NDArray[np.float64]
 
 #: The kinematic models, by name.
 MODELS = ("holonomic", "diff-drive", "car-like")
+#: The most steps of ``dt`` braking from ``v_max`` at ``a_max`` may take: the shield plans
+#: every braking to a stop, step by step, for hundreds of commands a step, so a robot that
+#: needs more (an ``a_max`` of 1e-300 m/s² would need 1e300) cannot be planned for.
+MAX_BRAKING_STEPS = 1000
+
+
+def braking_problem(v_max: float, a_max: float, dt: float) -> str | None:
+    """Why a robot of these limits cannot be planned for (None: it can): braking from
+    ``v_max`` (m/s) at ``a_max`` (m/s², inf: at once) takes more than
+    :data:`MAX_BRAKING_STEPS` steps of ``dt`` (s)."""
+    if not math.isfinite(a_max):
+        return None
+    steps = v_max / (a_max * dt)
+    if steps <= MAX_BRAKING_STEPS:
+        return None
+    return (
+        f"braking from v_max {v_max:g} m/s would take {steps:.3g} steps of dt {dt:g} s, "
+        f"at most {MAX_BRAKING_STEPS}: give at least {v_max / (MAX_BRAKING_STEPS * dt):.3g} "
+        f"m/s², got {a_max:g}"
+    )
 
 
 @dataclass(frozen=True)

@@ -301,6 +301,12 @@ class ScenarioSpec(_Model):
         if not from_scen and not all(given):
             missing = "start" if not given[0] else "goal"
             raise ValueError(f"robot.{missing}: Field required (or give map.scen)")
+        from safezone.kinematics.model import braking_problem
+
+        if self.robot.a_max is not None:
+            problem = braking_problem(self.robot.v_max, self.robot.a_max, self.dt)
+            if problem is not None:
+                raise ValueError(f"robot.a_max: {problem}")
         steps = self.time_limit / self.dt
         if steps > MAX_STEPS:
             raise ValueError(
