@@ -114,3 +114,10 @@ def test_shield_and_max_speed_flags(tmp_path, capsys):
     assert main([*args, "--out", str(tmp_path / "c"), "--max-speed", "cat=1"]) == 2
     assert "--max-speed" in capsys.readouterr().err
     assert main([*args, "--out", str(tmp_path / "c"), "--max-speed", "person=-1"]) == 2
+
+
+def test_assignments_read_numbers_in_scientific_notation() -> None:
+    from safezone.cli import parse_assignments
+
+    got = parse_assignments(["a_max=2e0", "p=9.5E-1", "name=1e", "speeds=[1e-1, 3]"], "--robot")
+    assert got == {"a_max": 2.0, "p": 0.95, "name": "1e", "speeds": [0.1, 3]}

@@ -301,9 +301,11 @@ def parse_max_speeds(items: Sequence[str]) -> dict[str, float]:
 
 
 def parse_assignments(items: Sequence[str], flag: str = "--set") -> dict[str, object]:
-    """``["p=0.99", "speeds=[1, 0.5]"]`` → ``{"p": 0.99, "speeds": [1, 0.5]}`` (YAML values;
-    errors name ``flag``)."""
+    """``["p=0.99", "speeds=[1, 0.5]"]`` → ``{"p": 0.99, "speeds": [1, 0.5]}`` (YAML values,
+    read as a scenario's are: ``1e-3`` is a number; errors name ``flag``)."""
     import yaml
+
+    from safezone.scenario.loader import yaml_value
 
     out: dict[str, object] = {}
     for item in items:
@@ -311,7 +313,7 @@ def parse_assignments(items: Sequence[str], flag: str = "--set") -> dict[str, ob
         if not sep or not key.strip():
             raise SafezoneError(f"{flag}: expected KEY=VALUE, got {item!r}")
         try:
-            out[key.strip()] = yaml.safe_load(value)
+            out[key.strip()] = yaml_value(value)
         except yaml.YAMLError:
             raise SafezoneError(f"{flag} {key}: cannot read the value {value!r}") from None
     return out

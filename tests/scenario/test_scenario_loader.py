@@ -24,6 +24,17 @@ def test_good_scenario_loads():
     assert len(sc.world.objects) == 1 and sc.world.static.area == pytest.approx(4.0)
 
 
+def test_numbers_in_scientific_notation_are_numbers():
+    """``15e-1`` (no dot) is text to YAML 1.1, which PyYAML reads; a numeric field takes
+    it as the number it spells."""
+    text = GOOD.replace(
+        "robot: {start: [1, 1], goal: [9, 9]}",
+        "robot: {start: [1, 1], goal: [9, 9], v_max: 15e-1, a_max: 2E0}",
+    )
+    sc = load_scenario_text(text)
+    assert sc.robot.v_max == 1.5 and sc.robot.a_max == 2.0
+
+
 @pytest.mark.parametrize(
     ("text", "field", "words"),
     [

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import reprlib
 from pathlib import Path
 from typing import Any
@@ -75,6 +76,34 @@ def _int_or_text(loader: Any, node: Any) -> Any:
 
 _YAMLLoader.add_constructor("tag:yaml.org,2002:int", _int_or_text)
 _YAML_LOADER = _YAMLLoader
+
+
+class _ValueLoader(_YAMLLoader):
+    """:class:`_YAMLLoader` with floats as YAML 1.2 writes them, for one value typed on the
+    command line: PyYAML follows YAML 1.1, whose floats need a dot, so ``1e-3`` was the
+    text "1e-3", which a scenario file's validation converts (a numeric field takes a
+    numeric text) but the command line's robot overrides refused as not a number. (The
+    resolver is PyYAML's float pattern with the dot made optional before an exponent.)"""
+
+
+_ValueLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def yaml_value(text: str) -> Any:
+    """One YAML value typed on the command line (``--set``, ``--robot``): YAML 1.2 floats
+    such as ``1e-3`` are numbers; integers too long for Python are kept as text."""
+    return yaml.load(text, Loader=_ValueLoader)  # a safe loader (C or Python)
 
 
 def _short(value: Any, limit: int = 60) -> str:
