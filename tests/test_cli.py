@@ -121,3 +121,11 @@ def test_assignments_read_numbers_in_scientific_notation() -> None:
 
     got = parse_assignments(["a_max=2e0", "p=9.5E-1", "name=1e", "speeds=[1e-1, 3]"], "--robot")
     assert got == {"a_max": 2.0, "p": 0.95, "name": "1e", "speeds": [0.1, 3]}
+
+
+def test_a_robot_overridden_to_brake_too_slowly_is_refused_by_name(tmp_path, capsys):
+    args = ["run", "--robot", "a_max=1e-9", "--no-animation", "--out", str(tmp_path)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "a_max (m/s²): braking from v_max 1 m/s would take 4e+09 steps" in err
+    assert "Traceback" not in err

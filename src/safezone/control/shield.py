@@ -78,9 +78,6 @@ def braking_plans(first: FloatArray, a_max: float, dt: float, v_max: float) -> F
     ``n`` is ``1 + ceil(v_max / (a_max·dt))`` (1 with unlimited acceleration).
     """
     first = np.ascontiguousarray(first, dtype=float).reshape(-1, 2)
-    problem = braking_problem(v_max, a_max, dt)
-    if problem is not None:  # (the scenario and the API refuse such a robot earlier)
-        raise SafezoneError(f"a_max (m/s²): {problem}")
     n_brake = 0 if not np.isfinite(a_max) else int(np.ceil(v_max / (a_max * dt) - 1e-12)) + 1
     # (a compiled loop: a step's shield asks for a few hundred plans; the same numbers;
     # numba loaded with the first shield, not with the package)
@@ -329,6 +326,11 @@ class PassiveSafetyShield:
         self._cspace_of: OrderedDict[bytes, shapely.Geometry] = OrderedDict()
         self._scene_of: tuple[Observation, _Scene] | None = None
         self._verdicts_of: tuple[Observation, dict[bytes, bool]] | None = None
+        # A robot that brakes for too many steps cannot be planned for (the scenario and
+        # the API refuse it earlier; this for robots changed on the command line).
+        problem = braking_problem(robot.v_max, robot.a_max, self.dt)
+        if problem is not None:
+            raise SafezoneError(f"a_max (m/s²): {problem}")
         # (the compiled braking loop loaded in the setup, not in a step)
         braking_plans(np.zeros((1, 2)), robot.a_max, self.dt, robot.v_max)
 

@@ -127,11 +127,7 @@ class LidarPerception:
             params = EstimatorParams(cell=default_cell(world.bounds))
         # The widest gap a door of the site closes (the scenario's declaration of its doors,
         # read like their speeds): any wall end beside a gap up to this wide may hide one.
-        travels = [
-            float(np.hypot(*o.model.open_offset))
-            for o in world.objects
-            if isinstance(o.model, Door)
-        ]
+        travels = [o.model.travel for o in world.objects if isinstance(o.model, Door)]
         self.door_span = max(travels) if travels else 0.0
         self.estimator = LidarEstimator(
             world.bounds, params, self.structure_bound, door_span=self.door_span

@@ -190,9 +190,14 @@ class Door(_TimeFunction):
     phase: float = 0.0
 
     @property
+    def travel(self) -> float:
+        """How far the panel slides between closed and open, m."""
+        return float(np.hypot(*self.open_offset))
+
+    @property
     def travel_time(self) -> float:
         """Time to slide fully open or closed, s."""
-        return float(np.hypot(*self.open_offset)) / self.speed
+        return self.travel / self.speed
 
     @property
     def period(self) -> float:
