@@ -165,6 +165,44 @@ def test_a_doorway_always_seen_open_may_hide_a_door_where_the_site_has_doors() -
         LidarEstimator((0.0, 0.0, 16.0, 10.0), door_span=-1.0)
 
 
+def test_a_panel_coming_out_of_its_wall_is_a_machine_and_a_person_crossing_is_not() -> None:
+    """A site with doors of up to 2 m, a doorway seen open: a panel sliding out of the
+    south wall's end shows a face shorter than any that tells a machine from a person for
+    its first scans, yet its track is deterministic from the first scan, as it moves
+    within the region of structure that may move; a person walking through the doorway,
+    in that region for a scan of their track, stays non-deterministic (the shield takes
+    both to move either way)."""
+    wall_s, wall_n = shapely.box(7.9, 0.0, 8.1, 4.0), shapely.box(7.9, 6.0, 8.1, 10.0)
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    o = np.array([4.0, 5.0])
+    face = TrackerParams().rigid_face()
+
+    def run(mover):  # type: ignore[no-untyped-def]
+        est = LidarEstimator((0.0, 0.0, 16.0, 10.0), EstimatorParams(cell=0.1), 0.8, 2.0)
+        kinds = []
+        for k in range(20):
+            things = [room, wall_s, wall_n] + ([mover(k - 8)] if k >= 8 else [])
+            est.update(0.25 * k, o, LIDAR.angles(), LIDAR.scan(o, geometry_edges(things)), 10.0)
+            seen = [t for t in est.tracker.tracks.values() if t.last_seen == 0.25 * k]
+            if k >= 8 and seen:
+                (tr,) = seen
+                kinds.append((tr.kind, tr.faces[-1], tr.in_structure[-1]))
+        return kinds
+
+    # At 0.4 m/s (its returns beside the wall's end are the wall's).
+    door = run(lambda j: shapely.box(7.925, 2.0 + 0.1 * (j + 1), 8.075, 4.0 + 0.1 * (j + 1)))
+    assert len(door) >= 10 and door[0][1] < face and door[1][1] < face  # faces tell nothing
+    assert all(kind == ObjectKind.DETERMINISTIC and inside for kind, _, inside in door[:8])
+    # (Past its tenth scan, its fits by straight runs would make a walker this steady
+    # deterministic, with or without a doorway.)
+    person = run(lambda j: shapely.Point(6.2 + 0.25 * j, 5.3).buffer(0.25, quad_segs=32))[:10]
+    assert all(kind == ObjectKind.NONDETERMINISTIC for kind, _, _ in person)
+    assert 1 <= sum(inside for _, _, inside in person) <= 2
+    # Walking along the doorway's far edge, partly in its region scan after scan.
+    beside = run(lambda j: shapely.Point(8.22, 4.3 + 0.12 * j).buffer(0.25, quad_segs=32))[:10]
+    assert all(kind == ObjectKind.NONDETERMINISTIC for kind, _, _ in beside)
+
+
 def test_vacated_regions_that_are_structure() -> None:
     occ = np.zeros((20, 20), dtype=bool)
     occ[:, 10] = True  # a wall along x = 1.0..1.1

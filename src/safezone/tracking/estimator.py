@@ -26,6 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 from scipy import ndimage
 
@@ -235,6 +236,8 @@ class LidarEstimator:
         self._held = np.zeros((self.grid.ny, self.grid.nx), dtype=bool)
         self._vacated = np.zeros_like(self._held)
         self._movable: tuple[MovableStructure, ...] = ()
+        # The union of the published structures' regions (prepared), or None.
+        self._structure_area: shapely.Geometry | None = None
         self._vacated_new = False
         self._published: GridSnapshot = self.grid.snapshot()
         self._published_at = -np.inf
@@ -331,6 +334,14 @@ class LidarEstimator:
         by_wall = np.zeros(len(pts), dtype=bool)
         above = self.grid.occupied_above
         by_wall[ok] = _any_near(lambda i, j: lodds[i, j] > above, r[ok], c[ok], 2, pub.shape)
+        # In the region of structure that may move (a doorway a panel closes), by the map
+        # the planner has.
+        in_structure = np.zeros(len(pts), dtype=bool)
+        if self._structure_area is not None:
+            tracked = track >= 0
+            in_structure[tracked] = shapely.contains_xy(
+                self._structure_area, pts[tracked, 0], pts[tracked, 1]
+            )
         for tid in np.unique(track[track >= 0]):
             mine = track == tid
             tr = self.tracker.tracks[int(tid)]
@@ -340,6 +351,7 @@ class LidarEstimator:
                 params=self.tracker.params,
                 by_wall=bool(by_wall[mine].any()),
                 hugs_wall=bool(by_wall[mine].all()),
+                in_structure=bool(in_structure[mine].all()),
             )
             if tr.is_moving:
                 moving[mine] = True
@@ -398,6 +410,10 @@ class LidarEstimator:
             self._published.origin,
             self._published.cell,
         )
+        self._structure_area = None
+        if self._movable:
+            self._structure_area = shapely.union_all([m.region for m in self._movable])
+            shapely.prepare(self._structure_area)
         self.static_map = self._make_map()
 
     def objects(self, t: float) -> list[TrackedObject]:

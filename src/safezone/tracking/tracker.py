@@ -26,9 +26,11 @@ for the history; the shape rules are an extension, each measured in the README):
   fit catches up;
 * **deterministic**: from its first scan, a track whose clusters mostly show a straight
   face that no round mover shows (:meth:`Track.is_rigid`: a door, a robot, a cart, never a
-  person); or a good part of its fits by two constant-velocity pieces over sliding
-  windows have tiny residuals (straight runs at steady speed, with turns between them, or
-  standing still: doors, patrolling robots);
+  person), or whose clusters mostly lay wholly within the region of structure that may
+  move (:attr:`Track.moves_with_structure`: the panel of a door coming out of its wall,
+  which shows no long face at first); or a good part of its fits by two constant-velocity
+  pieces over sliding windows have tiny residuals (straight runs at steady speed, with
+  turns between them, or standing still: doors, patrolling robots);
 * **non-deterministic**: otherwise (people, the paper's random movers), and also while a
   track is too young to tell (the cautious choice).
 
@@ -302,12 +304,22 @@ class Track:
     moved_at: float | None = None
     #: The longest straight run of each of the last clusters (:func:`straight_run`), m.
     faces: deque[float] = field(default_factory=lambda: deque(maxlen=8))
+    #: Per recent scan: whether every return of its cluster lay in the region of structure
+    #: that may move (:class:`~safezone.types.MovableStructure`: a doorway a panel closes).
+    in_structure: deque[bool] = field(default_factory=lambda: deque(maxlen=8))
 
     def is_rigid(self, params: TrackerParams) -> bool:
         """Most of its last clusters have a straight face that no round mover shows
         (:meth:`TrackerParams.rigid_face`): a door, a robot, a cart or a piece of a wall."""
         face = params.rigid_face()
         return 2 * sum(f > face for f in self.faces) > len(self.faces)
+
+    @property
+    def moves_with_structure(self) -> bool:
+        """Most of its last clusters lay wholly within the region of structure that may
+        move (see :meth:`note_evidence`): the panel coming out of its wall, a machine.
+        Someone crossing a doorway is in it for a scan or two of their track."""
+        return 2 * sum(self.in_structure) > len(self.in_structure)
 
     @property
     def is_moving(self) -> bool:
@@ -344,11 +356,14 @@ class Track:
         params: TrackerParams,
         by_wall: bool = False,
         hugs_wall: bool = False,
+        in_structure: bool = False,
     ) -> None:
         """Record where this scan's returns fell (see :class:`LidarEstimator`), whether
-        they touch a mapped wall (``by_wall``: any of them; ``hugs_wall``: every one), and
+        they touch a mapped wall (``by_wall``: any of them; ``hugs_wall``: every one) and
+        lie in the region of structure that may move (``in_structure``: every one), and
         reclassify."""
         self.evidence.append("D" if dynamic else ("S" if static else "U"))
+        self.in_structure.append(bool(in_structure))
         self.by_wall = bool(by_wall)
         self.hugs_wall = bool(hugs_wall)
         if dynamic:  # in known-free space: a static track moved, and is reclassified now
@@ -508,8 +523,9 @@ def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
         return ObjectKind.STATIC
     ev = tr.evidence
     # Straight faces that no round mover shows: a machine (or a piece of a wall, which
-    # may be taken for a deterministic thing): never a person.
-    rigid = tr.is_rigid(prm)
+    # may be taken for a deterministic thing): never a person. So is what moves within a
+    # doorway that a panel closes, scan after scan: the panel.
+    rigid = tr.is_rigid(prm) or tr.moves_with_structure
     if tr.observations < prm.min_observations:
         if tr.moved_at is None and tr.by_wall and len(ev) > 0 and ev.count("S") == len(ev):
             # Every scan of it fell where earlier returns fell, against a mapped wall: the
