@@ -514,6 +514,33 @@ def test_a_moving_robot_is_deterministic_from_its_first_scan_and_a_person_is_not
         assert person.kind == ObjectKind.NONDETERMINISTIC, k
 
 
+def test_a_machine_coming_into_view_is_deterministic_at_its_first_face() -> None:
+    """A box (the patrolling robot's 0.6 m × 0.4 m) driving out from behind a wall's end:
+    its first clusters are a return or two and a short piece, too small to show a face;
+    they tell nothing, so its track is deterministic from the first scan that shows a
+    face, not once such scans outnumber them. A person coming out the same way is not."""
+    wall = shapely.box(7.9, 0.0, 8.1, 4.0)
+    room = shapely.box(0.0, 0.0, 16.0, 10.0).exterior.buffer(0.1)
+    face = TrackerParams().rigid_face()
+
+    def run(shape):  # type: ignore[no-untyped-def]
+        poses = np.tile([4.0, 6.0], (16, 1))
+        out = []
+        for k, est in _scene_run(lambda k: [room, wall, shape(0.15 * max(k - 4, 0))], poses):
+            mine = [t for t in est.tracker.tracks.values() if t.position[0] > 8.15]
+            if k >= 4 and mine and mine[0].last_seen == 0.25 * k:
+                out.append((mine[0].kind, mine[0].faces[-1]))
+        return out
+
+    box = run(lambda s: shapely.box(8.2, 3.0 + s, 8.8, 3.4 + s))
+    shown = next(i for i, (_, f) in enumerate(box) if f > face)
+    assert shown >= 1  # it was tracked before it showed a face
+    assert all(kind == ObjectKind.DETERMINISTIC for kind, _ in box[shown:])
+    person = run(lambda s: shapely.Point(8.5, 3.4 + s).buffer(0.25, quad_segs=32))[:10]
+    assert len(person) >= 6
+    assert all(kind == ObjectKind.NONDETERMINISTIC for kind, _ in person)
+
+
 @pytest.mark.parametrize(
     ("static", "by_wall", "kind"),
     [

@@ -24,13 +24,14 @@ for the history; the shape rules are an extension, each measured in the README):
   place of its earlier returns seen through by a scan: :meth:`Track.mark_moved`) is a mover
   from that scan on, for good, and is handed over with the prior speed while its velocity
   fit catches up;
-* **deterministic**: from its first scan, a track whose clusters mostly show a straight
-  face that no round mover shows (:meth:`Track.is_rigid`: a door, a robot, a cart, never a
-  person), or whose clusters mostly lay wholly within the region of structure that may
-  move (:attr:`Track.moves_with_structure`: the panel of a door coming out of its wall,
-  which shows no long face at first); or a good part of its fits by two constant-velocity
-  pieces over sliding windows have tiny residuals (straight runs at steady speed, with
-  turns between them, or standing still: doors, patrolling robots);
+* **deterministic**: from its first scan, a track whose clusters (those large enough to
+  show one) mostly show a straight face that no round mover shows (:meth:`Track.is_rigid`:
+  a door, a robot, a cart, never a person), or whose clusters mostly lay wholly within
+  the region of structure that may move (:attr:`Track.moves_with_structure`: the panel
+  of a door coming out of its wall, which shows no long face at first); or a good part
+  of its fits by two constant-velocity pieces over sliding windows have tiny residuals
+  (straight runs at steady speed, with turns between them, or standing still: doors,
+  patrolling robots);
 * **non-deterministic**: otherwise (people, the paper's random movers), and also while a
   track is too young to tell (the cautious choice).
 
@@ -304,15 +305,20 @@ class Track:
     moved_at: float | None = None
     #: The longest straight run of each of the last clusters (:func:`straight_run`), m.
     faces: deque[float] = field(default_factory=lambda: deque(maxlen=8))
+    #: The diagonal of the box of each of those clusters (no chord of it is longer), m.
+    spans: deque[float] = field(default_factory=lambda: deque(maxlen=8))
     #: Per recent scan: whether every return of its cluster lay in the region of structure
     #: that may move (:class:`~safezone.types.MovableStructure`: a doorway a panel closes).
     in_structure: deque[bool] = field(default_factory=lambda: deque(maxlen=8))
 
     def is_rigid(self, params: TrackerParams) -> bool:
-        """Most of its last clusters have a straight face that no round mover shows
-        (:meth:`TrackerParams.rigid_face`): a door, a robot, a cart or a piece of a wall."""
+        """Most of its last clusters large enough to show it have a straight face that no
+        round mover shows (:meth:`TrackerParams.rigid_face`): a door, a robot, a cart or a
+        piece of a wall. A cluster spanning no more than that face (a few returns of a
+        thing partly hidden or seen edge-on) tells nothing either way."""
         face = params.rigid_face()
-        return 2 * sum(f > face for f in self.faces) > len(self.faces)
+        votes = [f > face for f, s in zip(self.faces, self.spans, strict=True) if s > face]
+        return 2 * sum(votes) > len(votes)
 
     @property
     def moves_with_structure(self) -> bool:
@@ -740,6 +746,7 @@ class Tracker:
         tr.observations += 1
         run = straight_run(pts, prm.straight_tol)
         tr.faces.append(run)
+        tr.spans.append(float(np.hypot(*(hi - lo))))
         if tr.wall_evidence is None and tr.moved_at is None and not tr.is_moving:
             if run > prm.mover_size:
                 tr.wall_evidence = f"straight run {run:.2f} m > {prm.mover_size:g} m"
