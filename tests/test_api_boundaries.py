@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from safezone.api import Navigator, Obstacle, make_observation, static_map
@@ -267,3 +267,69 @@ def test_random_calls_raise_nothing_but_safezone_errors_and_commands_are_executa
         v = np.asarray(d.velocity, dtype=float)
         assert v.shape == (2,) and np.all(np.isfinite(v))
         assert np.hypot(*v) <= max(nav.robot.v_max, np.hypot(*np.asarray(velocity, float))) + 1e-9
+
+
+def _mostly(good: st.SearchStrategy) -> st.SearchStrategy:  # type: ignore[type-arg]
+    """``good`` four times in five, else junk: every field junk as often would leave few
+    calls with all fields good enough to plan."""
+    return st.integers(0, 4).flatmap(lambda k: _junk if k == 0 else good)
+
+
+_ANGLES = np.linspace(-np.pi, np.pi, 36, endpoint=False)
+_good_ranges = st.lists(st.floats(0.05, 12.0), min_size=36, max_size=36)
+# A scan, now and then with one bad range among the good ones.
+_scan_ranges = st.one_of(
+    _good_ranges,
+    st.tuples(_good_ranges, st.integers(0, 35), _junk).map(
+        lambda x: [*x[0][: x[1]], x[2], *x[0][x[1] + 1 :]]
+    ),
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    planner=st.sampled_from(["safezone", "paper", "dwa"]),
+    kinematics=st.one_of(
+        st.none(),
+        st.just({"model": "diff-drive", "omega_max": 2.0, "alpha_max": 3.0}),
+        st.fixed_dictionaries({"model": st.just("diff-drive"), "omega_max": _junk}),
+        st.just({"model": "car-like", "wheelbase": 0.5, "min_turning_radius": 1.0}),
+    ),
+    door_span=_mostly(st.sampled_from([0.0, 2.0])),
+    steps=st.lists(
+        st.tuples(
+            _mostly(st.tuples(st.floats(-4, 4), st.floats(-4, 4))),
+            _mostly(st.tuples(st.floats(-1, 1), st.floats(-1, 1))),
+            _mostly(st.just(_ANGLES.tolist())),
+            _mostly(_scan_ranges),
+            _mostly(st.just(10.0)),
+            _mostly(st.floats(-4, 4)),
+            st.one_of(st.none(), _mostly(st.tuples(st.floats(-1, 1), st.floats(-2, 2)))),
+        ),
+        min_size=1,
+        max_size=3,
+    ),
+)
+def test_random_scans_and_poses_raise_nothing_but_safezone_errors(
+    planner, kinematics, door_span, steps
+):
+    """``step_scan`` with careless scans, and a robot with a heading given careless poses and
+    twists: refused by name or answered with an executable command, never anything else."""
+    try:
+        nav = Navigator(planner, kinematics=kinematics, door_span=door_span)
+        nav.reset((4.0, 0.0), bounds=BOX)
+    except SafezoneError:
+        return
+    for position, velocity, angles, ranges, max_range, heading, twist in steps:
+        try:
+            d = nav.step_scan(
+                position, velocity, angles, ranges, max_range, heading=heading, twist=twist
+            )
+        except SafezoneError:
+            continue
+        event("planned")
+        v = np.asarray(d.velocity, dtype=float)
+        assert v.shape == (2,) and np.all(np.isfinite(v))
+        assert np.hypot(*v) <= max(nav.robot.v_max, np.hypot(*np.asarray(velocity, float))) + 1e-9
+        if d.twist is not None:
+            assert np.all(np.isfinite(np.asarray(d.twist, dtype=float)))

@@ -531,7 +531,7 @@ def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
     # Straight faces that no round mover shows: a machine (or a piece of a wall, which
     # may be taken for a deterministic thing): never a person. So is what moves within a
     # doorway that a panel closes, scan after scan: the panel.
-    rigid = tr.is_rigid(prm) or tr.moves_with_structure
+    machine = tr.is_rigid(prm) or tr.moves_with_structure
     if tr.observations < prm.min_observations:
         if tr.moved_at is None and tr.by_wall and len(ev) > 0 and ev.count("S") == len(ev):
             # Every scan of it fell where earlier returns fell, against a mapped wall: the
@@ -539,13 +539,13 @@ def classify(tr: Track, prm: TrackerParams) -> ObjectKind:
             return ObjectKind.STATIC
         if tr.wall_piece_in_view(prm):
             return ObjectKind.STATIC
-        return ObjectKind.DETERMINISTIC if rigid else ObjectKind.NONDETERMINISTIC
+        return ObjectKind.DETERMINISTIC if machine else ObjectKind.NONDETERMINISTIC
     if tr.moved_at is None:  # a static track that moved is a mover for good
         if "D" not in ev and 2 * ev.count("S") >= len(ev) > 0:
             return ObjectKind.STATIC  # seen again and again where it was: a wall, parked thing
         if tr.max_speed < prm.v_static:
             return ObjectKind.STATIC
-    if rigid:
+    if machine:
         return ObjectKind.DETERMINISTIC
     if (
         len(tr.residuals) >= prm.min_windows
