@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from safezone.control import make_planner
@@ -60,9 +60,15 @@ def _convex(rng: np.random.Generator) -> np.ndarray:
 @st.composite
 def scenes(draw):  # type: ignore[no-untyped-def]
     seed = draw(st.integers(0, 2**31 - 1))
-    rng = np.random.default_rng(seed)
     a_max = draw(st.sampled_from([np.inf, 1.0, 2.0, 4.0]))
     dt = draw(st.sampled_from([0.1, 0.25, 0.5]))
+    return _scene(seed, float(a_max), dt)
+
+
+def _scene(seed: int, a_max: float, dt: float):  # type: ignore[no-untyped-def]
+    """A random scene of walls, objects and structure that may move about a robot at the
+    origin, and a random command (the robot, dt, the observation, the command)."""
+    rng = np.random.default_rng(seed)
     robot = RobotSpec(shape=disc_vertices(0.3, 12), v_max=1.0, a_max=float(a_max))
     walls = [shapely.box(*(c - 0.4), *(c + 0.4)) for c in rng.uniform(-5, 5, (3, 2))]
     walls = [w for w in walls if w.distance(shapely.Point(0, 0)) > 0.35]
@@ -105,11 +111,17 @@ def scenes(draw):  # type: ignore[no-untyped-def]
     return robot, dt, obs, command
 
 
+#: A robot slower than this stands, m/s: braking leaves the residue of floating point
+#: (2.8e-17 m/s after braking from 1 m/s at 1 m/s² in steps of 0.25 s), and a reachable
+#: set that then reaches the robot reaches it at rest.
+_STANDS = 1e-9
+
+
 def _motion(first: np.ndarray, robot: RobotSpec, dt: float) -> list[np.ndarray]:
     """Step velocities of executing ``first`` then braking, by the simulator's scalar
-    limit, until the robot stands."""
+    limit, until the robot stands (:data:`_STANDS`)."""
     out = [first]
-    while np.hypot(*out[-1]) > 0:
+    while np.hypot(*out[-1]) > _STANDS:
         out.append(limit_velocity(np.zeros(2), out[-1], np.inf, robot.a_max, dt))
         if len(out) > 1000:  # pragma: no cover - braking always ends
             raise AssertionError("braking does not end")
@@ -174,6 +186,9 @@ def _independent_check(robot: RobotSpec, dt: float, obs: Observation, v1: np.nda
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes())
+# Found by this test in a fresh venv: its own braking left the robot at 2.8e-17 m/s for a
+# fifth step, where a reachable set met the robot at rest (no fault: see _STANDS).
+@example(scene=_scene(2124, 1.0, 0.25))
 def test_an_admissible_shielded_command_keeps_the_moving_robot_out_of_every_reachable_set(
     scene,
 ):  # type: ignore[no-untyped-def]
