@@ -62,10 +62,16 @@ def _body(shape: np.ndarray, pose: np.ndarray) -> shapely.Polygon:
     return shapely.Polygon(shape @ rot.T + pose[:2])
 
 
+#: Slower than this (m/s, rad/s), the robot stands: braking in floating point may leave a
+#: residue (a speed of 1e-17 m/s), and a reachable set that then reaches the robot
+#: reaches it at rest (as in ``test_control_shield.py``).
+_STANDS = 1e-9
+
+
 def _braking(kin: Kinematics, first: np.ndarray, a_max: float, dt: float) -> list:
     """The twists of ``first`` then zero commands under the limits, until at rest."""
     out = [np.asarray(first, float)]
-    while np.any(out[-1] != 0):
+    while np.any(np.abs(out[-1]) > _STANDS):
         v, w = out[-1]
         dv = a_max * dt if math.isfinite(a_max) else math.inf
         v = max(v - dv, 0.0) if v > 0 else min(v + dv, 0.0)
