@@ -266,7 +266,9 @@ def test_random_calls_raise_nothing_but_safezone_errors_and_commands_are_executa
             continue
         v = np.asarray(d.velocity, dtype=float)
         assert v.shape == (2,) and np.all(np.isfinite(v))
-        assert np.hypot(*v) <= max(nav.robot.v_max, np.hypot(*np.asarray(velocity, float))) + 1e-9
+        # (the API takes a point as [x, y] or [[x, y]])
+        reported = float(np.linalg.norm(np.asarray(velocity, float).reshape(-1)))
+        assert np.hypot(*v) <= max(nav.robot.v_max, reported) + 1e-9
 
 
 def _mostly(good: st.SearchStrategy) -> st.SearchStrategy:  # type: ignore[type-arg]
@@ -310,6 +312,14 @@ _scan_ranges = st.one_of(
         max_size=3,
     ),
 )
+# Found by this test in CI: a velocity given as [[vx, vy]] (the API takes it) broke the
+# test's own bound, not the navigator.
+@example(
+    planner="safezone",
+    kinematics=None,
+    door_span=0.0,
+    steps=[((0.0, 0.0), [[0.1, 0.2]], _ANGLES.tolist(), [5.0] * 36, 10.0, 0.0, None)],
+)
 def test_random_scans_and_poses_raise_nothing_but_safezone_errors(
     planner, kinematics, door_span, steps
 ):
@@ -330,6 +340,8 @@ def test_random_scans_and_poses_raise_nothing_but_safezone_errors(
         event("planned")
         v = np.asarray(d.velocity, dtype=float)
         assert v.shape == (2,) and np.all(np.isfinite(v))
-        assert np.hypot(*v) <= max(nav.robot.v_max, np.hypot(*np.asarray(velocity, float))) + 1e-9
+        # (the API takes a point as [x, y] or [[x, y]])
+        reported = float(np.linalg.norm(np.asarray(velocity, float).reshape(-1)))
+        assert np.hypot(*v) <= max(nav.robot.v_max, reported) + 1e-9
         if d.twist is not None:
             assert np.all(np.isfinite(np.asarray(d.twist, dtype=float)))
