@@ -199,6 +199,16 @@ def test_a_command_that_is_not_a_number_is_flagged_and_replaced_by_braking():
 
 # ------------------------------------------------------------------ fuzz
 
+
+def _assert_executable(nav: Navigator, command: object, velocity: object) -> None:
+    """A finite velocity command (m/s) no faster than ``v_max`` or the reported velocity
+    (which the API takes as ``[x, y]`` or ``[[x, y]]``)."""
+    v = np.asarray(command, dtype=float)
+    assert v.shape == (2,) and np.all(np.isfinite(v))
+    reported = float(np.linalg.norm(np.asarray(velocity, float).reshape(-1)))
+    assert np.hypot(*v) <= max(nav.robot.v_max, reported) + 1e-9
+
+
 _junk = st.one_of(
     st.none(),
     st.booleans(),
@@ -264,11 +274,7 @@ def test_random_calls_raise_nothing_but_safezone_errors_and_commands_are_executa
             d = nav.step(position, velocity, obstacles, t=t)
         except SafezoneError:
             continue
-        v = np.asarray(d.velocity, dtype=float)
-        assert v.shape == (2,) and np.all(np.isfinite(v))
-        # (the API takes a point as [x, y] or [[x, y]])
-        reported = float(np.linalg.norm(np.asarray(velocity, float).reshape(-1)))
-        assert np.hypot(*v) <= max(nav.robot.v_max, reported) + 1e-9
+        _assert_executable(nav, d.velocity, velocity)
 
 
 def _mostly(good: st.SearchStrategy) -> st.SearchStrategy:  # type: ignore[type-arg]
@@ -338,10 +344,6 @@ def test_random_scans_and_poses_raise_nothing_but_safezone_errors(
         except SafezoneError:
             continue
         event("planned")
-        v = np.asarray(d.velocity, dtype=float)
-        assert v.shape == (2,) and np.all(np.isfinite(v))
-        # (the API takes a point as [x, y] or [[x, y]])
-        reported = float(np.linalg.norm(np.asarray(velocity, float).reshape(-1)))
-        assert np.hypot(*v) <= max(nav.robot.v_max, reported) + 1e-9
+        _assert_executable(nav, d.velocity, velocity)
         if d.twist is not None:
             assert np.all(np.isfinite(np.asarray(d.twist, dtype=float)))

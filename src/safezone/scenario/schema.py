@@ -14,6 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from safezone.errors import GeometryError
 from safezone.geometry.shapes import MAX_COORDINATE, validate_vertices
+from safezone.kinematics.model import braking_problem
 
 Finite = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False, le=MAX_COORDINATE)]
@@ -301,8 +302,6 @@ class ScenarioSpec(_Model):
         if not from_scen and not all(given):
             missing = "start" if not given[0] else "goal"
             raise ValueError(f"robot.{missing}: Field required (or give map.scen)")
-        from safezone.kinematics.model import braking_problem
-
         if self.robot.a_max is not None:
             problem = braking_problem(self.robot.v_max, self.robot.a_max, self.dt)
             if problem is not None:
