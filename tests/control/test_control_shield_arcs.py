@@ -268,3 +268,38 @@ def test_a_corner_that_sweeps_an_arc_is_caught_between_the_end_placements():
     state = RobotState(np.zeros(2), np.zeros(2), 0.0, np.zeros(2))
     verdict = shield.filter_twist(Observation(0.0, state, (), StaticMap(box, BOUNDS)), spin)
     assert verdict.overridden  # ... the swept arc does not
+
+
+def test_a_round_robot_turning_on_the_spot_is_moving_for_the_shield():
+    """A round body turning on the spot stays in the disc it stands in, but its rim moves
+    at ``ρ·|ω|`` (0.6 m/s at 2 rad/s), and that is the speed the fault accounting counts at
+    a contact (the body's fastest point, :func:`~safezone.kinematics.arcs.fastest_point_speed`).
+    So the shield passes such a turn only if the robot can stop turning before anything
+    could reach it: beside a person 0.45 m away who may walk at 1 m/s, the turn it can stop
+    within a step (``|ω| ≤ alpha_max·dt``) passes, the fast one (three steps to stop) does
+    not. (Taking such a turn for standing was tried: on the first 100 differential-drive
+    episodes of ``crowdnav-circle`` the robot was then at fault twice, hit while
+    spinning.)"""
+    from safezone.kinematics.arcs import fastest_point_speed
+
+    kin = Kinematics("diff-drive", omega_max=2.0, alpha_max=3.0)
+    robot = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0, a_max=1.0, kinematics=kin)
+    assert float(fastest_point_speed(robot.shape, np.array([0.0, 2.0]))) > 0.55
+    person_at = np.array([0.0, 1.0])
+    person = TrackedObject(
+        0,
+        disc_vertices(0.25, 16),
+        person_at,
+        np.zeros(2),
+        ObjectKind.NONDETERMINISTIC,
+        np.array([person_at, person_at]),
+        speed_limit=1.0,
+    )
+    state = RobotState(np.zeros(2), np.zeros(2), 0.0, np.zeros(2))
+    obs = Observation(0.0, state, (person,), StaticMap(shapely.Polygon(), BOUNDS))
+    shield = PassiveSafetyShield()
+    shield.reset(robot, 0.25)
+    gentle, fast = np.array([0.0, 0.75]), np.array([0.0, 2.0])
+    assert shield.passes(obs, np.array([gentle, -gentle])).all()
+    _independent_check(robot, 0.25, obs, gentle)
+    assert not shield.passes(obs, np.array([fast, -fast])).any()

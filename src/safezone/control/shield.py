@@ -14,7 +14,9 @@ planner proposes the command:
 * A command passes only if, after executing it for one step (as the simulator will: within
   ``v_max`` and ``a_max``), the robot can still brake to a stop under ``a_max`` without its
   shape, while it moves, meeting any object's reachable set or any wall. With unlimited
-  acceleration the robot stops at once, so the step itself must be clear.
+  acceleration the robot stops at once, so the step itself must be clear. A robot with a
+  heading moves while it turns on the spot, a round one too: its rim then moves at
+  ``ρ·|ω|`` against whatever touches it, the speed :mod:`safezone.sim.fault` counts.
 * The test is exact and conservative: each step of the braking path is cut into
   ``substeps`` pieces, and the region the robot sweeps over a piece ending at time ``τ``
   must keep a distance of at least ``u_i·τ`` from object ``i`` (GEOS distances between
