@@ -15,18 +15,18 @@ The target (``order``):
   lengths between them) gives the next one (the TSP view of exploration). The tour is
   planned again when its stop is seen (no longer by a frontier), reached or given up, and
   every ``tour_period`` seconds as the map grows. Measured, it sees all *later* than the
-  nearest frontier (``lak303d``: 1,392 s against 1,318 s; ``arena``: 88.8 s against
-  70.5 s; the README's table): seeing a region from afar clears its neighbours on the way,
-  which a tour over the regions as they are does not know. It is kept as the measured
-  alternative.
+  nearest frontier (``arena`` from 10 starts: 83.4 s against 67.5 s at the median, later
+  from every start; the README's tables): seeing a region from afar clears its
+  neighbours on the way, which a tour over the regions as they are does not know. It is
+  kept as the measured alternative.
 * ``"gain"``: each frontier region's stop (as for ``"tour"``) is weighed by the unknown area
   the lidar would see from it (:func:`~safezone.mapping.gain.visible_unknown_area`), the
   stop of the largest ``gain·exp(-gain_decay·distance)`` first (González-Baños & Latombe,
   IJRR 2002), among the ``tour_size`` nearest. It sees most of a place far sooner than
   the nearest frontier where the distance counts for little, and leaves small pieces
-  behind that it fetches at the end (the README's table: on ``arena`` 90 % seen in 28.8 s
-  instead of 48.8 s, all in 118.3 s instead of 70.5 s; on ``lak303d`` 0.999 seen when the
-  time ran out, against all in 1,318 s).
+  behind that it fetches at the end (the README's tables: on ``arena`` from 10 starts 90 %
+  seen in 27.1 s instead of 46.2 s at the median, all in 104.4 s instead of 67.5 s; on
+  ``lak303d`` all seen at 1,776 s against 1,297 s).
 * ``"sweep"`` (the default, :data:`DEFAULT_ORDER`; an extension of MODEL.md §9, measured in
   the README against the others): the gain order's stop (at ``λ`` = :data:`SWEEP_DECAY`)
   says where to head, and the robot *sweeps up* on the way what it would otherwise leave
@@ -35,9 +35,11 @@ The target (``order``):
   the pockets that only a near view shows (a nook at the tip of an obstacle, the far side
   of a pillar beyond the lidar's range from the way, an alcove) and fetches them one by
   one across the map at the end; the nearest first leaves large open regions behind
-  instead. Measured (the README's table): all of ``arena`` seen in 60.5 s and of
-  ``lak303d`` in 1,314 s (90 % in 799 s), against 70.5 s and 1,318 s (938 s) for the
-  nearest frontier.
+  instead. Measured (the README's tables): ``arena`` from 10 starts all seen in 58.5 s at
+  the median against 67.5 s for the nearest frontier, sooner from 7 of them; ``lak303d``
+  from 3 starts (the previous version) sooner from all three, 1,314 s against 1,368 s at
+  the median, though one run of it moves by several per cent with any change to the
+  trajectories (this version's run from its default start: 1,353 s against 1,297 s).
 
 A target is given up after ``patience`` seconds without getting closer.
 """
