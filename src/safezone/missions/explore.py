@@ -37,9 +37,10 @@ The target (``order``):
   one across the map at the end; the nearest first leaves large open regions behind
   instead. Measured (the README's tables): ``arena`` from 10 starts all seen in 58.5 s at
   the median against 67.5 s for the nearest frontier, sooner from 7 of them; ``lak303d``
-  from 3 starts (the previous version) sooner from all three, 1,314 s against 1,368 s at
-  the median, though one run of it moves by several per cent with any change to the
-  trajectories (this version's run from its default start: 1,353 s against 1,297 s).
+  from 3 starts 90 % seen sooner from all three (814.8 s against 1,035.8 s at the median),
+  all seen sooner from one (1,317.5 s against 1,297.0 s at the median; the previous
+  version's sweep was sooner from all three): which finishes it first turns on small
+  changes of the trajectories.
 
 A target is given up after ``patience`` seconds without getting closer.
 """
