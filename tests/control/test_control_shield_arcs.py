@@ -23,6 +23,7 @@ from safezone.control.base import executable_twist
 from safezone.control.shield import PassiveSafetyShield
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
 from safezone.kinematics import Kinematics
+from safezone.kinematics.arcs import fastest_point_speed
 from safezone.types import (
     Decision,
     DecisionMode,
@@ -280,8 +281,6 @@ def test_a_round_robot_turning_on_the_spot_is_moving_for_the_shield():
     not. (Taking such a turn for standing was tried: on the first 100 differential-drive
     episodes of ``crowdnav-circle`` the robot was then at fault twice, hit while
     spinning.)"""
-    from safezone.kinematics.arcs import fastest_point_speed
-
     kin = Kinematics("diff-drive", omega_max=2.0, alpha_max=3.0)
     robot = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0, a_max=1.0, kinematics=kin)
     assert float(fastest_point_speed(robot.shape, np.array([0.0, 2.0]))) > 0.55
