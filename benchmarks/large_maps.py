@@ -15,10 +15,12 @@ per problem: the CPU time to build the scenario (reading the map, snapping start
 checking that they are joined, the world), then one episode of ``--planner`` under
 ``--perception`` (default perfect: the static map is known) with the outcome, the path
 against the summary's reference shortest path (the exact geodesic where it can be built,
-else the planners' grid field pulled tight, an upper bound: ``exact`` says which), and the
-planning CPU time per step (median and p99). Results are appended to ``--out`` (JSON lines)
-as episodes finish; a rerun skips those already there. ``--set KEY=VALUE`` (repeatable)
-sets a planner parameter; each configuration's rows are kept apart in ``--out``.
+else the planners' grid field pulled tight, an upper bound: ``exact`` says which), the time
+to the goal and the paper's cost J (1 is the reference driven at full speed; see
+``safezone.metrics.cost``), and the planning CPU time per step (median and p99). Results
+are appended to ``--out`` (JSON lines) as episodes finish; a rerun skips those already
+there. ``--set KEY=VALUE`` (repeatable) sets a planner parameter; each configuration's rows
+are kept apart in ``--out``.
 ``--build-only`` times the scenario builds alone (no episode; written to
 ``large-maps-build.jsonl`` unless ``--out`` is given).
 
@@ -144,6 +146,8 @@ def _episode(job: tuple[str, str, int, float, str, str, bool, str]) -> dict[str,
         "shortest_path_m": ref,
         "exact": s["shortest_path_exact"],
         "ratio": s["path_length_m"] / (ref - sc.goal_tolerance) if ref and ref > 0.2 else None,
+        "time_s": s["time_s"],
+        "cost_J": s["cost_J"],
         "plan_cpu_ms_median": s["plan_cpu_ms_median"],
         "plan_cpu_ms_p99": s["plan_cpu_ms_p99"],
     }
@@ -232,24 +236,27 @@ def main() -> None:
         return
     print(
         "\n| map | problems | reached | build CPU s, max | path / reference: median (max) "
-        "| reference | plan CPU ms median / p99 (worst episode) |"
+        "| reference | J: median (max) | plan CPU ms median / p99 (worst episode) |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for name in [m for m in args.maps.split(",") if m]:
         rs = [r for r in rows if r["map"] == name and "outcome" in r]
         if not rs:
             continue
         ok = [r for r in rs if r["outcome"] == "success"]
         ratios = [float(r["ratio"]) for r in ok if r["ratio"]]
+        # (rows written before the cost was recorded have none)
+        costs = [float(r["cost_J"]) for r in ok if r.get("cost_J") is not None]
+        cost = f"{np.median(costs):.3f} ({max(costs):.3f})" if costs else "–"
         exact = {bool(r["exact"]) for r in rs}
         ref = "exact" if exact == {True} else "grid bound" if exact == {False} else "mixed"
         print(
             f"| {name} | {len(rs)} | {len(ok)} | {max(r['build_cpu_s'] for r in rs):.2f} | "
-            f"{np.median(ratios):.3f} ({max(ratios):.3f}) | {ref} | "
+            f"{np.median(ratios):.3f} ({max(ratios):.3f}) | {ref} | {cost} | "
             f"{np.median([r['plan_cpu_ms_median'] for r in rs]):.1f} / "
             f"{max(r['plan_cpu_ms_p99'] for r in rs):.0f} |"
             if ratios
-            else f"| {name} | {len(rs)} | 0 | | | | |"
+            else f"| {name} | {len(rs)} | 0 | | | | | |"
         )
 
 
