@@ -89,6 +89,8 @@ def _navigate(job: tuple[str, int, str]) -> dict[str, object]:
             else None
         ),
         "time_s": s["time_s"],
+        # the paper's cost: 1 is the known-map shortest path driven at full speed
+        "cost_J": s["cost_J"],
         "plan_ms_median": s["plan_ms_median"],
         "plan_ms_p99": s["plan_ms_p99"],
         # CPU time of the planning thread (the wall time above also holds what the host
@@ -303,6 +305,13 @@ def main() -> None:
             if ratios
             else f"navigate {m}: 0/{len(rs)} reached"
         )
+        costs = [float(r["cost_J"]) for r in ok if r.get("cost_J") is not None]  # type: ignore[arg-type]
+        if costs:
+            print(
+                f"navigate {m}: J median {np.median(costs):.3f}, mean {np.mean(costs):.3f}, "
+                f"max {np.max(costs):.3f}; time of the reached: total "
+                f"{sum(float(r['time_s']) for r in ok):.1f} s"  # type: ignore[arg-type]
+            )
 
 
 if __name__ == "__main__":

@@ -371,3 +371,46 @@ def test_distances_through_the_bend_where_it_is_seen_and_the_fields_elsewhere() 
     straight = grid_geodesic.ViaCorner.of(field, field.path(near, start_only=True))
     assert isinstance(straight, grid_geodesic.ViaCorner) and straight.corner_dist == 0.0
     np.testing.assert_allclose(straight.distance(near[None]), np.linalg.norm(near - goal))
+
+
+def test_past_a_near_corner_points_are_ranked_by_the_bends_beyond_it() -> None:
+    """From beside a wall's end, the point the robot ranks first among those it can reach
+    in a step (three rings, as the planner's shorter steps) is nearly the best by the
+    exact geodesic. Ranked through the near corner alone, a point past it that still sees
+    it counts as going back to it, and the robot is drawn onto the corner (from (2.76,
+    9.72) it took a step of 0.12 m and lost 0.13 m: the crawl round a grown wall end)."""
+    static, shape = _zigzag()
+    geo = geodesic_map(static, shape)
+    assert isinstance(geo, GridGeodesicMap)
+    exact = geodesic_map(StaticMap(static.obstacles, static.bounds), shape)
+    goal = np.array([18.6, 10.9])
+    field, exact_field = geo.to_goal(goal), exact.to_goal(goal)
+    ang = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
+    ring = np.vstack([r * np.column_stack([np.cos(ang), np.sin(ang)]) for r in (0.06, 0.12, 0.25)])
+    rng = np.random.default_rng(0)
+    losses, followed = [], 0
+    for end in ((3.25, 9.5), (7.25, 2.5), (11.25, 9.5), (15.25, 2.5)):  # the walls' ends
+        for start in np.array(end) + rng.uniform(-0.9, 0.9, (60, 2)):
+            if not geo.graph.contains(start[None])[0]:
+                continue
+            via = grid_geodesic.ViaCorner.of(field, field.path(start, start_only=True))
+            assert isinstance(via, grid_geodesic.ViaCorner)
+            followed += len(via.beyond) > 0
+            pts = start + ring
+            got, best = via.distance(pts), exact_field.distance(pts)
+            ok = np.isfinite(got) & np.isfinite(best)
+            pick = np.flatnonzero(ok)[np.argmin(got[ok])]
+            losses.append(best[pick] - best[ok].min())
+            # the field's value, or through the corner where it is seen; then the
+            # shortest of that and the ways through the bends beyond that the point sees
+            want = field.distance(pts)
+            fin = np.isfinite(want)
+            for k, (c, dc) in enumerate(
+                zip([via.corner, *via.beyond], [via.corner_dist, *via.beyond_dist], strict=True)
+            ):
+                through = np.linalg.norm(pts - c, axis=1) + dc
+                sees = fin & geo.graph.visible(pts, c)
+                want[sees] = through[sees] if k == 0 else np.minimum(want, through)[sees]
+            np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert len(losses) > 100 and followed > 20
+    assert max(losses) < 0.05

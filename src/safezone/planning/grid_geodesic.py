@@ -411,6 +411,10 @@ class GridGoalDistances:
     repaired
         Whether the field was repaired from the previous map's (:func:`_repaired`) rather
         than computed by a Dijkstra over the whole grid.
+    next_bends
+        The bend after each bend found so far (:func:`_bends_beyond`), by the bend's
+        coordinates' bytes; None: the goal comes next, or no way on. It depends on the
+        map and the goal alone, so it lives as long as the field.
     """
 
     geo: GridGeodesicMap
@@ -420,6 +424,9 @@ class GridGoalDistances:
     near: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     gw: FloatArray = field(default_factory=lambda: np.zeros(0))
     repaired: bool = False
+    next_bends: dict[bytes, FloatArray | None] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     def distance(self, points: ArrayLike) -> FloatArray:
         """Length of the shortest path from each point to the goal, m (inf if none or not free).
@@ -568,6 +575,19 @@ class ViaCorner:
     it keep the field's value. Never below the straight distance to the goal
     (``D(corner) ≥ |corner − goal|``), so that stays a valid bound for a lazy search.
 
+    A corner within :data:`BEYOND_REACH` of the robot is followed by the way's next bends,
+    up to that far along it (``beyond``): a point that sees one of them takes ``|x − c_k| +
+    D_k`` where it is shorter than the value above, where ``D_k`` is ``D(corner)`` less the
+    way from ``corner`` to ``c_k``. Without them, a point past the corner, which still sees
+    it, is ranked as if it had to go back to it, so the robot is drawn onto the corner
+    itself and stops there; where the corner is one vertex of a wall's end grown round by
+    the robot's disc, whose next vertex is a few centimetres on, it crept round the arc at
+    that step's length (`maze512-4-0` problem 119 under lidar: 29.6 s for 21.7 m, 21.9 s
+    with them). Every ``|x − c_k| + D_k`` is the length of a way (``c_k`` seen from ``x``,
+    then the way's own segments), so the shortest is the tightest of them; past the corner,
+    where it is out of sight, the field's value may be lower still (the field may go another
+    way, or round the corner in the grid's directions, up to 2.7 % long).
+
     Attributes
     ----------
     field
@@ -576,11 +596,18 @@ class ViaCorner:
         The first bend of the way from the robot (the goal if it is in sight), m.
     corner_dist
         The field's distance of ``corner`` to the goal, m.
+    beyond
+        ``(k, 2)`` the way's next bends after ``corner`` within :data:`BEYOND_REACH` of the
+        robot along it (empty when ``corner`` is farther than that), m.
+    beyond_dist
+        ``(k,)`` their distances to the goal, ``D_k``, m.
     """
 
     field: GridGoalDistances
     corner: FloatArray
     corner_dist: float
+    beyond: FloatArray = field(default_factory=lambda: np.empty((0, 2)))
+    beyond_dist: FloatArray = field(default_factory=lambda: np.empty(0))
 
     @classmethod
     def of(cls, field: GridGoalDistances, way: FloatArray | None) -> GridGoalDistances | ViaCorner:
@@ -591,34 +618,109 @@ class ViaCorner:
         if way is None or len(way) < 2:
             return field
         start = np.asarray(way[0], dtype=float)
-        ahead = _far_vertices(way)
-        if not ahead:
-            return cls(field, field.goal.copy(), 0.0)
-        after = ahead[1] if len(ahead) > 1 else None
-        if after is not None and len(ahead) == 2:
-            # A way cut short ends with the goal, whether the vertex before sees it or
-            # not (with ``start_only=2`` it is the whole way's: the goal is appended early
-            # only after a second far vertex; with ``start_only=True`` it may not be).
-            if not field.geo.graph.visible(ahead[0], after)[0]:
-                after = None
-        corner = first_bend(field, start, ahead[0], after)
-        if np.linalg.norm(corner - field.goal) <= 1e-12:
+        corner = _bend_of_way(field, way)
+        if corner is None or np.linalg.norm(corner - field.goal) <= 1e-12:
             return cls(field, field.goal.copy(), 0.0)
         d = float(field.distance(corner[None])[0])
         if not np.isfinite(d):
             return field
-        return cls(field, corner, d)
+        beyond, beyond_dist = _bends_beyond(field, start, corner, d)
+        return cls(field, corner, d, beyond, beyond_dist)
 
     def distance(self, points: ArrayLike) -> FloatArray:
         """Length of the way from each point to the goal, m (inf if none or not free)."""
         p = np.atleast_2d(np.asarray(points, dtype=float))
         out = self.field.distance(p)
         idx = np.flatnonzero(np.isfinite(out))
-        if len(idx):
-            seen = self.field.geo.graph.visible(p[idx], self.corner)
-            via = np.linalg.norm(p[idx[seen]] - self.corner, axis=1) + self.corner_dist
-            out[idx[seen]] = via
+        if not len(idx):
+            return out
+        # Every point against the corner and the bends beyond at once (one query: they
+        # are near each other, and a query's cost is most of all its region's).
+        targets = np.vstack([self.corner[None], self.beyond])
+        seen = self.field.geo.graph.visible(
+            np.repeat(p[idx], len(targets), axis=0), np.tile(targets, (len(idx), 1))
+        ).reshape(len(idx), len(targets))
+        through = np.linalg.norm(p[idx, None, :] - targets[None], axis=2)
+        through += np.concatenate([[self.corner_dist], self.beyond_dist])[None]
+        val = out[idx]
+        val[seen[:, 0]] = through[seen[:, 0], 0]
+        if len(self.beyond):
+            # then the bends beyond, where seen and shorter
+            val = np.minimum(val, np.where(seen[:, 1:], through[:, 1:], np.inf).min(axis=1))
+        out[idx] = val
         return out
+
+
+#: How far along the way from the robot :class:`ViaCorner` follows the bends after a
+#: near corner, m (two steps of 0.25 m at 1 m/s, and some).
+BEYOND_REACH = 0.6
+#: The most bends it follows after the corner.
+BEYOND_BENDS = 16
+#: Of the bends it follows, it keeps those this far apart along the way, m (the
+#: vertices of a grown wall's round end are a few centimetres apart: a point that sees a
+#: skipped one still sees the way on through a kept one, if less tightly).
+BEYOND_SPACING = 0.15
+
+
+def _bends_beyond(
+    field: GridGoalDistances, start: FloatArray, corner: FloatArray, corner_dist: float
+) -> tuple[FloatArray, FloatArray]:
+    """The way's bends after ``corner`` (m) and their distances to the goal (m), as
+    long as the way from ``start`` through them is shorter than :data:`BEYOND_REACH`
+    (see :class:`ViaCorner`)."""
+    along = last = float(np.hypot(*(corner - start)))
+    pts: list[FloatArray] = []
+    dists: list[float] = []
+    at, d = corner, corner_dist
+    while along < BEYOND_REACH and len(pts) < BEYOND_BENDS:
+        key = np.asarray(at, dtype=float).tobytes()
+        if key not in field.next_bends:
+            field.next_bends[key] = _next_bend(field, at)
+        nxt = field.next_bends[key]
+        if nxt is None:
+            break
+        step = float(np.hypot(*(nxt - at)))
+        if step <= _FAR:
+            break
+        along += step
+        d -= step
+        at = nxt
+        if pts and along - last < BEYOND_SPACING and along < BEYOND_REACH:
+            continue
+        last = along
+        pts.append(nxt)
+        dists.append(max(d, float(np.hypot(*(nxt - field.goal)))))
+    if not pts:
+        return np.empty((0, 2)), np.empty(0)
+    return np.array(pts), np.array(dists)
+
+
+def _next_bend(field: GridGoalDistances, at: FloatArray) -> FloatArray | None:
+    """The first bend of the way from the bend ``at`` (m), or None if the goal is there
+    or no way goes on."""
+    if np.linalg.norm(at - field.goal) <= 1e-12:
+        return None
+    way = field.path(at, start_only=2)
+    return None if way is None else _bend_of_way(field, way)
+
+
+def _bend_of_way(field: GridGoalDistances, way: FloatArray) -> FloatArray | None:
+    """The first bend (:func:`first_bend`) of ``way``, a polyline from its start to the
+    goal (m, as :meth:`GridGoalDistances.path` gives it; best with ``start_only=2``, whose
+    second vertex saves pulling it tight again), or None when no vertex of it is farther
+    than :data:`_FAR` from the start."""
+    start = np.asarray(way[0], dtype=float)
+    ahead = _far_vertices(way)
+    if not ahead:
+        return None
+    after = ahead[1] if len(ahead) > 1 else None
+    if after is not None and len(ahead) == 2:
+        # A way cut short ends with the goal, whether the vertex before sees it or
+        # not (with ``start_only=2`` it is the whole way's: the goal is appended early
+        # only after a second far vertex; with ``start_only=True`` it may not be).
+        if not field.geo.graph.visible(ahead[0], after)[0]:
+            after = None
+    return first_bend(field, start, ahead[0], after)
 
 
 def first_bend(
