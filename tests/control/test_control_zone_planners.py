@@ -450,9 +450,13 @@ def _scattered_cells() -> np.ndarray:
 def test_safezone_on_a_grid_map_drives_the_exact_geodesic(cells) -> None:  # type: ignore[no-untyped-def]
     """On a grid map (as from lidar, or a large map) the way is ranked through the next
     bend of the way, not by the grid field alone, which bends the path toward the grid's
-    16 directions, and the bend itself is a candidate: within 0.5 % of the exact geodesic
-    (1.0024 and 1.0018; with the field alone 1.023 on the zigzag and 1.022 among the
-    scattered cells; without the bend as a candidate 1.0077 and 1.0039)."""
+    16 directions, and the bend itself is a candidate; past a near bend, through the bends
+    beyond it: the time within 2 % of the exact geodesic's at full speed (46.5 and 20.5 s
+    for 45.9 and 20.4 s; through the near bend alone 56.0 and 23.5 s, the robot creeping
+    round each grown wall end), the path within 1.5 % of it (1.0117 and 1.0040: a step of
+    0.25 m keeps outside a wall end's arc, so it is a few cm wider at each of the zigzag's
+    hairpins; 1.0024 and 1.0018 creeping; with the field alone 1.023 and 1.022; without
+    the bend as a candidate 1.0077 and 1.0039)."""
     static = _grid_map(cells())
     start, goal = np.array([1.3, 1.1]), np.array([18.6, 10.9])
     planner = make_planner("safezone")
@@ -471,4 +475,5 @@ def test_safezone_on_a_grid_map_drives_the_exact_geodesic(cells) -> None:  # typ
     shortest = geodesic_map(StaticMap(static.obstacles, static.bounds), ROBOT.shape).length(
         start, goal
     )
-    assert driven <= 1.005 * shortest
+    assert driven <= 1.015 * shortest
+    assert (k + 1) * DT <= 1.02 * shortest / ROBOT.v_max
