@@ -35,7 +35,8 @@ The target (``order``):
   the pockets that only a near view shows (a nook at the tip of an obstacle, the far side
   of a pillar beyond the lidar's range from the way, an alcove) and fetches them one by
   one across the map at the end; the nearest first leaves large open regions behind
-  instead. Measured (the README's tables): ``arena`` from 10 starts all seen in 58.5 s at
+  instead. Measured (the README's tables, on the version before the planner's bends
+  past a near corner): ``arena`` from 10 starts all seen in 58.5 s at
   the median against 67.5 s for the nearest frontier, sooner from 7 of them; ``lak303d``
   from 3 starts 90 % seen sooner from all three (814.8 s against 1,035.8 s at the median),
   all seen sooner from one (1,317.5 s against 1,297.0 s at the median; the previous

@@ -582,8 +582,8 @@ class ViaCorner:
     it, is ranked as if it had to go back to it, so the robot is drawn onto the corner
     itself and stops there; where the corner is one vertex of a wall's end grown round by
     the robot's disc, whose next vertex is a few centimetres on, it crept round the arc at
-    that step's length (`maze512-4-0` problem 119 under lidar: 29.6 s for 21.7 m, 21.9 s
-    with them). Every ``|x − c_k| + D_k`` is the length of a way (``c_k`` seen from ``x``,
+    that step's length (`maze512-4-0` problem 119 under lidar: 29.6 s for 21.7 m, 21.95
+    s with them). Every ``|x − c_k| + D_k`` is the length of a way (``c_k`` seen from ``x``,
     then the way's own segments), so the shortest is the tightest of them; past the corner,
     where it is out of sight, the field's value may be lower still (the field may go another
     way, or round the corner in the grid's directions, up to 2.7 % long).
