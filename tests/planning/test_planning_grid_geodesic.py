@@ -314,17 +314,22 @@ def _zigzag() -> tuple[StaticMap, np.ndarray]:
     return StaticMap(snap.polygons(), (0.0, 0.0, 20.0, 12.0), grid=snap), disc_vertices(0.3, 16)
 
 
-def test_the_first_bend_is_a_corner_of_the_exact_geodesic() -> None:
-    """The grid's way pulled tight bends at cell centres, up to a cell off the walls' ends
-    (going through one of them costs up to 0.44 m here); the bend found from it lies on a
-    shortest way: going through it costs nothing against the exact geodesic (up to the
-    grid's walls, grown by a 32-gon, and the exact ones by the robot's 16-gon)."""
+def _zigzag_fields():  # type: ignore[no-untyped-def]
+    """The zigzag's grid map, its field to the goal at the far end, and the exact one."""
     static, shape = _zigzag()
     geo = geodesic_map(static, shape)
     assert isinstance(geo, GridGeodesicMap)
     exact = geodesic_map(StaticMap(static.obstacles, static.bounds), shape)
     goal = np.array([18.6, 10.9])
-    field, exact_field = geo.to_goal(goal), exact.to_goal(goal)
+    return geo, geo.to_goal(goal), exact.to_goal(goal)
+
+
+def test_the_first_bend_is_a_corner_of_the_exact_geodesic() -> None:
+    """The grid's way pulled tight bends at cell centres, up to a cell off the walls' ends
+    (going through one of them costs up to 0.44 m here); the bend found from it lies on a
+    shortest way: going through it costs nothing against the exact geodesic (up to the
+    grid's walls, grown by a 32-gon, and the exact ones by the robot's 16-gon)."""
+    geo, field, exact_field = _zigzag_fields()
     pts = np.random.default_rng(0).uniform((0.0, 0.0), (20.0, 12.0), (300, 2))
     pts = pts[geo.graph.contains(pts)][:60]
     through_centre, through_bend = [], []
@@ -379,12 +384,7 @@ def test_past_a_near_corner_points_are_ranked_by_the_bends_beyond_it() -> None:
     exact geodesic. Ranked through the near corner alone, a point past it that still sees
     it counts as going back to it, and the robot is drawn onto the corner (from (2.76,
     9.72) it took a step of 0.12 m and lost 0.13 m: the crawl round a grown wall end)."""
-    static, shape = _zigzag()
-    geo = geodesic_map(static, shape)
-    assert isinstance(geo, GridGeodesicMap)
-    exact = geodesic_map(StaticMap(static.obstacles, static.bounds), shape)
-    goal = np.array([18.6, 10.9])
-    field, exact_field = geo.to_goal(goal), exact.to_goal(goal)
+    geo, field, exact_field = _zigzag_fields()
     ang = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
     ring = np.vstack([r * np.column_stack([np.cos(ang), np.sin(ang)]) for r in (0.06, 0.12, 0.25)])
     rng = np.random.default_rng(0)
