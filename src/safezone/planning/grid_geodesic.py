@@ -665,15 +665,15 @@ BEYOND_SPACING = 0.15
 def _bends_beyond(
     field: GridGoalDistances, start: FloatArray, corner: FloatArray, corner_dist: float
 ) -> tuple[FloatArray, FloatArray]:
-    """The way's bends after ``corner`` (m) and their distances to the goal (m), as
-    long as the way from ``start`` through them is shorter than :data:`BEYOND_REACH`
-    (see :class:`ViaCorner`)."""
+    """The way's bends after ``corner`` (m) and their distances to the goal (m), up to
+    the first one at least :data:`BEYOND_REACH` along the way from ``start`` (see
+    :class:`ViaCorner`)."""
     along = last = float(np.hypot(*(corner - start)))
     pts: list[FloatArray] = []
     dists: list[float] = []
     at, d = corner, corner_dist
     while along < BEYOND_REACH and len(pts) < BEYOND_BENDS:
-        key = np.asarray(at, dtype=float).tobytes()
+        key = at.tobytes()
         if key not in field.next_bends:
             field.next_bends[key] = _next_bend(field, at)
         nxt = field.next_bends[key]
