@@ -1,13 +1,16 @@
 """Benchmark: one planner under lidar and under perfect perception on the same seeds, and
 the tracker's classification against the simulator's ground truth (issue 4).
 
-For each perception: success, collision and timeout counts, mean time of successes, and the
-per-step planning and perception times. For lidar: classification accuracy over all
+For each perception (``--perceptions``, of ``perfect``, ``lidar`` and ``lidar-map``: the
+lidar's map with the true objects, which splits what mapping costs from what tracking
+costs): success, collision and timeout counts, mean time of successes, and the per-step
+planning and perception times. For lidar: classification accuracy over all
 (step, track) pairs, over those of a track's first 3 s, and over those of tracks seen at
 least W scans, for several W, and the confusions.
 
 Run:  python benchmarks/perception.py [--scenario default] [--seeds 100] [--first-seed 0]
       [--planner safezone] [--set KEY=VALUE ...] [--workers 2]
+      [--perceptions perfect,lidar]
 """
 
 from __future__ import annotations

@@ -54,6 +54,13 @@ def test_perfect_perception_switch(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["perception"] == "perfect"
 
 
+def test_lidar_map_perception_switch(tmp_path):
+    args = ["run", "runaway-skip", "--out", str(tmp_path), "--no-animation", "--quiet"]
+    assert main([*args, "--perception", "lidar-map"]) == 0
+    assert json.loads((tmp_path / "summary.json").read_text())["perception"] == "lidar-map"
+    assert (tmp_path / "plot.png").stat().st_size > 0
+
+
 def test_bad_scenario_file_exits_2_without_traceback(tmp_path, capsys):
     bad = tmp_path / "scenario.yaml"
     bad.write_text(

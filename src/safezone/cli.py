@@ -90,9 +90,10 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--perception",
         default="lidar",
-        choices=["lidar", "perfect"],
+        choices=["lidar", "perfect", "lidar-map"],
         help="lidar: the robot knows only what its lidar has shown it (map and tracks built "
-        "as it goes); perfect: true shapes and states (default lidar)",
+        "as it goes); perfect: true shapes and states; lidar-map: the lidar's map with the "
+        "true objects, an ablation (default lidar)",
     )
     r.add_argument("--no-animation", action="store_true", help="skip animation.gif")
     r.add_argument("--quiet", action="store_true", help="print only the summary line")
@@ -186,10 +187,10 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--perception",
         default="lidar",
-        choices=["lidar", "perfect"],
+        choices=["lidar", "perfect", "lidar-map"],
         help="perception of every episode (default lidar, as for 'safezone run' and the "
-        "Python API; perfect: the true scene, planning measured apart from perception); "
-        "recorded with each row",
+        "Python API; perfect: the true scene, planning measured apart from perception; "
+        "lidar-map: the lidar's map with the true objects); recorded with each row",
     )
     b.add_argument(
         "--shield",

@@ -18,6 +18,7 @@ from safezone.kinematics import integrate, world_velocity
 from safezone.kinematics.arcs import fastest_point_speed
 from safezone.scenario.scenario import Scenario
 from safezone.sensing.lidar import Lidar
+from safezone.sensing.lidar_map import LidarMapPerception
 from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sensing.perfect import PerfectPerception
 from safezone.sim.collision import (
@@ -32,8 +33,9 @@ from safezone.types import RobotState
 
 ProgressCallback = Callable[[int, int], None]
 
-#: Valid values of ``perception``.
-PERCEPTIONS = ("perfect", "lidar")
+#: Valid values of ``perception``: ``"lidar-map"`` is the lidar's map with the true objects,
+#: an ablation (:mod:`safezone.sensing.lidar_map`).
+PERCEPTIONS = ("perfect", "lidar", "lidar-map")
 
 
 class Simulator:
@@ -51,12 +53,15 @@ class Simulator:
     perception
         ``"lidar"`` (the default, as for ``safezone run`` and ``safezone bench``: a
         simulated lidar, occupancy mapping and tracking; the planner knows only what it
-        has seen) or ``"perfect"`` (the explicit switch to true shapes and states: planning
-        measured apart from perception; recorded with the episode).
+        has seen), ``"perfect"`` (the explicit switch to true shapes and states: planning
+        measured apart from perception; recorded with the episode) or ``"lidar-map"``
+        (the lidar's map with the true objects: what mapping alone costs, an ablation;
+        :mod:`safezone.sensing.lidar_map`).
     keep_decisions
         Keep every :class:`~safezone.types.Decision` (zones, paths) for plots.
     lidar
-        The sensor under ``"lidar"`` perception (default :class:`~safezone.sensing.Lidar`).
+        The sensor under ``"lidar"`` and ``"lidar-map"`` perception (default
+        :class:`~safezone.sensing.Lidar`).
     """
 
     def __init__(
@@ -84,8 +89,9 @@ class Simulator:
         self._robot_pieces = convex_pieces(scenario.robot.shape)
 
     def _make_sensor(self, rng: np.random.Generator) -> PerfectPerception | LidarPerception:
-        if self.perception == "lidar":
-            return LidarPerception(
+        if self.perception in ("lidar", "lidar-map"):
+            make = LidarPerception if self.perception == "lidar" else LidarMapPerception
+            return make(
                 self.scenario.world,
                 self.lidar,
                 rng=rng,
@@ -217,7 +223,7 @@ class Simulator:
             info = dict(dec.info)
             if invalid:
                 info["invalid_command"] = True
-            if self.perception == "lidar":
+            if isinstance(sensor, LidarPerception):
                 info["perception_ms"] = round((t1 - t0) * 1e3, 3)
                 info["map_version"] = obs.static_map.version
             infos.append(info)
