@@ -77,6 +77,23 @@ def _one(job: tuple[str, str, int, str, dict[str, object]]) -> dict[str, object]
     }
 
 
+def _print_split(times: dict[str, dict[int, float]]) -> None:
+    """With ``perfect``, ``lidar-map`` and ``lidar`` all run: what the map and what the
+    tracks cost a success, over the seeds that all three reached (the same episodes)."""
+    if not {"perfect", "lidar-map", "lidar"} <= set(times):
+        return
+    both = sorted(set(times["perfect"]) & set(times["lidar-map"]) & set(times["lidar"]))
+    if not both:
+        return
+    mean = {k: float(np.mean([times[k][s] for s in both])) for k in times}
+    print(
+        f"\nover the {len(both)} seeds all three reached: perfect {mean['perfect']:.2f} s, "
+        f"lidar-map {mean['lidar-map']:.2f} s, lidar {mean['lidar']:.2f} s: the map costs "
+        f"{mean['lidar-map'] - mean['perfect']:.2f} s a success, the tracks "
+        f"{mean['lidar'] - mean['lidar-map']:.2f} s"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="default")
@@ -99,10 +116,16 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|---|")
     confusions: Counter[tuple[object, ...]] = Counter()
+    times: dict[str, dict[int, float]] = {}  # per perception: the successes' times by seed
     for perception in args.perceptions.split(","):
         jobs = [(args.scenario, args.planner, s, perception, options) for s in seeds]
         with ProcessPoolExecutor(args.workers) as ex:
             rows = list(ex.map(_one, jobs))
+        times[perception] = {
+            int(r["seed"]): float(r["time"])  # type: ignore[call-overload, arg-type]
+            for r in rows
+            if r["outcome"] == "success"
+        }
         out = Counter(str(r["outcome"]) for r in rows)
         ok = [float(r["time"]) for r in rows if r["outcome"] == "success"]  # type: ignore[arg-type]
         plan = np.concatenate([r["plan_ms"] for r in rows])  # type: ignore[misc]
@@ -123,6 +146,7 @@ def main() -> None:
                     f"{fault}, robot at {r['robot_speed']:.2f} m/s ||||||||"
                 )
             confusions.update(r["pairs"])  # type: ignore[arg-type]
+    _print_split(times)
     if confusions:
         print("\nclassification (per step and track):")
         for key, label in (("all", "all steps"), ("first", f"a track's first {FIRST_SECONDS:g} s")):
