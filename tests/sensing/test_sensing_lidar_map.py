@@ -7,11 +7,11 @@ import numpy as np
 from safezone.control import make_planner
 from safezone.metrics import summarize
 from safezone.scenario import load_scenario
-from safezone.sensing.lidar_map import LidarMapPerception
+from safezone.sensing.lidar_map import WALL_TRACK_IDS, LidarMapPerception
 from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sensing.perfect import PerfectPerception
 from safezone.sim import Simulator
-from safezone.types import RobotState
+from safezone.types import ObjectKind, RobotState
 
 
 def test_the_map_is_the_lidars_and_the_objects_are_true() -> None:
@@ -20,6 +20,7 @@ def test_the_map_is_the_lidars_and_the_objects_are_true() -> None:
     lidar = LidarPerception(sc.world, rng=np.random.default_rng(3))
     truth = PerfectPerception(sc.world)
     states = sc.world.initial_states(sc.initial_positions)
+    seen_walls = 0
     for k in range(8):
         robot = RobotState(sc.start + [0.2 * k, 0.0], np.array([0.8, 0.0]))
         a = mapped.observe(k * sc.dt, robot, states, sc.dt)
@@ -32,15 +33,22 @@ def test_the_map_is_the_lidars_and_the_objects_are_true() -> None:
         assert np.array_equal(a.static_map.grid.observed, b.static_map.grid.observed)
         assert not a.static_map.grid.observed.all()
         assert len(a.static_map.movable) == len(b.static_map.movable)
-        # The objects are the true ones, those behind walls too, with their declared speeds.
-        assert [o.id for o in a.objects] == [o.id for o in c.objects]
-        for got, true in zip(a.objects, c.objects, strict=True):
+        # The objects are the true ones, those behind walls too, with their declared speeds,
+        # then what the lidar takes for pieces of wall (static, never seen to move: a pillar
+        # seen for the first time, before the map holds it), under ids of their own.
+        n = len(c.objects)
+        assert [o.id for o in a.objects[:n]] == [o.id for o in c.objects]
+        for got, true in zip(a.objects[:n], c.objects, strict=True):
             assert np.array_equal(got.position, true.position)
             assert np.array_equal(got.shape, true.shape)
             assert got.kind == true.kind and got.speed_limit == true.speed_limit
+        walls = [o for o in b.objects if o.kind == ObjectKind.STATIC and o.max_speed <= 0]
+        assert [o.id + WALL_TRACK_IDS for o in walls] == [o.id for o in a.objects[n:]]
+        pairs = zip(walls, a.objects[n:], strict=True)
+        assert all(np.array_equal(w.position, o.position) for w, o in pairs)
+        seen_walls += len(walls)
         states = sc.world.step(states, k * sc.dt, sc.dt, np.random.default_rng(k))
-    # The lidar's own tracks are something else (what the scans show, ids of their own).
-    assert {o.id for o in b.objects} != {o.id for o in a.objects}
+    assert seen_walls and len(b.objects) > len(walls)  # the lidar's movers are not handed on
 
 
 def test_lidar_map_episodes_are_recorded_as_their_own_perception() -> None:
@@ -54,6 +62,6 @@ def test_lidar_map_episodes_are_recorded_as_their_own_perception() -> None:
     # The recorded steps hold the robot's scans and the objects it was given: the true ones.
     step = ep.perception_log[len(ep.perception_log) // 2]
     assert len(step.ranges) == len(ep.lidar_angles)
-    names = {o.id for o in sc.world.objects}
-    assert {o.id for o in step.objects} <= names
-    assert {o.kind for o in step.objects} == {o.kind for o in sc.world.objects}
+    true = [o for o in step.objects if o.id < WALL_TRACK_IDS]
+    assert {o.id for o in true} == {o.id for o in sc.world.objects}
+    assert {o.kind for o in true} == {o.kind for o in sc.world.objects}

@@ -1,10 +1,12 @@
 """Lidar mapping with perfect tracking (``perception="lidar-map"``): an ablation.
 
-The planner gets the static map that the robot's lidar has built so far, exactly as under
+The planner gets what the robot's lidar has made of the walls so far, exactly as under
 ``"lidar"`` (:class:`~safezone.sensing.lidar_perception.LidarPerception`: the same scans,
-grid, structure seen to move and doors that may hide in walls), but every object as
-perfect perception gives it (:class:`~safezone.sensing.perfect.PerfectPerception`: true
-shapes, positions, last-step velocities, classes and declared speeds, seen or not). The
+grid, structure seen to move and doors that may hide in walls, and the tracks it takes for
+walls: classed static and never seen to move, those the shield too takes as walls, such as
+a pillar seen for the first time, before the map holds it), but every object as perfect
+perception gives it (:class:`~safezone.sensing.perfect.PerfectPerception`: true shapes,
+positions, last-step velocities, classes and declared speeds, seen or not). The
 difference between ``"perfect"`` and ``"lidar-map"`` is then what not knowing the walls
 costs, and between ``"lidar-map"`` and ``"lidar"`` what tracking from scans costs; the
 usual split of a perception stack's cost in robotics benchmarks ("oracle tracking").
@@ -20,9 +22,13 @@ from typing import Any
 
 from safezone.sensing.lidar_perception import LidarPerception
 from safezone.sensing.perfect import PerfectPerception
-from safezone.types import Observation, RobotState
+from safezone.types import ObjectKind, Observation, RobotState, TrackedObject
 from safezone.world.motion import MotionState
 from safezone.world.world import World
+
+#: Added to the ids of the lidar's tracks taken for walls, to keep them apart from the true
+#: objects' ids.
+WALL_TRACK_IDS = 1_000_000
 
 
 class LidarMapPerception(LidarPerception):
@@ -32,7 +38,8 @@ class LidarMapPerception(LidarPerception):
     ``history`` is the number of past positions kept per object, as for
     :class:`~safezone.sensing.perfect.PerfectPerception`. The recorded steps
     (:attr:`steps`, with ``keep``) hold the lidar's scans and tracks, and the objects the
-    planner had: the true ones.
+    planner had: the true ones, then the lidar's tracks taken for walls (their ids
+    :data:`WALL_TRACK_IDS` on).
     """
 
     name = "lidar-map"
@@ -46,7 +53,17 @@ class LidarMapPerception(LidarPerception):
     ) -> Observation:
         """Scan and map as under lidar; the objects from the true scene."""
         mapped = super().observe(t, robot, states, dt)
-        objects = self._truth.observe(t, robot, states, dt).objects
+        # (the lidar's ids apart from the true objects')
+        walls = tuple(
+            replace(o, id=o.id + WALL_TRACK_IDS) for o in mapped.objects if _taken_for_wall(o)
+        )
+        objects = self._truth.observe(t, robot, states, dt).objects + walls
         if self.keep and self.steps:
             self.steps[-1] = replace(self.steps[-1], objects=objects)
         return replace(mapped, objects=objects)
+
+
+def _taken_for_wall(track: TrackedObject) -> bool:
+    """Whether the lidar takes a track for a piece of wall: classed static and never seen
+    to move (the shield's wall: :meth:`LidarPerception.with_speed_limits`)."""
+    return track.kind == ObjectKind.STATIC and track.max_speed <= 0
