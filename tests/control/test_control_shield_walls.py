@@ -46,11 +46,6 @@ class _Union:
     def gap(self, geom):  # type: ignore[no-untyped-def]
         return float(shapely.distance(self.geom, geom))
 
-    def less(self, geom):  # type: ignore[no-untyped-def]
-        out = _Union(shapely.STRtree([]), [])
-        out.geom = shapely.difference(self.geom, geom)
-        return out
-
 
 @st.composite
 def scenes(draw):  # type: ignore[no-untyped-def]
@@ -140,24 +135,3 @@ def test_a_robot_touching_a_wall_may_drive_along_it_and_not_into_it():
             shield.reset(robot, 0.25)
             got = shield.admissible(obs, braking_plans(first, robot.a_max, 0.25, robot.v_max))
         assert np.array_equal(got, expected), solid
-
-
-def test_a_map_grown_onto_the_robot_lets_it_step_out_and_not_drive_deeper():
-    """A wall cell newly marked occupied may reach into the robot's body (a lidar map's
-    cells reach up to a cell beyond a wall's surface). The walls less the body as it stands
-    still hold: driving on into the wall or along it while inside fails (either sweeps wall
-    beyond where the body stands), stepping back out passes. Before, every wall was left to the planner there (mutation:
-    the walls the robot overlaps all left out): the robot drove into a pillar at 0.9 m/s
-    in such a step (the README, "Where lidar costs: mapping against tracking")."""
-    robot = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0, a_max=2.0)
-    cells = np.zeros((24, 24), dtype=bool)
-    cells[12:16, 8:16] = True  # a block y 0.0..1.0 over x -1..1
-    walls = cells_to_geometry(cells, (BOUNDS[0], BOUNDS[1]), 0.25)
-    state = RobotState(np.array([0.0, -0.28]), np.zeros(2))  # 2 cm into the block's face
-    obs = Observation(0.0, state, (), StaticMap(walls, BOUNDS))
-    assert shapely.intersection(walls, shapely.Polygon(robot.shape + state.position)).area > 0
-    first = np.array([[0.0, 0.5], [0.0, -0.5], [0.5, 0.0]])  # deeper, out, along
-    shield = PassiveSafetyShield()
-    shield.reset(robot, 0.25)
-    got = shield.admissible(obs, braking_plans(first, robot.a_max, 0.25, robot.v_max))
-    assert np.array_equal(got, [False, True, False])

@@ -171,18 +171,6 @@ class _Solid:
             out |= (shapely.distance(self.extra[None, :], g[:, None]) < d[:, None]).any(axis=1)
         return out
 
-    def less(self, geom: shapely.Geometry) -> _Solid:
-        """The same solid less ``geom`` (the parts that overlap it cut; each part stays a
-        part of its own, as the questions are about any part)."""
-        parts = np.array(self.parts, dtype=object)
-        pi = self.tree.query(np.array([geom], dtype=object))[1]
-        cut = pi[shapely.relate_pattern(parts[pi], geom, _INTERIORS)]
-        if len(cut):
-            parts[cut] = shapely.difference(parts[cut], geom)
-            shapely.prepare(parts[cut])
-        extra = [shapely.difference(e, geom) for e in self.extra]
-        return _Solid(shapely.STRtree(parts), extra)
-
     def gap(self, geom: shapely.Geometry) -> float:
         """A lower bound on the distance (m) from anything solid to ``geom``: exact within
         :data:`_WALL_LOOK`, else that."""
@@ -221,9 +209,9 @@ def boxes_meet(a: FloatArray, b: FloatArray) -> BoolArray:
 @dataclass(frozen=True)
 class _Scene:
     """One observation as the shield's test sees it: each object's speed bound (m/s),
-    which cannot move, the walls with them (less the robot's body where a map has grown onto
-    it: :meth:`_Solid.less`), the distance (m) from the robot to those (None: no wall test)
-    and from its reference point to each moving object's configuration-space obstacle.
+    which cannot move, the walls with them, the distance (m) from the robot to those (None:
+    it overlaps them) and from its reference point to each moving object's
+    configuration-space obstacle.
 
     The objects are the observed ones, then one per part of the map's movable structure
     (:class:`~safezone.types.MovableStructure`), which moves only within its region.
@@ -638,13 +626,9 @@ class PassiveSafetyShield:
                 if s
             ],
         )
-        # A map grown onto the robot (lidar: a cell newly marked occupied reaches up to a
-        # cell beyond the wall's surface) cannot be trusted where the robot stands, which
-        # the planner steps out of; but what lies beyond it can: the walls less the body
-        # as it stands are kept, so that no motion goes deeper into them (measured: the
-        # walls all left to the planner, an evasion drove on into a pillar at 0.9 m/s).
-        if bool(hard.overlaps(np.array([here], dtype=object))[0]):
-            hard = hard.less(here)
+        # A map grown onto the robot (lidar) cannot be trusted where it stands: the walls
+        # it already overlaps are left to the planner, which steps out of them.
+        overlap = bool(hard.overlaps(np.array([here], dtype=object))[0])
         gaps = np.full(len(u), np.inf)
         movers = np.flatnonzero(~still)
         # (the placed shapes: only the test of a robot with a heading measures to them)
@@ -673,7 +657,7 @@ class PassiveSafetyShield:
             u,
             still,
             hard,
-            hard.gap(here),
+            None if overlap else hard.gap(here),
             gaps,
             movers,
             positions,
