@@ -127,7 +127,7 @@ def main() -> None:
             if r["outcome"] == "success"
         }
         out = Counter(str(r["outcome"]) for r in rows)
-        ok = [float(r["time"]) for r in rows if r["outcome"] == "success"]  # type: ignore[arg-type]
+        ok = list(times[perception].values())
         plan = np.concatenate([r["plan_ms"] for r in rows])  # type: ignore[misc]
         perc = np.concatenate([r["perception_ms"] for r in rows])  # type: ignore[misc]
         fault = sum(bool(r["at_fault"]) for r in rows)

@@ -25,6 +25,7 @@ EXIT_INPUT = 2
 
 def _parser() -> argparse.ArgumentParser:
     from safezone.missions.explore import DEFAULT_ORDER, ORDERS
+    from safezone.sim.simulator import PERCEPTIONS
 
     p = argparse.ArgumentParser(
         prog="safezone",
@@ -90,7 +91,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--perception",
         default="lidar",
-        choices=["lidar", "perfect", "lidar-map"],
+        choices=list(PERCEPTIONS),
         help="lidar: the robot knows only what its lidar has shown it (map and tracks built "
         "as it goes); perfect: true shapes and states; lidar-map: the lidar's map with the "
         "true objects, an ablation (default lidar)",
@@ -187,7 +188,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--perception",
         default="lidar",
-        choices=["lidar", "perfect", "lidar-map"],
+        choices=list(PERCEPTIONS),
         help="perception of every episode (default lidar, as for 'safezone run' and the "
         "Python API; perfect: the true scene, planning measured apart from perception; "
         "lidar-map: the lidar's map with the true objects); recorded with each row",

@@ -8,10 +8,10 @@ from safezone.control import make_planner
 from safezone.metrics import summarize
 from safezone.scenario import load_scenario
 from safezone.sensing.lidar_map import WALL_TRACK_IDS, LidarMapPerception
-from safezone.sensing.lidar_perception import LidarPerception
+from safezone.sensing.lidar_perception import LidarPerception, taken_for_wall
 from safezone.sensing.perfect import PerfectPerception
 from safezone.sim import Simulator
-from safezone.types import ObjectKind, RobotState
+from safezone.types import RobotState
 
 
 def test_the_map_is_the_lidars_and_the_objects_are_true() -> None:
@@ -42,7 +42,7 @@ def test_the_map_is_the_lidars_and_the_objects_are_true() -> None:
             assert np.array_equal(got.position, true.position)
             assert np.array_equal(got.shape, true.shape)
             assert got.kind == true.kind and got.speed_limit == true.speed_limit
-        walls = [o for o in b.objects if o.kind == ObjectKind.STATIC and o.max_speed <= 0]
+        walls = [o for o in b.objects if taken_for_wall(o)]
         assert [o.id + WALL_TRACK_IDS for o in walls] == [o.id for o in a.objects[n:]]
         pairs = zip(walls, a.objects[n:], strict=True)
         assert all(np.array_equal(w.position, o.position) for w, o in pairs)

@@ -20,9 +20,9 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from safezone.sensing.lidar_perception import LidarPerception
+from safezone.sensing.lidar_perception import LidarPerception, taken_for_wall
 from safezone.sensing.perfect import PerfectPerception
-from safezone.types import ObjectKind, Observation, RobotState, TrackedObject
+from safezone.types import Observation, RobotState
 from safezone.world.motion import MotionState
 from safezone.world.world import World
 
@@ -55,15 +55,9 @@ class LidarMapPerception(LidarPerception):
         mapped = super().observe(t, robot, states, dt)
         # (the lidar's ids apart from the true objects')
         walls = tuple(
-            replace(o, id=o.id + WALL_TRACK_IDS) for o in mapped.objects if _taken_for_wall(o)
+            replace(o, id=o.id + WALL_TRACK_IDS) for o in mapped.objects if taken_for_wall(o)
         )
         objects = self._truth.observe(t, robot, states, dt).objects + walls
         if self.keep and self.steps:
             self.steps[-1] = replace(self.steps[-1], objects=objects)
         return replace(mapped, objects=objects)
-
-
-def _taken_for_wall(track: TrackedObject) -> bool:
-    """Whether the lidar takes a track for a piece of wall: classed static and never seen
-    to move (the shield's wall: :meth:`LidarPerception.with_speed_limits`)."""
-    return track.kind == ObjectKind.STATIC and track.max_speed <= 0

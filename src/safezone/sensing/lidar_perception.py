@@ -142,10 +142,7 @@ class LidarPerception:
         """The tracks labelled with their declared speed (see the class): the fastest
         moving class's bound, none for a track classed static and never seen moving."""
         return [
-            o
-            if o.kind == ObjectKind.STATIC and o.max_speed <= 0
-            else replace(o, speed_limit=self.moving_bound)
-            for o in objects
+            o if taken_for_wall(o) else replace(o, speed_limit=self.moving_bound) for o in objects
         ]
 
     @property
@@ -186,6 +183,12 @@ class LidarPerception:
         return Observation(
             time=t, robot=robot, objects=tuple(objects), static_map=self.estimator.static_map
         )
+
+
+def taken_for_wall(track: TrackedObject) -> bool:
+    """Whether a track is taken for a piece of wall: classed static and never seen to move
+    (the shield then takes it as a wall, with no speed bound)."""
+    return track.kind == ObjectKind.STATIC and track.max_speed <= 0
 
 
 def expected_kinds(world: World, owner: int) -> frozenset[ObjectKind]:
