@@ -22,6 +22,12 @@ planner proposes the command:
   must keep a distance of at least ``u_i·τ`` from object ``i`` (GEOS distances between
   exact polygons, the discs of the reachable sets never approximated) and must not overlap
   a wall's interior.
+* A map built from scans can grow onto the robot (a cell marked occupied reaches beyond
+  the surface that returned the beam). Where the robot's body overlaps the walls, the map
+  is off by at least that depth: the walls near the robot are then taken back by it (an
+  erosion from the free space around the body, :func:`_grown_onto_taken_back`), so a
+  motion deeper into them still fails, one along or out of them passes, and the walls
+  beyond stay in the test.
 * A command that fails is replaced by the admissible velocity nearest to it, searched over
   the velocities reachable in one step; if none is admissible, the robot brakes as hard as
   it can.
@@ -183,6 +189,107 @@ class _Solid:
         return out
 
 
+#: The step (m) of the depth by which walls grown onto the robot are taken back
+#: (:func:`_grown_onto_taken_back`): the smallest multiple of it that clears the body.
+_DEPTH_STEP = 0.002
+
+#: The widest crack (m, half of it) between solid things that :func:`_grown_onto_taken_back`
+#: does not count as free space.
+_CRACK = 0.001
+
+#: The grid (m) the solid taken back is snapped to: the slivers an overlay leaves where the
+#: cut meets itself inside the solid (a wall a cell thick eroded by half a cell from both
+#: sides) collapse and go, so that no verdict hangs on floating-point debris.
+_SNAP = 1e-9
+
+
+def _grown_onto_taken_back(
+    tree: shapely.STRtree,
+    extra: list[shapely.Geometry],
+    here: shapely.Geometry,
+    near: float,
+    cap: float,
+) -> tuple[list[shapely.Geometry], list[shapely.Geometry], float]:
+    """The walls' parts and the still objects, where they overlap the robot's body
+    ``here``, taken back from the free space around it by the depth the body lies in them.
+
+    A map built from scans can grow onto the robot: an occupancy cell marked newly
+    occupied reaches up to a cell beyond the surface that returned the beam, and the robot
+    stands in free space (had it stood in a true wall, it would have touched it). So the
+    map is off by at least the body's depth ``δ`` where the robot stands, and the shield
+    trusts it there only beyond that: every solid point within ``δ`` of the free space
+    within ``near`` (m) of the body's box is dropped (an erosion of the solid by ``δ`` near
+    the robot). Its surfaces near the robot are then pushed back by ``δ``: a motion that
+    would go deeper into them still fails, one along them or out of them passes, and walls
+    farther away are the map's own.
+
+    ``δ`` is the least multiple of :data:`_DEPTH_STEP` for which the body no longer
+    overlaps the rest (found by bisection: more erosion leaves less solid); at most ``cap``
+    (m), beyond which the body itself is dropped as well (no motion then goes deeper than
+    where it stands). The solid near the robot is taken as one set (the union of the parts
+    and still objects there, clipped to a box), never part by part, so the answer does not
+    depend on how the walls are cut into parts nor on whether a still thing is a wall of
+    the map or an object.
+
+    Returns the parts (those near the robot merged, still objects among them), the still
+    objects left apart and ``δ`` (m).
+    """
+    x0, y0, x1, y1 = here.bounds
+    box = shapely.box(x0 - near, y0 - near, x1 + near, y1 + near)
+    g = near + cap + _DEPTH_STEP  # the box every cut lies in
+    clip = shapely.box(x0 - g, y0 - g, x1 + g, y1 + g)
+    parts = np.asarray(tree.geometries, dtype=object)
+    others = np.asarray(extra, dtype=object)
+    hit = np.zeros(len(parts), dtype=bool)
+    hit[tree.query(clip, predicate="intersects")] = True
+    hit_other = shapely.intersects(clip, others) if len(others) else np.zeros(0, dtype=bool)
+    solid = shapely.union_all(
+        shapely.intersection(np.concatenate([parts[hit], others[hit_other]]), clip)
+    )
+    # The free space around the body, opened by a millimetre: a crack between two solid
+    # things that nearly touch (a track beside the map's cells, floating-point apart)
+    # is no free space the robot stands in, and eroding from it would eat them both.
+    # (mitred both ways: a corner comes back where it was; round joins would move it)
+    free = shapely.buffer(
+        shapely.buffer(shapely.difference(box, solid), -_CRACK, join_style="mitre"),
+        _CRACK,
+        join_style="mitre",
+    )
+
+    def cut(k: int) -> shapely.Geometry:
+        return shapely.buffer(free, k * _DEPTH_STEP)
+
+    def rest(taken: shapely.Geometry) -> list[shapely.Geometry]:
+        left = shapely.set_precision(shapely.difference(solid, taken), _SNAP)
+        return [r for r in shapely.get_parts(left) if r.geom_type == "Polygon" and r.area > 0]
+
+    def clears(k: int) -> bool:
+        return not any(shapely.relate_pattern(r, here, _INTERIORS) for r in rest(cut(k)))
+
+    hi = max(1, int(np.ceil(cap / _DEPTH_STEP)))
+    if clears(hi):
+        lo = 0  # overlapping at 0 (the caller's test), clear at hi
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if clears(mid):
+                hi = mid
+            else:
+                lo = mid
+        taken = cut(hi)
+    else:
+        taken = shapely.union(cut(hi), here)
+    beyond = [
+        r
+        for r in shapely.get_parts(
+            shapely.difference(np.concatenate([parts[hit], others[hit_other]]), clip)
+        )
+        if r.geom_type == "Polygon" and r.area > 0
+    ]
+    new_parts = [*parts[~hit], *rest(taken), *beyond]
+    shapely.prepare(np.asarray(new_parts, dtype=object))
+    return new_parts, list(others[~hit_other]), hi * _DEPTH_STEP
+
+
 def swept_box(a: FloatArray, b: FloatArray, below: ArrayLike, above: ArrayLike) -> FloatArray:
     """``(K, 4)`` boxes ``(xmin, ymin, xmax, ymax)`` (m) of a body swept from reference
     point ``a[k]`` to ``b[k]``: the box of the two points grown by ``below`` (the body's
@@ -209,9 +316,9 @@ def boxes_meet(a: FloatArray, b: FloatArray) -> BoolArray:
 @dataclass(frozen=True)
 class _Scene:
     """One observation as the shield's test sees it: each object's speed bound (m/s),
-    which cannot move, the walls with them, the distance (m) from the robot to those (None:
-    it overlaps them) and from its reference point to each moving object's
-    configuration-space obstacle.
+    which cannot move, the walls with them (taken back where a map has grown onto the
+    robot: :func:`_grown_onto_taken_back`), the distance (m) from the robot to those and
+    from its reference point to each moving object's configuration-space obstacle.
 
     The objects are the observed ones, then one per part of the map's movable structure
     (:class:`~safezone.types.MovableStructure`), which moves only within its region.
@@ -220,7 +327,7 @@ class _Scene:
     bounds: FloatArray
     still: BoolArray
     hard: _Solid
-    wall_gap: float | None
+    wall_gap: float
     gaps: FloatArray
     movers: NDArray[np.int64]
     positions: FloatArray  # (len(movers), 2): their origins, m
@@ -335,6 +442,9 @@ class PassiveSafetyShield:
             raise SafezoneError(f"a_max (m/s²): {problem}")
         # (the compiled braking loop loaded in the setup, not in a step)
         braking_plans(np.zeros((1, 2)), robot.a_max, self.dt, robot.v_max)
+        # How far the robot's reference point can get while the shield's plans move it:
+        # one step at v_max, then braking (m).
+        self._reach = float(robot.v_max) * self.dt + stopping(robot.v_max, robot.a_max, self.dt)[1]
 
     # ------------------------------------------------------------------ the test
 
@@ -435,17 +545,15 @@ class PassiveSafetyShield:
         t_end = (np.arange(n)[:, None] + frac[None, 1:]) * dt  # (n, sub)
         scene = self._scene(obs)
         u, hard = scene.bounds, scene.hard
-        if scene.wall_gap is not None:
-            gap = scene.wall_gap
-            reach = np.cumsum(speed * dt, axis=1)  # (M, n): path length at each step's end
-            need = moving & (reach >= gap - 1e-9)
-            idx = np.nonzero(need)
-            if len(idx[0]):
-                a = pts[idx[0], idx[1], 0]
-                b = pts[idx[0], idx[1], sub]
-                swept = self._swept(a, b)
-                hit = hard.overlaps(swept).reshape(swept.shape).any(axis=1)
-                ok[np.unique(idx[0][hit])] = False
+        reach = np.cumsum(speed * dt, axis=1)  # (M, n): path length at each step's end
+        need = moving & (reach >= scene.wall_gap - 1e-9)
+        idx = np.nonzero(need)
+        if len(idx[0]):
+            a = pts[idx[0], idx[1], 0]
+            b = pts[idx[0], idx[1], sub]
+            swept = self._swept(a, b)
+            hit = hard.overlaps(swept).reshape(swept.shape).any(axis=1)
+            ok[np.unique(idx[0][hit])] = False
 
         # Moving objects: the piece ending at τ keeps a distance >= u·τ from the shape.
         # The distance from the robot swept along a piece to the shape is the distance
@@ -531,10 +639,7 @@ class PassiveSafetyShield:
         scene = self._scene(obs)
         u, hard = scene.bounds, scene.hard
         need_hull = moving[:, :, None] & np.ones((1, 1, sub), dtype=bool)
-        if scene.wall_gap is not None:
-            wall_need = need_hull & (covered + margin[:, :, None] >= scene.wall_gap - 1e-9)
-        else:
-            wall_need = np.zeros_like(need_hull)
+        wall_need = need_hull & (covered + margin[:, :, None] >= scene.wall_gap - 1e-9)
         obj_need = np.zeros_like(need_hull)
         movers = scene.movers
         for i in movers:
@@ -618,17 +723,23 @@ class PassiveSafetyShield:
         u = np.concatenate([self.speed_bounds(obs), [q[2] for q in parts]])
         still = u <= 0
         # Walls, and objects that cannot move: no overlap of interiors while moving.
-        hard = _Solid(
-            self._wall_parts(obs.static_map)[1],
-            [
-                shapely.Polygon(o.shape + o.position)
-                for o, s in zip(obs.objects, still[:n_obs], strict=True)
-                if s
-            ],
-        )
-        # A map grown onto the robot (lidar) cannot be trusted where it stands: the walls
-        # it already overlaps are left to the planner, which steps out of them.
-        overlap = bool(hard.overlaps(np.array([here], dtype=object))[0])
+        tree = self._wall_parts(obs.static_map)[1]
+        still_objects = [
+            shapely.Polygon(o.shape + o.position)
+            for o, s in zip(obs.objects, still[:n_obs], strict=True)
+            if s
+        ]
+        hard = _Solid(tree, still_objects)
+        # A map grown onto the robot (lidar) cannot be trusted where it stands, but what
+        # lies deeper can: the solid near the robot is taken back by the body's depth in
+        # it, so that no motion goes deeper and one along or out of it passes (measured:
+        # with these walls left to the planner, as before, an evasion drove on into a
+        # pillar at 0.9 m/s).
+        if bool(hard.overlaps(np.array([here], dtype=object))[0]):
+            walls, still_objects, _ = _grown_onto_taken_back(
+                tree, still_objects, here, self._reach + self._radius, self._radius
+            )
+            hard = _Solid(shapely.STRtree(walls), still_objects)
         gaps = np.full(len(u), np.inf)
         movers = np.flatnonzero(~still)
         # (the placed shapes: only the test of a robot with a heading measures to them)
@@ -657,7 +768,7 @@ class PassiveSafetyShield:
             u,
             still,
             hard,
-            None if overlap else hard.gap(here),
+            hard.gap(here),
             gaps,
             movers,
             positions,
