@@ -8,7 +8,13 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from safezone.mapping.occupancy import OccupancyGrid, cell_runs, cells_to_geometry, stacked_runs
+from safezone.mapping.occupancy import (
+    GridSnapshot,
+    OccupancyGrid,
+    cell_runs,
+    cells_to_geometry,
+    stacked_runs,
+)
 from safezone.sensing.lidar import Lidar, cast_rays, geometry_edges
 from safezone.tracking.estimator import EstimatorParams, LidarEstimator
 
@@ -152,3 +158,27 @@ def test_a_wall_across_the_rows_is_one_box() -> None:
     mask[:, 2] = True
     assert len(cell_runs(mask, (0.0, 0.0), 0.5)) == 6
     assert stacked_runs(cell_runs(mask, (0.0, 0.0), 0.5)).tolist() == [[1.0, 0.0, 1.5, 3.0]]
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    mask=_masks,
+    box=st.tuples(*[st.floats(-2.0, 12.0, allow_nan=False)] * 4).map(
+        lambda b: (min(b[0], b[2]), min(b[1], b[3]), max(b[0], b[2]) + 0.01, max(b[1], b[3]) + 0.01)
+    ),
+)
+def test_unobserved_is_the_unseen_cells_meeting_the_box(mask: np.ndarray, box) -> None:  # type: ignore[no-untyped-def]
+    """``GridSnapshot.unobserved``: the union of the boxes of the cells never observed
+    whose box meets the given one (and no cell outside the grid)."""
+    origin, cell = (-0.7, 0.4), 0.5
+    snap = GridSnapshot(origin, cell, np.zeros_like(mask), ~mask)
+    got = snap.unobserved(box)
+    iy, ix = np.nonzero(mask)
+    x0, y0 = origin
+    boxes = shapely.box(x0 + ix * cell, y0 + iy * cell, x0 + (ix + 1) * cell, y0 + (iy + 1) * cell)
+    given = shapely.box(*box)
+    want = shapely.union_all(boxes[shapely.area(shapely.intersection(boxes, given)) > 1e-9])
+    # (a cell whose box only touches the given one's edge, to rounding, may be in or out)
+    near = shapely.union_all(boxes[shapely.distance(boxes, given) < 1e-9])
+    assert shapely.difference(want, got).area < 1e-9
+    assert shapely.difference(got, near).area < 1e-9

@@ -729,6 +729,14 @@ class PassiveSafetyShield:
             for o, s in zip(obs.objects, still[:n_obs], strict=True)
             if s
         ]
+        grid = obs.static_map.grid
+        if grid is not None:
+            # Space never seen is solid to the shield: the robot never moves where it
+            # has not looked (a wall's far side, a corner's shadow), so what was hidden
+            # from the sensor is in the proof too. Only the cells its plans can reach.
+            r = self._reach + self._radius + grid.cell
+            unseen = grid.unobserved((p[0] - r, p[1] - r, p[0] + r, p[1] + r))
+            still_objects.extend(shapely.get_parts(unseen))
         hard = _Solid(tree, still_objects)
         # A map grown onto the robot (lidar) cannot be trusted where it stands, but what
         # lies deeper can: the solid near the robot is taken back by the body's depth in

@@ -61,6 +61,21 @@ class GridSnapshot:
         """The occupied cells as one geometry (:func:`cells_to_geometry`), m."""
         return cells_to_geometry(self.occupied, self.origin, self.cell)
 
+    def unobserved(self, bounds: tuple[float, float, float, float]) -> shapely.Geometry:
+        """The cells never observed that meet the box ``bounds`` ``(xmin, ymin, xmax,
+        ymax)`` (m), as one geometry (:func:`cells_to_geometry`), m; outside the grid
+        nothing."""
+        ny, nx = self.shape
+        c = self.cell
+        ox, oy = self.origin
+        j0 = max(int(np.floor((bounds[0] - ox) / c)), 0)
+        j1 = min(int(np.ceil((bounds[2] - ox) / c)), nx)
+        i0 = max(int(np.floor((bounds[1] - oy) / c)), 0)
+        i1 = min(int(np.ceil((bounds[3] - oy) / c)), ny)
+        if j0 >= j1 or i0 >= i1:
+            return shapely.Polygon()
+        return cells_to_geometry(~self.observed[i0:i1, j0:j1], (ox + j0 * c, oy + i0 * c), c)
+
     def digest(self) -> bytes:
         """Bytes that identify the occupied set (for caches)."""
         return (
