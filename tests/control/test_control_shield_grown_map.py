@@ -21,7 +21,7 @@ from safezone.control.shield import (
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
 from safezone.kinematics import Kinematics, braking_twists
 from safezone.kinematics.arcs import body_at
-from safezone.mapping.occupancy import cells_to_geometry
+from safezone.mapping.occupancy import GridSnapshot, cells_to_geometry
 from safezone.types import (
     ObjectKind,
     Observation,
@@ -140,3 +140,32 @@ def test_the_verdicts_do_not_depend_on_how_the_solid_is_given(scene):  # type: i
     a = _verdicts(robot, Observation(0.0, state, (), all_walls), first)
     b = _verdicts(robot, Observation(0.0, state, tuple(objects), split), first)
     assert np.array_equal(a, b)
+
+
+def test_a_tracks_outline_over_space_seen_free_is_no_wall() -> None:
+    """The hull of a cluster of returns from two walls beside the robot (a corridor it
+    starts in, arena's first scan) covers the robot and the space between them, which the
+    beams crossed: only what they did not cross stays solid, so the robot drives along the
+    corridor and not into its walls (before, every motion failed, and it stood for a
+    second at the start of arena's problems)."""
+    occupied = np.zeros((60, 60), dtype=bool)
+    occupied[10:50, 34:35] = occupied[10:50, 45:46] = True  # walls at x 0.4..0.5, 1.5..1.6
+    observed = np.zeros_like(occupied)
+    observed[10:50, 34:46] = True  # the walls and the corridor between them
+    snap = GridSnapshot((-3.0, -3.0), 0.1, occupied, observed)
+    static = StaticMap(snap.polygons(), BOUNDS, version=1, grid=snap)
+    hull = rectangle_vertices(1.2, 4.0)  # x 0.4..1.6, y -2..2: the track's outline
+    track = TrackedObject(
+        0,
+        hull,
+        np.array([1.0, 0.0]),
+        np.zeros(2),
+        ObjectKind.STATIC,
+        np.array([[1.0, 0.0], [1.0, 0.0]]),
+        speed_limit=0.0,
+    )
+    state = RobotState(np.array([1.0, 0.0]), np.zeros(2))
+    obs = Observation(0.0, state, (track,), static)
+    # along the corridor both ways, into the left wall, standing
+    first = np.array([[0.0, 0.8], [0.0, -0.8], [-0.8, 0.0], [0.0, 0.0]])
+    assert _verdicts(DISC, obs, first).tolist() == [True, True, False, True]

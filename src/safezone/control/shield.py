@@ -209,9 +209,17 @@ def _grown_onto_taken_back(
     here: shapely.Geometry,
     near: float,
     cap: float,
+    seen_free: shapely.Geometry | None = None,
 ) -> tuple[list[shapely.Geometry], list[shapely.Geometry], float]:
     """The walls' parts and the still objects, where they overlap the robot's body
     ``here``, taken back from the free space around it by the depth the body lies in them.
+
+    First, near the robot, the solid is taken only where beams have not crossed
+    (``seen_free``: the map's cells observed and not occupied, m; None: no map of scans).
+    The map's walls are its occupied cells, so this leaves them whole; it takes from a
+    track taken for a wall what its outline spans of space seen free: the hull of a
+    cluster of returns from two walls beside the robot (a corridor it starts in) covers
+    the robot and the free space between them, where no wall can be.
 
     A map built from scans can grow onto the robot: an occupancy cell marked newly
     occupied reaches up to a cell beyond the surface that returned the beam, and the robot
@@ -246,6 +254,8 @@ def _grown_onto_taken_back(
     solid = shapely.union_all(
         shapely.intersection(np.concatenate([parts[hit], others[hit_other]]), clip)
     )
+    if seen_free is not None:
+        solid = shapely.set_precision(shapely.difference(solid, seen_free), _SNAP)
     # The free space around the body, opened by a millimetre: a crack between two solid
     # things that nearly touch (a track beside the map's cells, floating-point apart)
     # is no free space the robot stands in, and eroding from it would eat them both.
@@ -267,8 +277,11 @@ def _grown_onto_taken_back(
         return not any(shapely.relate_pattern(r, here, _INTERIORS) for r in rest(cut(k)))
 
     hi = max(1, int(np.ceil(cap / _DEPTH_STEP)))
-    if clears(hi):
-        lo = 0  # overlapping at 0 (the caller's test), clear at hi
+    if clears(0):  # the space seen free was all the body overlapped
+        hi = 0
+        taken = cut(0)
+    elif clears(hi):
+        lo = 0  # overlapping at 0, clear at hi
         while hi - lo > 1:
             mid = (lo + hi) // 2
             if clears(mid):
@@ -744,8 +757,13 @@ class PassiveSafetyShield:
         # with these walls left to the planner, as before, an evasion drove on into a
         # pillar at 0.9 m/s).
         if bool(hard.overlaps(np.array([here], dtype=object))[0]):
+            near = self._reach + self._radius
+            seen_free = None
+            if grid is not None:
+                r = 2 * self._radius + near + self._radius + _DEPTH_STEP
+                seen_free = grid.seen_free((p[0] - r, p[1] - r, p[0] + r, p[1] + r))
             walls, still_objects, _ = _grown_onto_taken_back(
-                tree, still_objects, here, self._reach + self._radius, self._radius
+                tree, still_objects, here, near, self._radius, seen_free
             )
             hard = _Solid(shapely.STRtree(walls), still_objects)
         gaps = np.full(len(u), np.inf)

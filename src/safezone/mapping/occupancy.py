@@ -65,6 +65,16 @@ class GridSnapshot:
         """The cells never observed that meet the box ``bounds`` ``(xmin, ymin, xmax,
         ymax)`` (m), as one geometry (:func:`cells_to_geometry`), m; outside the grid
         nothing."""
+        return self._cells_within(~self.observed, bounds)
+
+    def seen_free(self, bounds: tuple[float, float, float, float]) -> shapely.Geometry:
+        """The cells observed and not believed occupied (beams have crossed them) that meet
+        the box ``bounds`` (m), as one geometry, m; outside the grid nothing."""
+        return self._cells_within(self.observed & ~self.occupied, bounds)
+
+    def _cells_within(
+        self, mask: BoolArray, bounds: tuple[float, float, float, float]
+    ) -> shapely.Geometry:
         ny, nx = self.shape
         c = self.cell
         ox, oy = self.origin
@@ -74,7 +84,7 @@ class GridSnapshot:
         i1 = min(int(np.ceil((bounds[3] - oy) / c)), ny)
         if j0 >= j1 or i0 >= i1:
             return shapely.Polygon()
-        return cells_to_geometry(~self.observed[i0:i1, j0:j1], (ox + j0 * c, oy + i0 * c), c)
+        return cells_to_geometry(mask[i0:i1, j0:j1], (ox + j0 * c, oy + i0 * c), c)
 
     def digest(self) -> bytes:
         """Bytes that identify the occupied set (for caches)."""
