@@ -11,15 +11,11 @@ import numpy as np
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from shield_cases import random_motion, shield_verdicts
 
-from safezone.control.shield import (
-    _DEPTH_STEP,
-    PassiveSafetyShield,
-    _grown_onto_taken_back,
-    braking_plans,
-)
+from safezone.control.shield import _DEPTH_STEP, _grown_onto_taken_back
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
-from safezone.kinematics import Kinematics, braking_twists
+from safezone.kinematics import Kinematics
 from safezone.kinematics.arcs import body_at
 from safezone.mapping.occupancy import GridSnapshot, cells_to_geometry
 from safezone.types import (
@@ -37,12 +33,7 @@ DISC = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0, a_max=2.0)
 
 
 def _verdicts(robot: RobotSpec, obs: Observation, first: np.ndarray) -> np.ndarray:
-    shield = PassiveSafetyShield()
-    shield.reset(robot, DT)
-    if robot.kinematics.holonomic:
-        return shield.admissible(obs, braking_plans(first, robot.a_max, DT, robot.v_max))
-    plans = braking_twists(robot.kinematics, first, robot.v_max, robot.a_max, DT)
-    return shield.admissible_twists(obs, plans)
+    return shield_verdicts(robot, obs, first, DT)
 
 
 def _wall_at(x0: float) -> StaticMap:
@@ -102,18 +93,7 @@ def grown_scenes(draw):  # type: ignore[no-untyped-def]
     mask = rng.random(len(centres)) < draw(st.sampled_from([0.1, 0.3]))
     mask &= ~(inside & (depth > 0.04))  # cells under the rim only, none deep in the body
     mask = mask.reshape(n, n)
-    v0 = float(rng.uniform(0.0, 1.0))
-    state = RobotState(
-        np.zeros(2),
-        v0 * np.array([math.cos(heading), math.sin(heading)]),
-        heading,
-        np.array([v0, float(rng.uniform(-1, 1))]) if turns else None,
-    )
-    if turns:
-        first = np.column_stack([rng.uniform(0, 1, 30), rng.uniform(-2, 2, 30)])
-    else:
-        a = rng.uniform(-math.pi, math.pi, 30)
-        first = rng.uniform(0, 1, (30, 1)) * np.column_stack([np.cos(a), np.sin(a)])
+    state, first = random_motion(rng, heading, turns, 30)
     share = draw(st.sampled_from([0.0, 0.3, 1.0]))
     return robot, state, mask, cell, rng.random(mask.shape) < share, first
 

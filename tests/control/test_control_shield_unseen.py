@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from shield_cases import shield_verdicts
 
-from safezone.control.shield import PassiveSafetyShield, braking_plans
+from safezone.control.shield import PassiveSafetyShield
 from safezone.geometry.shapes import disc_vertices
-from safezone.kinematics import Kinematics, braking_twists
+from safezone.kinematics import Kinematics
 from safezone.mapping.occupancy import GridSnapshot
 from safezone.types import Observation, RobotSpec, RobotState, StaticMap
 
@@ -47,10 +48,7 @@ def test_a_braking_path_into_unseen_cells_fails_as_into_a_wall(turns: bool) -> N
 
     def verdicts(static: StaticMap) -> list[bool]:
         obs = Observation(0.0, state, (), static)
-        if turns:
-            plans = braking_twists(kin, first, robot.v_max, robot.a_max, DT)
-            return shield.admissible_twists(obs, plans).tolist()
-        return shield.admissible(obs, braking_plans(first, robot.a_max, DT, robot.v_max)).tolist()
+        return shield_verdicts(robot, obs, first, DT).tolist()
 
     unseen, wall, seen = verdicts(_map(True)), verdicts(_map(False, True)), verdicts(_map(False))
     assert unseen == wall

@@ -10,11 +10,12 @@ import numpy as np
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from shield_cases import random_motion, shield_verdicts
 
 from safezone.control import shield as shield_module
 from safezone.control.shield import PassiveSafetyShield, braking_plans
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
-from safezone.kinematics import Kinematics, braking_twists
+from safezone.kinematics import Kinematics
 from safezone.mapping.occupancy import cells_to_geometry
 from safezone.types import (
     ObjectKind,
@@ -79,19 +80,8 @@ def scenes(draw):  # type: ignore[no-untyped-def]
                 speed_limit=0.0 if still else 1.0,
             )
         )
-    v0 = float(rng.uniform(0.0, 1.0))
-    state = RobotState(
-        np.zeros(2),
-        v0 * np.array([math.cos(heading), math.sin(heading)]),
-        heading,
-        np.array([v0, float(rng.uniform(-1, 1))]) if turns else None,
-    )
+    state, first = random_motion(rng, heading, turns, 40)
     obs = Observation(0.0, state, tuple(objs), StaticMap(walls, BOUNDS))
-    if turns:
-        first = np.column_stack([rng.uniform(0, 1, 40), rng.uniform(-2, 2, 40)])
-    else:
-        a = rng.uniform(-math.pi, math.pi, 40)
-        first = rng.uniform(0, 1, (40, 1)) * np.column_stack([np.cos(a), np.sin(a)])
     return robot, obs, first
 
 
@@ -103,12 +93,7 @@ def test_the_walls_asked_part_by_part_give_the_unions_verdicts(scene, look):  # 
     dt = 0.25
 
     def verdicts() -> np.ndarray:
-        shield = PassiveSafetyShield()
-        shield.reset(robot, dt)
-        if robot.kinematics.holonomic:
-            return shield.admissible(obs, braking_plans(first, robot.a_max, dt, robot.v_max))
-        plans = braking_twists(robot.kinematics, first, robot.v_max, robot.a_max, dt)
-        return shield.admissible_twists(obs, plans)
+        return shield_verdicts(robot, obs, first, dt)
 
     with mock.patch.object(shield_module, "_WALL_LOOK", look):
         parts = verdicts()
