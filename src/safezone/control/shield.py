@@ -22,12 +22,15 @@ planner proposes the command:
   must keep a distance of at least ``u_i·τ`` from object ``i`` (GEOS distances between
   exact polygons, the discs of the reachable sets never approximated) and must not overlap
   a wall's interior.
-* A map built from scans can grow onto the robot (a cell marked occupied reaches beyond
-  the surface that returned the beam). Where the robot's body overlaps the walls, the map
-  is off by at least that depth: the walls near the robot are then taken back by it (an
-  erosion from the free space around the body, :func:`_grown_onto_taken_back`), so a
-  motion deeper into them still fails, one along or out of them passes, and the walls
-  beyond stay in the test.
+* With a map built from scans, every cell never observed within reach of the braking
+  path is a wall too (:meth:`~safezone.mapping.occupancy.GridSnapshot.unobserved`): the
+  robot never moves where it has not looked. Such a map can grow onto the robot (a cell
+  marked occupied reaches beyond the surface that returned the beam). Where the robot's
+  body overlaps the solid, it is off there by at least that depth: the solid near the
+  robot is then taken only where beams have not crossed, and back by the depth the body
+  still lies in it (an erosion from the free space around the body,
+  :func:`_grown_onto_taken_back`), so a motion deeper into it still fails, one along or
+  out of it passes, and the walls beyond stay in the test.
 * A command that fails is replaced by the admissible velocity nearest to it, searched over
   the velocities reachable in one step; if none is admissible, the robot brakes as hard as
   it can.
@@ -759,8 +762,8 @@ class PassiveSafetyShield:
         if bool(hard.overlaps(np.array([here], dtype=object))[0]):
             near = self._reach + self._radius
             seen_free = None
-            if grid is not None:
-                r = 2 * self._radius + near + self._radius + _DEPTH_STEP
+            if grid is not None:  # over the box the function clips to (cap: the radius)
+                r = self._radius + near + self._radius + _DEPTH_STEP
                 seen_free = grid.seen_free((p[0] - r, p[1] - r, p[0] + r, p[1] + r))
             walls, still_objects, _ = _grown_onto_taken_back(
                 tree, still_objects, here, near, self._radius, seen_free
