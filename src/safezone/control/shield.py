@@ -254,9 +254,8 @@ def _grown_onto_taken_back(
     hit = np.zeros(len(parts), dtype=bool)
     hit[tree.query(clip, predicate="intersects")] = True
     hit_other = shapely.intersects(clip, others) if len(others) else np.zeros(0, dtype=bool)
-    solid = shapely.union_all(
-        shapely.intersection(np.concatenate([parts[hit], others[hit_other]]), clip)
-    )
+    around = np.concatenate([parts[hit], others[hit_other]])
+    solid = shapely.union_all(shapely.intersection(around, clip))
     if seen_free is not None:
         solid = shapely.set_precision(shapely.difference(solid, seen_free), _SNAP)
     # The free space around the body, opened by a millimetre: a crack between two solid
@@ -276,13 +275,17 @@ def _grown_onto_taken_back(
         left = shapely.set_precision(shapely.difference(solid, taken), _SNAP)
         return [r for r in shapely.get_parts(left) if r.geom_type == "Polygon" and r.area > 0]
 
+    rests: dict[int, list[shapely.Geometry]] = {}  # the solid left at each depth tried
+
     def clears(k: int) -> bool:
-        return not any(shapely.relate_pattern(r, here, _INTERIORS) for r in rest(cut(k)))
+        if k not in rests:
+            rests[k] = rest(cut(k))
+        return not any(shapely.relate_pattern(r, here, _INTERIORS) for r in rests[k])
 
     hi = max(1, int(np.ceil(cap / _DEPTH_STEP)))
     if clears(0):  # the space seen free was all the body overlapped
         hi = 0
-        taken = cut(0)
+        left = rests[0]
     elif clears(hi):
         lo = 0  # overlapping at 0, clear at hi
         while hi - lo > 1:
@@ -291,17 +294,15 @@ def _grown_onto_taken_back(
                 hi = mid
             else:
                 lo = mid
-        taken = cut(hi)
+        left = rests[hi]
     else:
-        taken = shapely.union(cut(hi), here)
+        left = rest(shapely.union(cut(hi), here))
     beyond = [
         r
-        for r in shapely.get_parts(
-            shapely.difference(np.concatenate([parts[hit], others[hit_other]]), clip)
-        )
+        for r in shapely.get_parts(shapely.difference(around, clip))
         if r.geom_type == "Polygon" and r.area > 0
     ]
-    new_parts = [*parts[~hit], *rest(taken), *beyond]
+    new_parts = [*parts[~hit], *left, *beyond]
     shapely.prepare(np.asarray(new_parts, dtype=object))
     return new_parts, list(others[~hit_other]), hi * _DEPTH_STEP
 
