@@ -477,3 +477,81 @@ def test_safezone_on_a_grid_map_drives_the_exact_geodesic(cells) -> None:  # typ
     )
     assert driven <= 1.015 * shortest
     assert (k + 1) * DT <= 1.02 * shortest / ROBOT.v_max
+
+
+_OPEN = StaticMap(obstacles=shapely.GeometryCollection(), bounds=(0.0, 0.0, 14.0, 8.0))
+_BRAKES = RobotSpec(shape=disc_vertices(0.3, 16), v_max=1.0, a_max=2.0)
+
+
+def _where_k_steps_on(
+    people: list[tuple[float, float, float, float]], speed: float, step: int, k: int
+) -> np.ndarray | None:
+    """Where the motion that ``safezone`` with ``score_step=step`` picks has taken the
+    robot after ``k`` steps (None if nothing was admissible): the robot at (2, 4) m
+    driving toward the goal (12, 4) m at ``speed`` m/s, people at (ahead, aside) of it
+    walking at (along, across) its line."""
+    act, v0 = np.array([2.0, 4.0]), np.array([speed, 0.0])
+    objects = []
+    for i, (ahead, aside, vx, vy) in enumerate(people):
+        pos, vel = np.array([2.0 + ahead, 4.0 + aside]), np.array([vx, vy])
+        hist = pos[None] - vel[None] * DT * np.arange(7, -1, -1)[:, None]
+        shape = disc_vertices(0.25, 12)
+        objects.append(TrackedObject(i, shape, pos, vel, ObjectKind.NONDETERMINISTIC, hist))
+    planner = make_planner("safezone", score_step=step)
+    planner.reset([12.0, 4.0], _OPEN, _BRAKES, DT)
+    dec = planner.plan(Observation(0.0, RobotState(act, v0), tuple(objects), _OPEN))
+    if dec.mode != DecisionMode.NORMAL:
+        return None
+    cap = np.array([dec.info["speed_cap"]])
+    return planner.trajectories(act, v0, np.asarray(dec.target)[None], cap)[0, k]  # type: ignore[no-any-return]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    people=st.lists(
+        st.tuples(
+            st.floats(0.8, 4.0),  # ahead, m
+            st.floats(-1.5, 1.5),  # aside, m
+            st.floats(-0.9, 0.3),  # velocity along the robot's line, m/s
+            st.floats(-0.5, 0.5),  # across it, m/s
+        ),
+        min_size=1,
+        max_size=3,
+    ),
+    speed=st.floats(0.0, 1.0),
+    k=st.integers(2, 8),
+)
+def test_score_step_ranks_the_admissible_motions_where_they_are_k_steps_on(
+    people: list[tuple[float, float, float, float]], speed: float, k: int
+) -> None:
+    """``score_step=k`` takes, of the same admissible motions, the one nearest the goal
+    ``k`` steps on (in the open the way to the goal is straight): its position then is no
+    farther from the goal than that of the motion the paper's one step picks."""
+    one, ours = (_where_k_steps_on(people, speed, step, k) for step in (1, k))
+    if one is None or ours is None:  # (no admissible motion: nothing ranked)
+        return
+    goal = np.array([12.0, 4.0])
+    assert np.linalg.norm(ours - goal) <= np.linalg.norm(one - goal) + 1e-6
+    assert make_planner("safezone", score_step=k).config()["score_step"] == k
+    assert "score_step" not in make_planner("safezone").config()
+
+
+def test_scored_three_steps_on_the_robot_keeps_on_past_one_who_stands() -> None:
+    """One stands 1.5 m ahead of the robot at full speed: scored one step on, the robot
+    swerves (three steps later 0.07 m on and 0.26 m aside); scored three steps on, it
+    brakes on its line toward the goal (0.28 m on), nearer the goal then."""
+    people = [(1.5, 0.0, 0.0, 0.0)]
+    one, ours = (_where_k_steps_on(people, 1.0, step, 3) for step in (1, 3))
+    assert one is not None and ours is not None
+    assert np.linalg.norm(ours - [12.0, 4.0]) < np.linalg.norm(one - [12.0, 4.0]) - 0.05
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [{"score_step": 0}, {"score_step": 9}, {"score_step": 2.0}, {"lookahead": 6, "score_step": 6}],
+)
+def test_score_step_is_checked(bad: dict[str, object]) -> None:
+    from safezone.errors import SafezoneError
+
+    with pytest.raises(SafezoneError, match="score_step"):
+        make_planner("safezone", **bad)

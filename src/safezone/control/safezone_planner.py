@@ -10,7 +10,7 @@ Departures from ``paper`` (each kept because it measured better; see the README 
   simulated under its acceleration limit, braking to stop at the target.
 * **Objective**: the shortest-path length left after the first step, ``|SP(x₁, B)|``
   (the robot replans every step), instead of ``|SP(Q, B)|``: it never crawls to a path
-  vertex and stops there.
+  vertex and stops there; with ``score_step=k``, left after ``k`` steps.
 * **Evasion** instead of run-away: when no candidate is admissible, the one (or a stop)
   that keeps the robot out of the zones for the most steps, then the fastest.
 * Standing objects' zones grow for at most ``standing_growth`` steps (a person who stands
@@ -49,6 +49,8 @@ BoolArray = NDArray[np.bool_]
 
 #: The default ``turn_score_step`` (see :class:`SafeZonePlanner`).
 TURN_SCORE_STEP = 4
+#: The default ``score_step`` (see :class:`SafeZonePlanner`).
+SCORE_STEP = 1
 #: The default ``turn_horizon`` (see :class:`SafeZonePlanner`).
 TURN_HORIZON = 16
 #: The default ``speeds`` (see :class:`SafeZonePlanner`).
@@ -210,6 +212,20 @@ class SafeZonePlanner(ZonePlannerBase):
         -> 1.004-1.007 at the median; under lidar, ``default`` 72 -> 76 successes of 100
         and lak303d's paths 1.070 -> 1.038 of the shortest, for 1-5 ms more a step at the
         median); no change on an exact map (see the README).
+    score_step
+        A holonomic robot's motions are scored where each has taken it after this many
+        steps, ``|SP(x_k, B)|``; 1 (the default) is the rule above, ``|SP(x₁, B)|``.
+        Scored a few steps on, a first step that leads only to a stop ranks below one
+        whose motion goes on: beside people the robot keeps the moves that stay open
+        (round them, back off) rather than edging forward into a stop where a person who
+        does not look walks into it. Measured with the shield, perfect perception, the
+        same episodes (``score_step=3``): ``default`` (100 seeds) 0.89 -> 0.92 successes
+        in 19.49 -> 19.30 s (``score_step=4``: 0.93 in 19.74 s), under lidar 0.77 ->
+        0.80 in 25.15 -> 26.24 s, ``paper-world`` 0.79 -> 0.84 in 21.78 -> 23.15 s,
+        ``crowdnav-circle`` 1.000 in 11.12 s both, ``crowd-20`` 24.80 -> 24.98 s,
+        ``pedestrians`` 0.93 -> 0.92 (a timeout), ``runaway`` the same (100 episodes
+        each); but ``default`` seed 0 under lidar 25.31 -> 35.46 s. Off by default (see
+        the README).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
@@ -242,6 +258,7 @@ class SafeZonePlanner(ZonePlannerBase):
         lookahead_standing_margin: float = 0.0,
         corner_guided: bool = True,
         gentle_turns: bool = True,
+        score_step: int = SCORE_STEP,
         **kwargs: Any,
     ):
         self.annular = bool(annular)
@@ -306,21 +323,23 @@ class SafeZonePlanner(ZonePlannerBase):
                 f"safezone: calibration_gamma must be in (0, 1), got {calibration_gamma}"
             )
         self.calibration_gamma = float(calibration_gamma)
-        if (
-            isinstance(turn_score_step, bool)
-            or not isinstance(turn_score_step, int)
-            or not (1 <= turn_score_step <= self.horizon)
-        ):
-            raise SafezoneError(
-                f"safezone: turn_score_step must be an integer from 1 to horizon "
-                f"({self.horizon}), got {turn_score_step!r}"
-            )
+        for name, value in (("score_step", score_step), ("turn_score_step", turn_score_step)):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int)
+                or not (1 <= value <= self.horizon)
+            ):
+                raise SafezoneError(
+                    f"safezone: {name} must be an integer from 1 to horizon "
+                    f"({self.horizon}), got {value!r}"
+                )
+            if self.lookahead and self.lookahead <= value:
+                raise SafezoneError(
+                    f"safezone: lookahead must exceed {name} ({value}) when on, "
+                    f"got {self.lookahead}"
+                )
+        self.score_step = int(score_step)
         self.turn_score_step = int(turn_score_step)
-        if self.lookahead and self.lookahead <= self.turn_score_step:
-            raise SafezoneError(
-                f"safezone: lookahead must exceed turn_score_step ({self.turn_score_step}) "
-                f"when on, got {self.lookahead}"
-            )
         if isinstance(turn_horizon, bool) or not isinstance(turn_horizon, int) or turn_horizon < 1:
             raise SafezoneError(
                 f"safezone: turn_horizon must be an integer >= 1, got {turn_horizon!r}"
@@ -361,7 +380,7 @@ class SafeZonePlanner(ZonePlannerBase):
         self._walls(static_map)
         if not turns:  # the compiled kernel loaded (or compiled) in the setup, not a step
             self.trajectories(np.zeros(2), np.zeros(2), np.zeros((1, 2)), np.zeros(1))
-        self._score_step = min(self.turn_score_step, self.horizon)
+        self._score_step = min(self.turn_score_step if turns else self.score_step, self.horizon)
         self._tiles = None
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
@@ -399,6 +418,7 @@ class SafeZonePlanner(ZonePlannerBase):
                 if self.turn_score_step != TURN_SCORE_STEP
                 else {}
             ),
+            **({"score_step": self.score_step} if self.score_step != SCORE_STEP else {}),
             **({"turn_horizon": self.turn_horizon} if self.turn_horizon != TURN_HORIZON else {}),
             **({"turn_speeds": list(self.turn_speeds)} if self.turn_speeds is not None else {}),
             **({"person_margin": self.person_margin} if self.person_margin else {}),
@@ -789,12 +809,13 @@ class SafeZonePlanner(ZonePlannerBase):
         q, s, align, cap = self._turn_first(q, s, len(fixed) * n_s)
         traj, first, headings = self.motions(obs, q, s, align, cap)
         # Score: the shortest-path length left after this step, |SP(x1, B)| (the robot
-        # replans every step). Ties go to the farther target, which need not be braked for.
+        # replans every step), or after ``score_step`` steps (``x1`` is then that step's
+        # position). Ties go to the farther target, which need not be braked for.
         # A robot with a heading is scored where its motion toward Q has taken it after
         # ``turn_score_step`` steps, with the turn it still needs there (one step of a
         # robot that must turn first shows no progress: every manoeuvre would tie with
         # standing still).
-        x1 = traj[:, 1] if headings is None else traj[:, self._score_step]
+        x1 = traj[:, self._score_step]
         tie = 1e-9 * np.linalg.norm(q - act, axis=1)
         # Many candidates share their first step (targets beyond one step's reach along the
         # same ray, at the same speed): compute |SP(x1, B)| once per distinct x1.
@@ -836,7 +857,7 @@ class SafeZonePlanner(ZonePlannerBase):
         exact_score = lambda idx: sp_x1(idx) - tie[idx] + turn[idx]  # noqa: E731
         self._lookahead_value = None
         if self.lookahead and not inside_now:
-            step = self._score_step if headings is not None else 1
+            step = self._score_step
             ttg = TimeToGoal(
                 act,
                 self.goal,
