@@ -224,8 +224,10 @@ class SafeZonePlanner(ZonePlannerBase):
         0.80 in 25.15 -> 26.24 s, ``paper-world`` 0.79 -> 0.84 in 21.78 -> 23.15 s,
         ``crowdnav-circle`` 1.000 in 11.12 s both, ``crowd-20`` 24.80 -> 24.98 s,
         ``pedestrians`` 0.93 -> 0.92 (a timeout), ``runaway`` the same (100 episodes
-        each); but ``default`` seed 0 under lidar 25.31 -> 35.46 s. Off by default (see
-        the README).
+        each); but ``default`` seed 0 under lidar 25.31 -> 35.46 s. With
+        ``lookahead=16`` as well: ``default`` 0.94 in 18.86 s, ``paper-world`` 0.87,
+        ``crowdnav-circle`` 10.70 s, ``crowd-20`` 23.69 s, ``pedestrians`` 0.95, under
+        lidar 0.77 in 25.66 s. Off by default (see the README).
     turn_score_step
         A robot with a heading (non-holonomic) is scored where its motion toward ``Q``
         has taken it after this many steps, with the turn it still needs there (a robot
