@@ -42,7 +42,9 @@ so the robot can always fall back on braking, and braking never moves it into a 
 set. What can still happen: an object faster than declared, or one that enters the scene
 within its reach of the robot's braking path, which the simulator counts as not the robot's
 fault (:mod:`safezone.sim.fault`); or one that was hidden from the sensor, which it counts
-as the robot's fault.
+as the robot's fault. Under lidar that includes a track the tracker coasts (unseen, at a
+position extrapolated from its velocity, not grown by its bound for the time since) or
+lost (unseen for longer than its coasting time: out of the test until seen again).
 
 Hand-written because no library does this: reachability-based safety shields exist for
 automated driving (e.g. CommonRoad's set-based tools) but not for polygonal robots among
