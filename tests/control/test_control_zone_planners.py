@@ -526,7 +526,7 @@ def test_score_step_ranks_the_admissible_motions_where_they_are_k_steps_on(
 ) -> None:
     """``score_step=k`` takes, of the same admissible motions, the one nearest the goal
     ``k`` steps on (in the open the way to the goal is straight): its position then is no
-    farther from the goal than that of the motion the paper's one step picks."""
+    farther from the goal than that of the motion the one-step rule picks."""
     one, ours = (_where_k_steps_on(people, speed, step, k) for step in (1, k))
     if one is None or ours is None:  # (no admissible motion: nothing ranked)
         return
