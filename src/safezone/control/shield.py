@@ -136,6 +136,12 @@ class ShieldVerdict:
 _WALL_LOOK = 5.0
 
 
+def _areas(geoms: shapely.Geometry | NDArray[np.object_]) -> list[shapely.Geometry]:
+    """The polygons of positive area among the parts of ``geoms`` (an overlay's slivers
+    of lower dimension dropped)."""
+    return [r for r in shapely.get_parts(geoms) if r.geom_type == "Polygon" and r.area > 0]
+
+
 def _grown_boxes(geoms: NDArray[np.object_], d: FloatArray) -> NDArray[np.object_]:
     """Each geometry's bounding box grown by ``d`` (m, one each): what lies within ``d``
     of a geometry meets its grown box."""
@@ -274,8 +280,7 @@ def _grown_onto_taken_back(
         return shapely.buffer(free, k * _DEPTH_STEP)
 
     def rest(taken: shapely.Geometry) -> list[shapely.Geometry]:
-        left = shapely.set_precision(shapely.difference(solid, taken), _SNAP)
-        return [r for r in shapely.get_parts(left) if r.geom_type == "Polygon" and r.area > 0]
+        return _areas(shapely.set_precision(shapely.difference(solid, taken), _SNAP))
 
     rests: dict[int, list[shapely.Geometry]] = {}  # the solid left at each depth tried
 
@@ -299,12 +304,7 @@ def _grown_onto_taken_back(
         left = rests[hi]
     else:
         left = rest(shapely.union(cut(hi), here))
-    beyond = [
-        r
-        for r in shapely.get_parts(shapely.difference(around, clip))
-        if r.geom_type == "Polygon" and r.area > 0
-    ]
-    new_parts = [*parts[~hit], *left, *beyond]
+    new_parts = [*parts[~hit], *left, *_areas(shapely.difference(around, clip))]
     shapely.prepare(np.asarray(new_parts, dtype=object))
     return new_parts, list(others[~hit_other]), hi * _DEPTH_STEP
 
