@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from safezone.control import make_planner
 from safezone.geometry.shapes import disc_vertices, rectangle_vertices
+from safezone.kinematics import Kinematics
 from safezone.mapping.occupancy import GridSnapshot
 from safezone.metrics import summarize
 from safezone.planning.geodesic import geodesic_map
@@ -173,12 +174,12 @@ def test_local_walls_follow_the_map_in_use() -> None:
 
 
 def test_person_margin_keeps_the_robot_that_much_farther_from_people_only() -> None:
-    """A person standing 1.2 m ahead of the robot on its way: with no margin it drives
-    towards them, with 0.6 m the first step's end keeps 0.6 m more clearance from them
-    than the zones alone ask; a wall-like static object is not grown."""
+    """A person 1.2 m ahead of the robot on its way, who has just stopped: with no margin
+    it drives towards them, with 0.6 m the first step's end keeps 0.6 m more clearance
+    from them than the zones alone ask; a wall-like static object is not grown."""
     static = StaticMap(obstacles=shapely.GeometryCollection(), bounds=(0.0, 0.0, 10.0, 6.0))
     person = disc_vertices(0.25, 12)
-    hist = np.tile([3.5, 3.0], (6, 1))
+    hist = np.vstack([[[3.0, 3.0]], np.tile([3.5, 3.0], (5, 1))])
     objs = (
         TrackedObject(
             0, person, np.array([3.5, 3.0]), np.zeros(2), ObjectKind.NONDETERMINISTIC, hist
@@ -204,10 +205,57 @@ def test_person_margin_keeps_the_robot_that_much_farther_from_people_only() -> N
     kept = same._with_person_margin(Observation(0.0, obs.robot, (static_obj,), static)).objects[0]
     assert kept.shape is person
     assert make_planner("safezone", person_margin=0.6).config()["person_margin"] == 0.6
-    assert "person_margin" not in make_planner("safezone").config()
+    assert make_planner("safezone").config()["person_margin"] is None
 
 
-@pytest.mark.parametrize("bad", [-0.1, float("inf"), float("nan"), "1"])
+def test_person_margin_leaves_out_people_who_stand_and_turns_on_with_a_heading() -> None:
+    """The margin is for people who walk: a person whose last ``wary_steps`` observed
+    steps were all still (at their destination), or who has never been seen moving, keeps
+    their own zone, one who moved within them is grown; by default a differential-drive
+    robot keeps 0.3 m from such people and a holonomic or car-like one none, and a margin
+    given applies to any."""
+    static = StaticMap(obstacles=shapely.GeometryCollection(), bounds=(0.0, 0.0, 10.0, 6.0))
+    person = disc_vertices(0.25, 12)
+    robot = RobotState(np.array([2.0, 3.0]), np.zeros(2), 0.0, np.zeros(2))
+    diff = RobotSpec(
+        shape=disc_vertices(0.3, 16),
+        v_max=1.0,
+        a_max=1.0,
+        kinematics=Kinematics("diff-drive", omega_max=2.0, alpha_max=3.0),
+    )
+
+    def radius(planner, still: int, walked: bool = True) -> float:
+        # ``still`` observed steps at rest after walking up at 1 m/s (or never seen walking)
+        came = [[3.5 - 0.25 * k, 3.0] for k in range(3, 0, -1)] if walked else np.zeros((0, 2))
+        hist = np.vstack([came, np.tile([3.5, 3.0], (still + 1, 1))])
+        obj = TrackedObject(0, person, hist[-1], np.zeros(2), ObjectKind.NONDETERMINISTIC, hist)
+        grown = planner._with_person_margin(Observation(0.0, robot, (obj,), static))
+        return float(np.hypot(*grown.objects[0].shape.T).max())
+
+    car = dataclasses.replace(
+        diff, kinematics=Kinematics("car-like", wheelbase=0.5, min_turning_radius=1.0)
+    )
+    cases = ((ROBOT, None, 0.0), (diff, None, 0.3), (car, None, 0.0), (ROBOT, 0.4, 0.4))
+    for spec, margin, expected in cases:
+        planner = make_planner("safezone", shield=False, person_margin=margin)
+        planner.reset([9.0, 3.0], static, spec, DT)
+        wary = planner.wary_steps
+        assert radius(planner, wary - 1) == pytest.approx(0.25 + expected, abs=0.02)
+        assert radius(planner, wary) == pytest.approx(0.25, abs=0.02)
+        # first seen standing: no evidence of walking, however short the history
+        assert radius(planner, 0, walked=False) == pytest.approx(0.25, abs=0.02)
+        assert radius(planner, 2, walked=False) == pytest.approx(0.25, abs=0.02)
+    # reset again with the other robot: the default follows it
+    planner.reset([9.0, 3.0], static, diff, DT)
+    assert radius(planner, 0) == pytest.approx(0.65, abs=0.02)
+    auto = make_planner("safezone", shield=False)
+    auto.reset([9.0, 3.0], static, diff, DT)
+    assert radius(auto, 0) == pytest.approx(0.55, abs=0.02)
+    auto.reset([9.0, 3.0], static, ROBOT, DT)
+    assert radius(auto, 0) == pytest.approx(0.25, abs=0.02)
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("inf"), float("nan"), "1", True])
 def test_person_margin_is_checked(bad: object) -> None:
     from safezone.errors import SafezoneError
 

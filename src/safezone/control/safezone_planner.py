@@ -39,7 +39,7 @@ from safezone.planning.grid_geodesic import GridGoalDistances, ViaCorner
 from safezone.prediction.conformal import ConformalCalibrator, motion_class
 from safezone.prediction.errors import speed_bound
 from safezone.prediction.predictors import Forecast
-from safezone.safezones.builder import SafeZoneBuilder, ZoneSet
+from safezone.safezones.builder import SafeZoneBuilder, ZoneSet, seen_moving
 from safezone.types import Decision, DecisionMode, ObjectKind, Observation, StaticMap
 from safezone.world.speed_limits import ISO_13855_APPROACH_SPEED
 from safezone.world.world import map_walls
@@ -53,6 +53,8 @@ TURN_SCORE_STEP = 4
 SCORE_STEP = 1
 #: The default ``turn_horizon`` (see :class:`SafeZonePlanner`).
 TURN_HORIZON = 16
+#: ``person_margin`` of a robot that turns on the spot by default, m (see the parameter).
+TURN_PERSON_MARGIN = 0.3
 #: The default ``speeds`` (see :class:`SafeZonePlanner`).
 SPEEDS = (1.0, 0.6, 0.3)
 #: Within this of the goal (m) a robot with a heading owes no turn (the scenarios' goal
@@ -100,15 +102,22 @@ class SafeZonePlanner(ZonePlannerBase):
         successes, 6 timeouts, 1 collision (not at fault), 13.5 s; 16 steps 28 successes,
         2 timeouts, 15.2 s).
     person_margin
-        Clearance kept from people (non-deterministic objects), m: their zones are those
-        of their shape grown by this. 0 by default. With the shield, a robot standing
-        inside a person's reach cannot drive off, so a person who walks into it ends the
-        episode (not at fault): a margin keeps it far enough to get out of the way
-        (measured on ``default``, seeds 0-99: 0.4 m gives 97 successes instead of 81 with
-        perfect perception, 90 instead of 63 under lidar, 4.4 s and 1.5 s slower; 0.2 m on
-        seeds 0-29: 29 and 21 instead of 24 and 18). Where people avoid the robot it only
-        costs (``crowdnav-circle``, 60 episodes: 11.43 -> 13.08 s; ``pedestrians``: 0.917 ->
-        0.850 successes); see the README.
+        Clearance kept from people who walk (non-deterministic objects seen moving within
+        their last ``wary_steps`` observed steps), m: their zones are those of their shape
+        grown by this; a person who has stood longer (at their destination, say), or has not
+        been seen moving at all, keeps their own zone, so that the robot may pass them as
+        close as before. None (the default): :data:`TURN_PERSON_MARGIN` (0.3 m) for a
+        differential-drive robot, 0 for a holonomic or a car-like one. With the shield, a
+        robot standing inside a person's reach cannot drive off, so a person who walks into
+        it ends the episode (not at fault): a margin keeps it far enough to get out of the
+        way, and a robot that must turn before it can leave needs it most (differential
+        drive, perfect perception, ``crowdnav-circle`` episodes 0-199: 0.915 successes
+        without, 0.940 with 0.1 m, 0.955 with 0.2 m, 0.960 with 0.3 m, 0.935 with 0.4 m;
+        ``crowd-20`` episodes 0-99: 0.87, 0.86, 0.87, 0.91, 0.88). A car, whose failures
+        there are stalls (no one walked into it on the circle, 3 on ``crowd-20``), only
+        stalls more (episodes 0-99 with 0.3 m: ``crowdnav-circle`` 0.90 -> 0.80, twice the
+        timeouts; ``crowd-20`` 0.80 -> 0.69). Where people avoid the robot it only costs; see
+        the README.
     turn_speeds
         The speed levels for a robot with a heading, in place of ``speeds``; None (the
         default): ``speeds``. ``(1.0, 0.6, 0.3, 0.1)`` lets a robot that brakes slowly
@@ -250,7 +259,7 @@ class SafeZonePlanner(ZonePlannerBase):
         calibration_gamma: float = 0.01,
         turn_score_step: int = TURN_SCORE_STEP,
         turn_horizon: int = TURN_HORIZON,
-        person_margin: float = 0.0,
+        person_margin: float | None = None,
         turn_speeds: tuple[float, ...] | None = None,
         annular: bool = False,
         creep: bool = True,
@@ -347,11 +356,18 @@ class SafeZonePlanner(ZonePlannerBase):
                 f"safezone: turn_horizon must be an integer >= 1, got {turn_horizon!r}"
             )
         self.turn_horizon = int(turn_horizon)
-        if not (isinstance(person_margin, int | float) and 0 <= person_margin < np.inf):
+        if person_margin is not None and not (
+            isinstance(person_margin, int | float)
+            and not isinstance(person_margin, bool)
+            and 0 <= person_margin < np.inf
+        ):
             raise SafezoneError(
-                f"safezone: person_margin must be a finite number >= 0 m, got {person_margin!r}"
+                "safezone: person_margin must be a finite number >= 0 m or None, got "
+                f"{person_margin!r}"
             )
-        self.person_margin = float(person_margin)
+        #: As given (None: by the robot's kinematics, resolved in :meth:`reset`).
+        self.person_margin = None if person_margin is None else float(person_margin)
+        self._person_margin = 0.0 if person_margin is None else float(person_margin)
         self._grown_shapes: dict[bytes, FloatArray] = {}
         self._radii: dict[bytes, float] = {}
         self._base_horizon = self.horizon
@@ -383,6 +399,12 @@ class SafeZonePlanner(ZonePlannerBase):
         if not turns:  # the compiled kernel loaded (or compiled) in the setup, not a step
             self.trajectories(np.zeros(2), np.zeros(2), np.zeros((1, 2)), np.zeros(1))
         self._score_step = min(self.turn_score_step if turns else self.score_step, self.horizon)
+        self._person_margin = (
+            self.person_margin
+            if self.person_margin is not None
+            else (TURN_PERSON_MARGIN if turns and robot.kinematics.turns_in_place else 0.0)
+        )
+        self._grown_shapes = {}
         self._tiles = None
         self._calib = (
             ConformalCalibrator(p=self.p, horizon=self.horizon, gamma=self.calibration_gamma)
@@ -423,7 +445,9 @@ class SafeZonePlanner(ZonePlannerBase):
             **({"score_step": self.score_step} if self.score_step != SCORE_STEP else {}),
             **({"turn_horizon": self.turn_horizon} if self.turn_horizon != TURN_HORIZON else {}),
             **({"turn_speeds": list(self.turn_speeds)} if self.turn_speeds is not None else {}),
-            **({"person_margin": self.person_margin} if self.person_margin else {}),
+            # (always: its default changed with the robots that turn, whose earlier
+            # results it must not be taken for)
+            "person_margin": self.person_margin,
             **({"annular": True} if self.annular else {}),
             **(
                 {
@@ -541,14 +565,14 @@ class SafeZonePlanner(ZonePlannerBase):
         return _per_shape(self._radii, shape, max_radius)  # type: ignore[no-any-return]
 
     def _with_person_margin(self, obs: Observation) -> Observation:
-        """``obs`` with every person's shape grown by :attr:`person_margin` (cached per
+        """``obs`` with every person who walks grown by :attr:`person_margin` (cached per
         shape), for the zones and the evasion's nominal contacts (the shield keeps the
-        true shapes)."""
-        if not self.person_margin or not obs.objects:
+        true shapes); a person not seen moving in ``wary_steps`` observed steps is not."""
+        if not self._person_margin or not obs.objects:
             return obs
         out = []
         for o in obs.objects:
-            if o.kind != ObjectKind.NONDETERMINISTIC:
+            if o.kind != ObjectKind.NONDETERMINISTIC or not seen_moving(o, self.wary_steps):
                 out.append(o)
                 continue
             grown = _per_shape(self._grown_shapes, o.shape, self._grown)
@@ -556,8 +580,9 @@ class SafeZonePlanner(ZonePlannerBase):
         return Observation(obs.time, obs.robot, tuple(out), obs.static_map)
 
     def _grown(self, shape: FloatArray) -> FloatArray:
-        """``shape`` grown by :attr:`person_margin` (m), counter-clockwise vertices."""
-        poly = shapely.buffer(shapely.Polygon(shape), self.person_margin, quad_segs=4)
+        """``shape`` grown by the margin in use (:attr:`person_margin` resolved for the
+        robot, m), counter-clockwise vertices."""
+        poly = shapely.buffer(shapely.Polygon(shape), self._person_margin, quad_segs=4)
         return shapely.get_coordinates(shapely.orient_polygons(poly))[:-1]  # type: ignore[no-any-return]
 
     def _walls(self, m: StaticMap) -> shapely.Geometry:

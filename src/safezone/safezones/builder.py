@@ -112,6 +112,23 @@ class ZoneSet:
         return np.unique(self.owners[k - 1][inside])
 
 
+def seen_moving(obj: TrackedObject, steps: int | None) -> bool:
+    """Whether ``obj``'s history shows it move (a step of more than 1 µm) within its last
+    ``steps`` observed steps (None: at all): unlike :func:`recently_moved`, a history too
+    short to tell is no evidence of walking."""
+    h = np.asarray(obj.history, dtype=float)
+    if steps is not None:
+        h = h[-(steps + 1) :]
+    return bool(len(h) >= 2 and (np.linalg.norm(np.diff(h, axis=0), axis=1) > 1e-6).any())
+
+
+def recently_moved(obj: TrackedObject, steps: int | None) -> bool:
+    """Whether ``obj`` moved within its last ``steps`` observed steps (None: always True):
+    its history shows a step of more than 1 µm among them, or is too short to tell. A
+    person who has not is standing (at a destination, say), no longer about to restart."""
+    return steps is None or len(obj.history) - 1 < steps or seen_moving(obj, steps)
+
+
 class SafeZoneBuilder:
     """Safe zones at confidence ``p`` for a robot of a given shape.
 
@@ -211,7 +228,7 @@ class SafeZoneBuilder:
             if self.wary_of_paused:
                 wary = stopped.copy()  # (only a stopped one's history is looked at)
                 for j in np.flatnonzero(stopped):
-                    wary[j] = self._recently_moved(objects[nd[j]])
+                    wary[j] = recently_moved(objects[nd[j]], self.wary_steps)
                 v = np.where(wary, np.maximum(v, [objects[i].max_speed for i in nd]), v)
             half = heading_bound([f.sigma_d for f in fs], self.p, stopped)  # type: ignore[union-attr]
             sig = [f.sigma_v for f in fs]  # type: ignore[union-attr]
@@ -229,17 +246,6 @@ class SafeZoneBuilder:
             if out[i] is None:
                 out[i] = (self._fixed_displacement(o, dt), False)
         return out  # type: ignore[return-value]
-
-    def _recently_moved(self, obj: TrackedObject) -> bool:
-        """Whether the object moved within the last ``wary_steps`` observed steps."""
-        if self.wary_steps is None:
-            return True
-        h = np.asarray(obj.history, dtype=float)
-        if len(h) < 2:
-            return True
-        moved = np.linalg.norm(np.diff(h, axis=0), axis=1) > 1e-6
-        still = len(moved) if not moved.any() else len(moved) - 1 - int(np.flatnonzero(moved)[-1])
-        return still < self.wary_steps
 
     def _unit_displacement(
         self, obj: TrackedObject, forecast: Forecast | None, dt: float
