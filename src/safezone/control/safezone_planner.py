@@ -116,7 +116,7 @@ class SafeZonePlanner(ZonePlannerBase):
         ``crowd-20`` episodes 0-99: 0.87, 0.86, 0.87, 0.91, 0.88). A car, whose failures
         there are stalls (no one walked into it on the circle, 3 on ``crowd-20``), only
         stalls more (episodes 0-99 with 0.3 m: ``crowdnav-circle`` 0.90 -> 0.80, twice the
-        timeouts; ``crowd-20`` 0.80 -> 0.69). Where people avoid the robot it only costs; see
+        timeouts; ``crowd-20`` 0.80 -> 0.70). Where people avoid the robot it only costs; see
         the README.
     turn_speeds
         The speed levels for a robot with a heading, in place of ``speeds``; None (the
