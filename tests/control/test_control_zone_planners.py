@@ -245,7 +245,7 @@ def test_person_margin_leaves_out_people_who_stand_and_turns_on_with_a_heading()
         # first seen standing: no evidence of walking, however short the history
         assert radius(planner, 0, walked=False) == pytest.approx(0.25, abs=0.02)
         assert radius(planner, 2, walked=False) == pytest.approx(0.25, abs=0.02)
-    # reset again with the other robot: the default follows it
+    # a margin given holds for any robot; the default follows the robot of each reset
     planner.reset([9.0, 3.0], static, diff, DT)
     assert radius(planner, 0) == pytest.approx(0.65, abs=0.02)
     auto = make_planner("safezone", shield=False)
