@@ -60,6 +60,8 @@ def test_bad_obstacles_are_refused_naming_the_field(obstacle, field):
         ({"goal_tolerance": -1}, "goal_tolerance"),
         ({"door_span": -1}, "door_span"),
         ({"a_max": 1e-296}, "a_max .*would take 4e\\+296 steps"),
+        # (found by the property test below: a_max · dt underflowed to 0, ZeroDivisionError)
+        ({"a_max": 5.7e-227, "dt": 5.7e-227}, "a_max .*would take inf steps"),
         ({"a_max": 0.003}, "a_max .*at least 0.004 m/s²"),
         ({"door_span": "2 m"}, "door_span"),
         ({"options": {"horizon": 3}}, "unknown option 'horizon'"),

@@ -48,7 +48,8 @@ def braking_problem(v_max: float, a_max: float, dt: float) -> str | None:
     :data:`MAX_BRAKING_STEPS` steps of ``dt`` (s)."""
     if not math.isfinite(a_max):
         return None
-    steps = v_max / (a_max * dt)
+    rate = a_max * dt  # m/s lost per step; 0 when the product underflows (1e-200 · 1e-200)
+    steps = v_max / rate if rate > 0 else math.inf
     if steps <= MAX_BRAKING_STEPS:
         return None
     return (
